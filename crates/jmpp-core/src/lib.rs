@@ -1,0 +1,44 @@
+//! # jmpp-core
+//!
+//! Pure computation for **joint mobility prediction and profiling** (Peng, Razi, Afghah &
+//! Ashdown, *A Unified Framework for Joint Mobility Prediction and Object Profiling of Drones
+//! in UAV Networks*). No I/O, no global state: randomness comes from seeded generators passed
+//! in, and every stage is a plain function or a small `Copy` value.
+//!
+//! | module | paper | what it does |
+//! |---|---|---|
+//! | [`model`] | sec. III, eq. (1) | `A(dt)`, `F`, `H`, process noise `Q`, measurement noise `R` |
+//! | [`mobility`] | eqs. (3)–(4), Table 1 | motion profiles Θ and class hyper-parameters Ψ |
+//! | [`simulation`] | sec. V | the generative simulator and the Table 1 scenario |
+//! | [`observation`] | — | the observation type every source produces |
+//! | [`filter`] | sec. IV step 1 | Kalman filters with intermittent observations |
+//! | [`unknown_input`] | sec. IV step 1, Fig. 5 | delayed unbiased minimum-variance input and state estimation |
+//! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
+//! | [`tracking`] | — | running a filter along a track, k-step prediction |
+//! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
+//! | [`metrics`] | sec. V | MSE ratio and RMSE as the paper defines them |
+//!
+//! **Noise naming.** The paper calls the process noise `R` and the measurement noise `Q`; this
+//! crate writes `Q` for the process noise and `R` for the measurement noise.
+//!
+//! ```
+//! use jmpp_core::{filter::{Filter, KalmanFilter}, model::LinearModel, simulation::{simulate, Scenario}, tracking::filter_track};
+//! let mut scenario = Scenario::paper();
+//! scenario.steps = 50;
+//! let tracks = simulate(&scenario, 1).unwrap();
+//! let KalmanFilter::Axis(kf) = KalmanFilter::for_model(LinearModel::paper(10.0)) else { unreachable!() };
+//! let estimates = filter_track(&kf, &tracks[0].rows);
+//! assert_eq!(estimates.len(), 50);
+//! ```
+#![warn(missing_docs)]
+
+pub mod filter;
+pub mod metrics;
+pub mod mobility;
+pub mod model;
+pub mod observation;
+pub mod simulation;
+pub mod smoother;
+pub mod tracking;
+pub mod unknown_input;
+pub mod workload;

@@ -1,0 +1,59 @@
+//! The one observation type that flows from every source (simulator, CSV, ADS-B) into the
+//! filters: a time, and a position measurement that may be missing (intermittent observations,
+//! the paper's rate `r`) or horizontal only (AIS reports no altitude).
+
+use nalgebra::Vector3;
+
+/// Which position axes a measurement observes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObservedAxes {
+    /// x, y and z.
+    All,
+    /// x and y only: z is not measured (e.g. AIS ships, 2D scenarios).
+    Horizontal,
+}
+
+/// A position measurement `z(k) = H x(k) + ζ(k)` in the local East-North-Up frame (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Measured position; `position.z` is ignored when `axes` is [`ObservedAxes::Horizontal`].
+    pub position: Vector3<f64>,
+    /// Which axes are observed.
+    pub axes: ObservedAxes,
+}
+
+impl Measurement {
+    /// A full 3D position measurement.
+    pub fn full(x: f64, y: f64, z: f64) -> Self {
+        Measurement {
+            position: Vector3::new(x, y, z),
+            axes: ObservedAxes::All,
+        }
+    }
+
+    /// A horizontal-only measurement.
+    pub fn horizontal(x: f64, y: f64) -> Self {
+        Measurement {
+            position: Vector3::new(x, y, 0.0),
+            axes: ObservedAxes::Horizontal,
+        }
+    }
+
+    /// Number of measured axes (3 or 2).
+    #[inline]
+    pub fn observed_axis_count(&self) -> usize {
+        match self.axes {
+            ObservedAxes::All => 3,
+            ObservedAxes::Horizontal => 2,
+        }
+    }
+}
+
+/// One row of a track: a time and, when the sensor delivered one, a measurement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Observation {
+    /// Time (s).
+    pub t: f64,
+    /// The measurement, `None` when the observation is missing.
+    pub measurement: Option<Measurement>,
+}
