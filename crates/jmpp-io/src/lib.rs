@@ -1,1 +1,17 @@
+//! # jmpp-io
+//!
+//! Everything jmpp reads and writes, kept out of the pure core:
+//!
+//! * [`observations`]: the local-frame observations CSV `track_id,t,x,y,z`, reader and writer,
+//!   with `--skip-bad` counting of rejected rows;
+//! * [`states`]: filtered states, k-step predictions, simulation truth;
+//! * [`scenario`]: scenario TOML files;
+//! * [`error`]: errors naming file, line and field.
+#![warn(missing_docs)]
 
+pub mod error;
+pub mod observations;
+pub mod scenario;
+pub mod states;
+
+pub use error::{InputError, Problem};

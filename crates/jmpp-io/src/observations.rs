@@ -1,0 +1,385 @@
+//! The local-frame observations CSV: `track_id,t,x,y,z` (m, s), one row per observation
+//! attempt. `x`, `y` and `z` are all empty where the observation is missing; `z` alone is
+//! empty for a horizontal-only measurement (2D scenarios, AIS). Extra columns are ignored.
+//! Tracks may be interleaved; within a track time must increase.
+
+use crate::error::{InputError, Problem};
+use jmpp_core::observation::{Measurement, Observation};
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
+use std::path::Path;
+
+/// The rows of one track, in file order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    /// The track id as written in the file.
+    pub id: String,
+    /// Its rows.
+    pub rows: Vec<Observation>,
+}
+
+/// What to do with a bad row.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BadRows {
+    /// Stop at the first bad row with an error naming file, line and field (default).
+    #[default]
+    Fail,
+    /// Skip bad rows and count them by kind.
+    Skip,
+}
+
+/// How many rows were read, used and skipped (by kind).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReadReport {
+    /// Data rows in the file (header excluded).
+    pub rows: usize,
+    /// Rows used.
+    pub used: usize,
+    /// Rows skipped, per problem.
+    pub skipped: BTreeMap<Problem, usize>,
+}
+
+impl ReadReport {
+    /// Total rows skipped.
+    pub fn skipped_total(&self) -> usize {
+        self.skipped.values().sum()
+    }
+
+    /// One line for people: `read 900 rows: 897 used, 3 skipped (2 not_numeric, 1 duplicate_row)`.
+    pub fn summary(&self) -> String {
+        let mut s = format!("read {} rows: {} used", self.rows, self.used);
+        if !self.skipped.is_empty() {
+            let parts: Vec<String> = self
+                .skipped
+                .iter()
+                .map(|(p, n)| format!("{n} {}", p.name()))
+                .collect();
+            s += &format!(", {} skipped ({})", self.skipped_total(), parts.join(", "));
+        }
+        s
+    }
+}
+
+fn column(headers: &csv::StringRecord, name: &str, file: &Path) -> Result<usize, InputError> {
+    headers
+        .iter()
+        .position(|h| h.trim() == name)
+        .ok_or_else(|| {
+            InputError::new(
+                file,
+                Some(1),
+                Some(name),
+                Problem::MissingColumn,
+                format!(
+                    "missing column '{name}' (header is '{}'; expected track_id,t,x,y,z)",
+                    headers.iter().collect::<Vec<_>>().join(",")
+                ),
+            )
+        })
+}
+
+fn number(
+    record: &csv::StringRecord,
+    index: usize,
+    name: &str,
+    file: &Path,
+    line: u64,
+) -> Result<Option<f64>, InputError> {
+    let raw = record.get(index).unwrap_or("").trim();
+    if raw.is_empty() {
+        return Ok(None);
+    }
+    let v: f64 = raw.parse().map_err(|_| {
+        InputError::new(
+            file,
+            Some(line),
+            Some(name),
+            Problem::NotNumeric,
+            format!("'{raw}' is not a number"),
+        )
+    })?;
+    if !v.is_finite() {
+        return Err(InputError::new(
+            file,
+            Some(line),
+            Some(name),
+            Problem::NotFinite,
+            format!("'{raw}' is not finite"),
+        ));
+    }
+    Ok(Some(v))
+}
+
+/// Read an observations CSV. With [`BadRows::Skip`] bad rows are counted in the report and
+/// left out; otherwise the first bad row is an error.
+pub fn read_observations(
+    path: &Path,
+    bad_rows: BadRows,
+) -> Result<(Vec<Track>, ReadReport), InputError> {
+    let file = std::fs::File::open(path).map_err(|e| {
+        InputError::new(path, None, None, Problem::Io, format!("cannot open: {e}"))
+    })?;
+    read_observations_from(std::io::BufReader::new(file), path, bad_rows)
+}
+
+/// [`read_observations`] from any reader; `path` names the source in errors.
+pub fn read_observations_from(
+    reader: impl std::io::Read,
+    path: &Path,
+    bad_rows: BadRows,
+) -> Result<(Vec<Track>, ReadReport), InputError> {
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(reader);
+    let headers = csv
+        .headers()
+        .map_err(|e| InputError::new(path, Some(1), None, Problem::Io, e.to_string()))?
+        .clone();
+    let cols = [
+        column(&headers, "track_id", path)?,
+        column(&headers, "t", path)?,
+        column(&headers, "x", path)?,
+        column(&headers, "y", path)?,
+        column(&headers, "z", path)?,
+    ];
+    let mut tracks: Vec<Track> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    let mut report = ReadReport::default();
+    let mut record = csv::StringRecord::new();
+    loop {
+        let line = csv.position().line();
+        match csv.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    None,
+                    Problem::Io,
+                    e.to_string(),
+                ))
+            }
+        }
+        let line = record.position().map_or(line, |p| p.line());
+        report.rows += 1;
+        match parse_row(&record, &headers, &cols, path, line, &tracks, &index) {
+            Ok((id, obs)) => {
+                report.used += 1;
+                let i = match index.get(id) {
+                    Some(&i) => i,
+                    None => {
+                        index.insert(id.to_string(), tracks.len());
+                        tracks.push(Track {
+                            id: id.to_string(),
+                            rows: Vec::new(),
+                        });
+                        tracks.len() - 1
+                    }
+                };
+                tracks[i].rows.push(obs);
+            }
+            Err(e) => match bad_rows {
+                BadRows::Fail => return Err(e),
+                BadRows::Skip => *report.skipped.entry(e.problem).or_default() += 1,
+            },
+        }
+    }
+    Ok((tracks, report))
+}
+
+fn parse_row<'r>(
+    record: &'r csv::StringRecord,
+    headers: &csv::StringRecord,
+    cols: &[usize; 5],
+    path: &Path,
+    line: u64,
+    tracks: &[Track],
+    index: &HashMap<String, usize>,
+) -> Result<(&'r str, Observation), InputError> {
+    if record.len() != headers.len() {
+        return Err(InputError::new(
+            path,
+            Some(line),
+            None,
+            Problem::FieldCount,
+            format!(
+                "{} fields where the header has {}",
+                record.len(),
+                headers.len()
+            ),
+        ));
+    }
+    let id = record.get(cols[0]).unwrap_or("").trim();
+    if id.is_empty() {
+        return Err(InputError::new(
+            path,
+            Some(line),
+            Some("track_id"),
+            Problem::NotNumeric,
+            "empty track id",
+        ));
+    }
+    let t = number(record, cols[1], "t", path, line)?.ok_or_else(|| {
+        InputError::new(path, Some(line), Some("t"), Problem::NotNumeric, "empty time")
+    })?;
+    let x = number(record, cols[2], "x", path, line)?;
+    let y = number(record, cols[3], "y", path, line)?;
+    let z = number(record, cols[4], "z", path, line)?;
+    let measurement = match (x, y, z) {
+        (Some(x), Some(y), Some(z)) => Some(Measurement::full(x, y, z)),
+        (Some(x), Some(y), None) => Some(Measurement::horizontal(x, y)),
+        (None, None, None) => None,
+        _ => {
+            let field = if x.is_none() { "x" } else { "y" };
+            return Err(InputError::new(
+                path,
+                Some(line),
+                Some(field),
+                Problem::PartialPosition,
+                "position partly given: x and y must both be present or all of x, y, z empty",
+            ));
+        }
+    };
+    let obs = Observation { t, measurement };
+    if let Some(&i) = index.get(id) {
+        if let Some(last) = tracks[i].rows.last() {
+            if *last == obs {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    None,
+                    Problem::DuplicateRow,
+                    format!("duplicate of an earlier row of track '{id}' at t = {t}"),
+                ));
+            }
+            if t <= last.t {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    Some("t"),
+                    Problem::TimeNotIncreasing,
+                    format!(
+                        "time {t} does not increase within track '{id}' (previous row: t = {})",
+                        last.t
+                    ),
+                ));
+            }
+        }
+    }
+    Ok((id, obs))
+}
+
+/// Write observations as `track_id,t,x,y,z` with empty fields for what is missing.
+pub fn write_observations<'a, W: Write>(
+    out: W,
+    tracks: impl IntoIterator<Item = (&'a str, &'a [Observation])>,
+) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::new(out);
+    writeln!(w, "track_id,t,x,y,z")?;
+    for (id, rows) in tracks {
+        for r in rows {
+            match &r.measurement {
+                None => writeln!(w, "{id},{},,,", r.t)?,
+                Some(m) => match m.axes {
+                    jmpp_core::observation::ObservedAxes::All => writeln!(
+                        w,
+                        "{id},{},{},{},{}",
+                        r.t, m.position.x, m.position.y, m.position.z
+                    )?,
+                    jmpp_core::observation::ObservedAxes::Horizontal => {
+                        writeln!(w, "{id},{},{},{},", r.t, m.position.x, m.position.y)?
+                    }
+                },
+            }
+        }
+    }
+    w.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &str, bad: BadRows) -> Result<(Vec<Track>, ReadReport), InputError> {
+        read_observations_from(text.as_bytes(), Path::new("obs.csv"), bad)
+    }
+
+    #[test]
+    fn reads_missing_and_horizontal_rows() {
+        let (tracks, report) = read(
+            "track_id,t,x,y,z\na,0,1,2,3\nb,0,5,6,\na,1,,,\n",
+            BadRows::Fail,
+        )
+        .unwrap();
+        assert_eq!(report.used, 3);
+        assert_eq!(tracks.len(), 2);
+        assert_eq!(tracks[0].rows[1].measurement, None);
+        assert_eq!(
+            tracks[1].rows[0].measurement,
+            Some(Measurement::horizontal(5.0, 6.0))
+        );
+    }
+
+    #[test]
+    fn errors_name_file_line_and_field() {
+        let cases = [
+            ("track_id,t,x,y\na,0,1,2\n", "obs.csv:1: field 'z': missing column 'z'"),
+            ("track_id,t,x,y,z\na,0,1,two,3\n", "obs.csv:2: field 'y': 'two' is not a number"),
+            ("track_id,t,x,y,z\na,0,1,2,NaN\n", "obs.csv:2: field 'z': 'NaN' is not finite"),
+            ("track_id,t,x,y,z\na,0,1,2,inf\n", "obs.csv:2: field 'z': 'inf' is not finite"),
+            (
+                "track_id,t,x,y,z\na,1,1,2,3\na,0,1,2,3\n",
+                "obs.csv:3: field 't': time 0 does not increase within track 'a' (previous row: t = 1)",
+            ),
+            (
+                "track_id,t,x,y,z\na,1,1,2,3\na,1,1,2,3\n",
+                "obs.csv:3: duplicate of an earlier row of track 'a' at t = 1",
+            ),
+            ("track_id,t,x,y,z\na,1,1,2,3,4\n", "obs.csv:2: 6 fields where the header has 5"),
+            ("track_id,t,x,y,z\na,1,,2,3\n", "obs.csv:2: field 'x': position partly given"),
+        ];
+        for (text, expected) in cases {
+            let e = read(text, BadRows::Fail).unwrap_err().to_string();
+            assert!(e.starts_with(expected), "{e:?} should start with {expected:?}");
+        }
+    }
+
+    #[test]
+    fn skip_bad_counts_each_kind() {
+        let text = "track_id,t,x,y,z\na,0,1,2,3\na,0,1,2,3\na,1,x,2,3\na,2,1,2,nan\nb,5,1,1,1\nb,4,1,1,1\na,3,1,1,1\n";
+        let (tracks, report) = read(text, BadRows::Skip).unwrap();
+        assert_eq!(report.rows, 7);
+        assert_eq!(report.used, 3);
+        assert_eq!(report.skipped[&Problem::DuplicateRow], 1);
+        assert_eq!(report.skipped[&Problem::NotNumeric], 1);
+        assert_eq!(report.skipped[&Problem::NotFinite], 1);
+        assert_eq!(report.skipped[&Problem::TimeNotIncreasing], 1);
+        assert_eq!(report.used + report.skipped_total(), report.rows);
+        assert_eq!(tracks[0].rows.len(), 2);
+    }
+
+    #[test]
+    fn write_then_read_round_trips() {
+        let rows = vec![
+            Observation {
+                t: 0.0,
+                measurement: Some(Measurement::full(1.5, -2.25, 3.0)),
+            },
+            Observation {
+                t: 1.0,
+                measurement: None,
+            },
+            Observation {
+                t: 2.0,
+                measurement: Some(Measurement::horizontal(0.1, 0.2)),
+            },
+        ];
+        let mut buf = Vec::new();
+        write_observations(&mut buf, [("7", rows.as_slice())]).unwrap();
+        let (tracks, _) = read_observations_from(buf.as_slice(), Path::new("mem"), BadRows::Fail)
+            .unwrap();
+        assert_eq!(tracks[0].rows, rows);
+    }
+}

@@ -1,0 +1,77 @@
+//! Scenario files (TOML). Every key of [`jmpp_core::simulation::Scenario`] must be given; an
+//! unknown key is an error naming its line. See `scenarios/paper.toml` for the full form.
+
+use crate::error::{InputError, Problem};
+use jmpp_core::simulation::Scenario;
+use std::path::Path;
+
+/// Parse and validate a scenario from TOML text; `path` names the source in errors.
+pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, InputError> {
+    let scenario: Scenario = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() as u64 + 1);
+        let message = e.message().to_string();
+        let field = message
+            .split('`')
+            .nth(1)
+            .filter(|_| message.contains("field"))
+            .map(str::to_string);
+        InputError::new(path, line, field.as_deref(), Problem::InvalidScenario, message)
+    })?;
+    scenario.validate().map_err(|e| {
+        let text_e = e.to_string();
+        let field = text_e.split(':').next().unwrap_or("").to_string();
+        let key = field.rsplit(['.', ']']).next().unwrap_or("").to_string();
+        let line = text
+            .lines()
+            .position(|l| l.trim_start().starts_with(&key) && !key.is_empty())
+            .map(|i| i as u64 + 1);
+        InputError::new(path, line, Some(&field), Problem::InvalidScenario, text_e)
+    })?;
+    Ok(scenario)
+}
+
+/// Read a scenario file.
+pub fn read_scenario(path: &Path) -> Result<Scenario, InputError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        InputError::new(path, None, None, Problem::Io, format!("cannot read: {e}"))
+    })?;
+    parse_scenario(&text, path)
+}
+
+/// The scenario as TOML text (what `jmpp simulate --print-scenario` shows).
+pub fn scenario_to_toml(scenario: &Scenario) -> String {
+    toml::to_string_pretty(scenario).expect("scenario serialises")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_scenario_round_trips_through_toml() {
+        let s = Scenario::paper();
+        let text = scenario_to_toml(&s);
+        assert_eq!(parse_scenario(&text, Path::new("p.toml")).unwrap(), s);
+    }
+
+    #[test]
+    fn unknown_key_is_named_with_its_line() {
+        let text = scenario_to_toml(&Scenario::paper()).replacen("steps", "stepz", 1);
+        let e = parse_scenario(&text, Path::new("s.toml")).unwrap_err();
+        let line = text.lines().position(|l| l.starts_with("stepz")).unwrap() as u64 + 1;
+        assert_eq!(e.line, Some(line));
+        assert_eq!(e.field.as_deref(), Some("stepz"));
+        assert!(e.to_string().contains("unknown field `stepz`"), "{e}");
+    }
+
+    #[test]
+    fn invalid_value_is_named() {
+        let text = scenario_to_toml(&Scenario::paper())
+            .replacen("observation_rate = 1.0", "observation_rate = 2.0", 1);
+        let e = parse_scenario(&text, Path::new("s.toml")).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("observation_rate"));
+        assert!(e.line.is_some());
+    }
+}

@@ -1,0 +1,95 @@
+//! Writers for filtered states, k-step predictions and simulation truth.
+//!
+//! Numbers are written with Rust's shortest round-trip formatting, so a file read back gives
+//! the same `f64` bit for bit, and the same seed gives the same bytes.
+
+use jmpp_core::filter::Gaussian;
+use jmpp_core::simulation::{Scenario, SimulatedTrack};
+use std::io::{self, Write};
+
+/// Header of the states CSV.
+pub const STATES_HEADER: &str =
+    "track_id,t,observed,x,y,z,vx,vy,vz,var_x,var_y,var_z,var_vx,var_vy,var_vz";
+/// Header of the predictions CSV.
+pub const PREDICTIONS_HEADER: &str =
+    "track_id,t,horizon,t_pred,x,y,z,vx,vy,vz,var_x,var_y,var_z,var_vx,var_vy,var_vz";
+
+fn write_gaussian(w: &mut impl Write, g: &Gaussian) -> io::Result<()> {
+    for i in 0..6 {
+        write!(w, ",{}", g.mean[i])?;
+    }
+    for i in 0..6 {
+        write!(w, ",{}", g.cov[(i, i)])?;
+    }
+    writeln!(w)
+}
+
+/// Write one filtered (or smoothed) state row.
+pub fn write_state_row(
+    w: &mut impl Write,
+    track_id: &str,
+    t: f64,
+    observed: bool,
+    g: &Gaussian,
+) -> io::Result<()> {
+    write!(w, "{track_id},{t},{}", u8::from(observed))?;
+    write_gaussian(w, g)
+}
+
+/// Write one prediction row: the estimate at `t` predicted `horizon` steps ahead to `t_pred`.
+pub fn write_prediction_row(
+    w: &mut impl Write,
+    track_id: &str,
+    t: f64,
+    horizon: usize,
+    t_pred: f64,
+    g: &Gaussian,
+) -> io::Result<()> {
+    write!(w, "{track_id},{t},{horizon},{t_pred}")?;
+    write_gaussian(w, g)
+}
+
+/// Write the true states: `track_id,class,t,x,y,z,vx,vy,vz`.
+pub fn write_truth_states(
+    out: impl Write,
+    scenario: &Scenario,
+    tracks: &[SimulatedTrack],
+) -> io::Result<()> {
+    let mut w = io::BufWriter::new(out);
+    writeln!(w, "track_id,class,t,x,y,z,vx,vy,vz")?;
+    for tr in tracks {
+        for (k, x) in tr.truth.iter().enumerate() {
+            write!(w, "{},{},{}", tr.id, tr.class + 1, k as f64 * scenario.dt)?;
+            for i in 0..6 {
+                write!(w, ",{}", x[i])?;
+            }
+            writeln!(w)?;
+        }
+    }
+    w.flush()
+}
+
+/// Write the true class and motion profile Θ of every track as JSON:
+/// `{"scenario": .., "seed": .., "classes": [names], "tracks": [{"track_id", "class", "profile"}]}`
+/// (classes numbered from 1 as in the paper).
+pub fn write_truth_profiles(
+    out: impl Write,
+    scenario: &Scenario,
+    seed: u64,
+    tracks: &[SimulatedTrack],
+) -> io::Result<()> {
+    let value = serde_json::json!({
+        "scenario": scenario.name,
+        "seed": seed,
+        "classes": scenario.classes.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
+        "tracks": tracks.iter().map(|t| serde_json::json!({
+            "track_id": t.id,
+            "class": t.class + 1,
+            "profile": t.profile,
+        })).collect::<Vec<_>>(),
+    });
+    let mut w = io::BufWriter::new(out);
+    serde_json::to_writer_pretty(&mut w, &value)?;
+    writeln!(w)?;
+    w.flush()
+}
