@@ -5,7 +5,10 @@ use jmpp_core::filter::{AxisKalman, DenseKalman};
 use jmpp_core::workload::{cv3d_model, cv3d_workload, filter_final_states};
 
 fn bench(c: &mut Criterion) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let w = cv3d_workload(2_000, 100, 0.2, 1);
     let model = cv3d_model();
     let axis = AxisKalman::new(model).unwrap();

@@ -20,7 +20,8 @@
 //! form otherwise, so the structure we exploit never changes a result.
 
 use crate::model::{
-    axis_blocks_to_dense, measurement_matrix, transition, LinearModel, ProcessNoise, StateCovariance, StateVector,
+    axis_blocks_to_dense, measurement_matrix, transition, LinearModel, ProcessNoise,
+    StateCovariance, StateVector,
 };
 use crate::observation::{Measurement, ObservedAxes};
 use nalgebra::Matrix3;
@@ -264,6 +265,7 @@ impl Filter for AxisKalman {
 
 /// The filter chosen for a model: the axis form where it applies, the dense form otherwise.
 #[derive(Clone, Copy, Debug)]
+#[allow(clippy::large_enum_variant)] // built once per run, never per update
 pub enum KalmanFilter {
     /// [`AxisKalman`].
     Axis(AxisKalman),

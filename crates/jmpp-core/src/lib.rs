@@ -16,6 +16,7 @@
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
+//! | [`evaluation`] | sec. V, Fig. 8 | k-step prediction error against truth |
 //! | [`metrics`] | sec. V | MSE ratio and RMSE as the paper defines them |
 //!
 //! **Noise naming.** The paper calls the process noise `R` and the measurement noise `Q`; this
@@ -32,6 +33,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod evaluation;
 pub mod filter;
 pub mod metrics;
 pub mod mobility;

@@ -63,6 +63,7 @@ pub fn measurement_matrix() -> MeasurementMatrix {
 /// Process noise `Q` (the paper's `R`), with the unknown input optionally folded in.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(clippy::large_enum_variant)] // a configuration value, kept `Copy`; not per track
 pub enum ProcessNoise {
     /// The paper's convention: a fixed diagonal covariance added every step, whatever `dt`
     /// (the paper's simulation uses `position = velocity = 1`, i.e. `I₆`).
@@ -101,7 +102,9 @@ impl ProcessNoise {
             ProcessNoise::PerStep { position, velocity } => {
                 Some([position, 0.0, velocity + input_variance * dt])
             }
-            ProcessNoise::WhiteAcceleration { spectral_density: q } => {
+            ProcessNoise::WhiteAcceleration {
+                spectral_density: q,
+            } => {
                 let dt2 = dt * dt;
                 Some([
                     q * dt2 * dt / 3.0,
@@ -124,7 +127,9 @@ impl ProcessNoise {
                 q
             }
             other => {
-                let b = other.axis_block(dt, input_variance).expect("axis-structured");
+                let b = other
+                    .axis_block(dt, input_variance)
+                    .expect("axis-structured");
                 axis_blocks_to_dense(&[b, b, b])
             }
         }
@@ -178,7 +183,11 @@ pub enum InputTreatment {
     },
     /// Estimated jointly with the state by the delayed unbiased minimum-variance estimator of
     /// [`crate::unknown_input`].
-    Estimated,
+    Estimated {
+        /// Variance per second of an input that cannot be estimated (a missing observation
+        /// two steps ahead, an unobserved axis), treated as folded noise there.
+        fallback_variance: f64,
+    },
 }
 
 impl InputTreatment {
@@ -186,7 +195,7 @@ impl InputTreatment {
     pub fn folded_variance(&self) -> f64 {
         match *self {
             InputTreatment::Folded { variance } => variance,
-            InputTreatment::Estimated => 0.0,
+            InputTreatment::Estimated { .. } => 0.0,
         }
     }
 }

@@ -7,10 +7,15 @@
 //! change `F·a = v_new − v_old`; then `x(k+1) = A x(k) + F a(k) + w(k)`, `w ~ N(0, Q)`.
 //! A speed pulse that takes `s` below zero reverses the direction of travel.
 //!
-//! Randomness: each track draws from its own ChaCha8 stream (`seed`, stream = track index), so
-//! output is bit-for-bit reproducible for a seed and independent of thread count.
+//! Randomness: each track draws its motion from ChaCha8 stream `2·id` and its observations
+//! from stream `2·id + 1` of `seed`, so output is bit-for-bit reproducible for a seed and
+//! independent of thread count, and the same seed gives the same true trajectories whatever
+//! the observation rate: every row draws its presence coin and its noise, so the observations
+//! present at a lower rate are a subset of those at a higher one (coupled comparisons, Fig. 8).
 
-use crate::mobility::{table1_classes, ClassPrior, GammaParameterisation, MotionProfile, PriorError};
+use crate::mobility::{
+    table1_classes, ClassPrior, GammaParameterisation, MotionProfile, PriorError,
+};
 use crate::model::{transition, StateVector};
 use crate::observation::{Measurement, Observation};
 use rand::{Rng, SeedableRng};
@@ -207,7 +212,9 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Result<Vec<SimulatedTrack>, S
 /// Simulate one object of class `class` with its own random stream.
 pub fn simulate_track(scenario: &Scenario, class: usize, id: usize, seed: u64) -> SimulatedTrack {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(id as u64);
+    rng.set_stream(2 * id as u64);
+    let mut rng_obs = ChaCha8Rng::seed_from_u64(seed);
+    rng_obs.set_stream(2 * id as u64 + 1);
     let prior = &scenario.classes[class].prior;
     let profile = prior.sample(scenario.gamma, &mut rng);
     let spatial = scenario.dimensions == Dimensions::Spatial;
@@ -234,17 +241,16 @@ pub fn simulate_track(scenario: &Scenario, class: usize, id: usize, seed: u64) -
     for k in 0..scenario.steps {
         let t = k as f64 * dt;
         truth.push(x);
-        let measurement = if rng.gen::<f64>() < scenario.observation_rate {
-            let mut n = || sr * rng.sample::<f64, _>(StandardNormal);
-            let (mx, my) = (x[0] + n(), x[1] + n());
-            Some(if spatial {
-                Measurement::full(mx, my, x[2] + n())
+        let present = rng_obs.gen::<f64>() < scenario.observation_rate;
+        let mut n = || sr * rng_obs.sample::<f64, _>(StandardNormal);
+        let (mx, my, mz) = (x[0] + n(), x[1] + n(), x[2] + n());
+        let measurement = present.then(|| {
+            if spatial {
+                Measurement::full(mx, my, mz)
             } else {
                 Measurement::horizontal(mx, my)
-            })
-        } else {
-            None
-        };
+            }
+        });
         rows.push(Observation { t, measurement });
 
         // Input: spike-and-slab pulses on speed, heading and vertical speed (eq. 3).
@@ -317,6 +323,23 @@ mod tests {
         let p = present as f64 / n as f64;
         let se = (0.3 * 0.7 / n as f64).sqrt();
         assert!((p - 0.3).abs() < 5.0 * se, "rate {p}");
+    }
+
+    #[test]
+    fn truth_does_not_depend_on_the_observation_rate() {
+        let mut s = Scenario::paper();
+        s.steps = 60;
+        let full = simulate(&s, 9).unwrap();
+        s.observation_rate = 0.5;
+        let half = simulate(&s, 9).unwrap();
+        for (a, b) in full.iter().zip(&half) {
+            assert_eq!(a.truth, b.truth);
+            for (ra, rb) in a.rows.iter().zip(&b.rows) {
+                if rb.measurement.is_some() {
+                    assert_eq!(ra, rb);
+                }
+            }
+        }
     }
 
     #[test]

@@ -30,7 +30,7 @@
 
 use crate::filter::Gaussian;
 use crate::model::{input_matrix, measurement_matrix, transition, LinearModel, StateVector};
-use crate::observation::{Measurement, ObservedAxes, Observation};
+use crate::observation::{Measurement, Observation, ObservedAxes};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 const N: usize = 27;
@@ -57,7 +57,7 @@ pub struct InputEstimate {
 #[derive(Clone, Copy, Debug)]
 pub struct DelayedInputEstimator {
     model: LinearModel,
-    /// Variance per step of an input that cannot be estimated.
+    /// Variance per second of an input that cannot be estimated.
     pub fallback_input_variance: f64,
 }
 
@@ -77,6 +77,7 @@ fn psd_inverse(m: &DMatrix<f64>) -> DMatrix<f64> {
 
 impl DelayedInputEstimator {
     /// An estimator on `model` (its input treatment is ignored: the input is estimated).
+    /// `fallback_input_variance` is per second; a step of `dt` uses `fallback·dt`.
     pub fn new(model: LinearModel, fallback_input_variance: f64) -> Self {
         DelayedInputEstimator {
             model,
@@ -105,15 +106,16 @@ impl DelayedInputEstimator {
 
         for k in first..rows.len() {
             if k + 1 >= rows.len() {
-                out.push((k, to_gaussian(&mean, &p), no_input(self.fallback_input_variance)));
+                out.push((
+                    k,
+                    to_gaussian(&mean, &p),
+                    no_input(self.fallback_input_variance),
+                ));
                 break;
             }
             let dt1 = rows[k + 1].t - rows[k].t;
             let a1 = DMatrix::from_column_slice(6, 6, transition(dt1).as_slice());
-            let q1 = self
-                .model
-                .process
-                .matrix(dt1, 0.0);
+            let q1 = self.model.process.matrix(dt1, 0.0);
             let (a2, q2) = if k + 2 < rows.len() {
                 let dt2 = rows[k + 2].t - rows[k + 1].t;
                 (
@@ -168,7 +170,7 @@ impl DelayedInputEstimator {
             let estimated_axes = z2.as_ref().map_or(0, rows_of);
             // Inputs that cannot be estimated act as noise; their error is â − a = −a.
             for i in estimated_axes..3 {
-                sigma[(AI + i, AI + i)] = self.fallback_input_variance;
+                sigma[(AI + i, AI + i)] = self.fallback_input_variance * dt1;
                 e_a[(i, AI + i)] = -1.0;
             }
             if let Some(z) = &z2 {

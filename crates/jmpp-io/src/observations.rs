@@ -116,9 +116,8 @@ pub fn read_observations(
     path: &Path,
     bad_rows: BadRows,
 ) -> Result<(Vec<Track>, ReadReport), InputError> {
-    let file = std::fs::File::open(path).map_err(|e| {
-        InputError::new(path, None, None, Problem::Io, format!("cannot open: {e}"))
-    })?;
+    let file = std::fs::File::open(path)
+        .map_err(|e| InputError::new(path, None, None, Problem::Io, format!("cannot open: {e}")))?;
     read_observations_from(std::io::BufReader::new(file), path, bad_rows)
 }
 
@@ -222,7 +221,13 @@ fn parse_row<'r>(
         ));
     }
     let t = number(record, cols[1], "t", path, line)?.ok_or_else(|| {
-        InputError::new(path, Some(line), Some("t"), Problem::NotNumeric, "empty time")
+        InputError::new(
+            path,
+            Some(line),
+            Some("t"),
+            Problem::NotNumeric,
+            "empty time",
+        )
     })?;
     let x = number(record, cols[2], "x", path, line)?;
     let y = number(record, cols[3], "y", path, line)?;
@@ -342,7 +347,10 @@ mod tests {
         ];
         for (text, expected) in cases {
             let e = read(text, BadRows::Fail).unwrap_err().to_string();
-            assert!(e.starts_with(expected), "{e:?} should start with {expected:?}");
+            assert!(
+                e.starts_with(expected),
+                "{e:?} should start with {expected:?}"
+            );
         }
     }
 
@@ -378,8 +386,8 @@ mod tests {
         ];
         let mut buf = Vec::new();
         write_observations(&mut buf, [("7", rows.as_slice())]).unwrap();
-        let (tracks, _) = read_observations_from(buf.as_slice(), Path::new("mem"), BadRows::Fail)
-            .unwrap();
+        let (tracks, _) =
+            read_observations_from(buf.as_slice(), Path::new("mem"), BadRows::Fail).unwrap();
         assert_eq!(tracks[0].rows, rows);
     }
 }

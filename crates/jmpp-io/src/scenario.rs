@@ -17,7 +17,13 @@ pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, InputError> {
             .nth(1)
             .filter(|_| message.contains("field"))
             .map(str::to_string);
-        InputError::new(path, line, field.as_deref(), Problem::InvalidScenario, message)
+        InputError::new(
+            path,
+            line,
+            field.as_deref(),
+            Problem::InvalidScenario,
+            message,
+        )
     })?;
     scenario.validate().map_err(|e| {
         let text_e = e.to_string();
@@ -34,9 +40,8 @@ pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, InputError> {
 
 /// Read a scenario file.
 pub fn read_scenario(path: &Path) -> Result<Scenario, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        InputError::new(path, None, None, Problem::Io, format!("cannot read: {e}"))
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::new(path, None, None, Problem::Io, format!("cannot read: {e}")))?;
     parse_scenario(&text, path)
 }
 
@@ -68,8 +73,11 @@ mod tests {
 
     #[test]
     fn invalid_value_is_named() {
-        let text = scenario_to_toml(&Scenario::paper())
-            .replacen("observation_rate = 1.0", "observation_rate = 2.0", 1);
+        let text = scenario_to_toml(&Scenario::paper()).replacen(
+            "observation_rate = 1.0",
+            "observation_rate = 2.0",
+            1,
+        );
         let e = parse_scenario(&text, Path::new("s.toml")).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("observation_rate"));
         assert!(e.line.is_some());

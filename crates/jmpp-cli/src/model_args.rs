@@ -1,0 +1,86 @@
+//! Filter settings shared by `track`, `demo` and `reproduce`.
+
+use clap::{Args, ValueEnum};
+use jmpp_core::model::{
+    InputTreatment, LinearModel, MeasurementNoise, ProcessNoise, TrackInitiation,
+};
+
+/// How the unknown input is handled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
+pub enum UnknownInput {
+    /// Folded into the process noise with variance `--input-variance` (default).
+    #[default]
+    Folded,
+    /// Estimated jointly with the state, one step late (delayed UMV estimator).
+    Estimated,
+}
+
+/// Model and filter options.
+#[derive(Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// Process noise variance per position component per step (the paper's R = I6: 1).
+    #[arg(long, default_value_t = 1.0)]
+    pub process_noise_position: f64,
+    /// Process noise variance per velocity component per step (the paper: 1).
+    #[arg(long, default_value_t = 1.0)]
+    pub process_noise_velocity: f64,
+    /// Measurement noise variance per axis (the paper's Q = I3: 1).
+    #[arg(long, default_value_t = 1.0)]
+    pub measurement_noise: f64,
+    /// Treatment of the unknown input a(k).
+    #[arg(long, value_enum, default_value_t = UnknownInput::Folded)]
+    pub unknown_input: UnknownInput,
+    /// Variance q of the folded input, (m/s)² per second of velocity random walk; also the
+    /// fallback of the estimated input where it cannot be estimated.
+    #[arg(long, default_value_t = 10.0)]
+    pub input_variance: f64,
+    /// Velocity variance at track start, (m/s)².
+    #[arg(long, default_value_t = 1.0e4)]
+    pub initial_velocity_variance: f64,
+}
+
+impl ModelArgs {
+    /// The linear model these options describe.
+    pub fn model(&self) -> anyhow::Result<LinearModel> {
+        for (name, v) in [
+            ("--process-noise-position", self.process_noise_position),
+            ("--process-noise-velocity", self.process_noise_velocity),
+            ("--input-variance", self.input_variance),
+        ] {
+            anyhow::ensure!(
+                v.is_finite() && v >= 0.0,
+                "{name} must be finite and >= 0, got {v}"
+            );
+        }
+        for (name, v) in [
+            ("--measurement-noise", self.measurement_noise),
+            (
+                "--initial-velocity-variance",
+                self.initial_velocity_variance,
+            ),
+        ] {
+            anyhow::ensure!(
+                v.is_finite() && v > 0.0,
+                "{name} must be finite and > 0, got {v}"
+            );
+        }
+        Ok(LinearModel {
+            process: ProcessNoise::PerStep {
+                position: self.process_noise_position,
+                velocity: self.process_noise_velocity,
+            },
+            measurement: MeasurementNoise::Isotropic(self.measurement_noise),
+            input: match self.unknown_input {
+                UnknownInput::Folded => InputTreatment::Folded {
+                    variance: self.input_variance,
+                },
+                UnknownInput::Estimated => InputTreatment::Estimated {
+                    fallback_variance: self.input_variance,
+                },
+            },
+            initiation: TrackInitiation {
+                velocity_variance: self.initial_velocity_variance,
+            },
+        })
+    }
+}

@@ -1,0 +1,129 @@
+//! `jmpp simulate`: the generative model of section III into observation and truth files.
+
+use crate::report::{create_file, print_json, Format};
+use clap::Args;
+use jmpp_core::simulation::{simulate, Scenario, SimulatedTrack};
+use jmpp_io::observations::write_observations;
+use jmpp_io::scenario::{read_scenario, scenario_to_toml};
+use jmpp_io::states::{write_truth_profiles, write_truth_states};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `jmpp simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// `paper` (Table 1 with the notes' readings) or a scenario TOML file.
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    /// Random seed; the same seed gives the same files, bit for bit.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Override the scenario's observation rate r.
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Override the number of steps.
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Observations CSV to write.
+    #[arg(long, short, default_value = "observations.csv")]
+    pub out: PathBuf,
+    /// True states CSV to write (`track_id,class,t,x,y,z,vx,vy,vz`).
+    #[arg(long, default_value = "truth.csv")]
+    pub truth: PathBuf,
+    /// True class and motion profile per track, JSON.
+    #[arg(long, default_value = "truth.json")]
+    pub profiles: PathBuf,
+    /// Print the scenario as TOML and exit (a template for your own).
+    #[arg(long)]
+    pub print_scenario: bool,
+    /// Output format of the summary.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+}
+
+/// The built-in scenario by name, or a scenario file.
+pub fn load_scenario(name: &str) -> anyhow::Result<Scenario> {
+    if name == "paper" {
+        return Ok(Scenario::paper());
+    }
+    Ok(read_scenario(Path::new(name))?)
+}
+
+/// Write observations, truth states and truth profiles of simulated tracks.
+pub fn write_simulation(
+    scenario: &Scenario,
+    seed: u64,
+    tracks: &[SimulatedTrack],
+    observations: &Path,
+    truth: &Path,
+    profiles: &Path,
+) -> anyhow::Result<()> {
+    let ids: Vec<String> = tracks.iter().map(|t| t.id.to_string()).collect();
+    write_observations(
+        create_file(observations)?,
+        ids.iter()
+            .zip(tracks)
+            .map(|(id, t)| (id.as_str(), t.rows.as_slice())),
+    )?;
+    write_truth_states(create_file(truth)?, scenario, tracks)?;
+    write_truth_profiles(create_file(profiles)?, scenario, seed, tracks)?;
+    Ok(())
+}
+
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let mut scenario = load_scenario(&args.scenario)?;
+    if let Some(r) = args.rate {
+        scenario.observation_rate = r;
+    }
+    if let Some(s) = args.steps {
+        scenario.steps = s;
+    }
+    scenario.validate()?;
+    if args.print_scenario {
+        print!("{}", scenario_to_toml(&scenario));
+        return Ok(());
+    }
+    let tracks = simulate(&scenario, args.seed)?;
+    write_simulation(
+        &scenario,
+        args.seed,
+        &tracks,
+        &args.out,
+        &args.truth,
+        &args.profiles,
+    )?;
+    let present: usize = tracks
+        .iter()
+        .flat_map(|t| &t.rows)
+        .filter(|r| r.measurement.is_some())
+        .count();
+    let rows = tracks.len() * scenario.steps;
+    match args.format {
+        Format::Json => print_json(&serde_json::json!({
+            "scenario": scenario.name,
+            "seed": args.seed,
+            "tracks": tracks.len(),
+            "rows": rows,
+            "observations_present": present,
+            "observations": args.out,
+            "truth": args.truth,
+            "profiles": args.profiles,
+        })),
+        Format::Table => {
+            println!("scenario      {} (seed {})", scenario.name, args.seed);
+            for c in &scenario.classes {
+                println!("  class       {:<12} {} objects", c.name, c.objects);
+            }
+            println!(
+                "rows          {rows} ({present} observed, r = {})",
+                scenario.observation_rate
+            );
+            println!("observations  {}", args.out.display());
+            println!(
+                "truth         {} , {}",
+                args.truth.display(),
+                args.profiles.display()
+            );
+        }
+    }
+    Ok(())
+}

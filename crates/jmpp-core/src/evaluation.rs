@@ -1,0 +1,40 @@
+//! Prediction accuracy as in the paper's Fig. 8: position RMSE of k-step predictions
+//! `x̂(k+h | k)` against the true positions, from every row that has an estimate.
+
+use crate::filter::{Filter, Gaussian};
+use crate::metrics::PositionRmse;
+use crate::model::StateVector;
+use crate::tracking::predict_ahead;
+
+/// Accumulate, for each horizon in `horizons` (steps of `step` seconds), the squared position
+/// error of the prediction made from every estimate `(row, x̂)` in `states` whose target row
+/// exists. `truth[k]` is the true state at row `k`; rows are evenly spaced by `step`.
+/// `predictor` does the time updates (see [`crate::tracking::predictor_for`]).
+pub fn prediction_errors<F: Filter<State = Gaussian>>(
+    predictor: &F,
+    states: &[(usize, Gaussian)],
+    truth: &[StateVector],
+    step: f64,
+    horizons: &[usize],
+    acc: &mut [PositionRmse],
+) {
+    assert_eq!(horizons.len(), acc.len(), "one accumulator per horizon");
+    let max_h = horizons.iter().copied().max().unwrap_or(0);
+    let mut buffer = Vec::with_capacity(max_h);
+    for (k, state) in states {
+        let k = *k;
+        if k + 1 >= truth.len() {
+            continue;
+        }
+        let reach = max_h.min(truth.len() - 1 - k);
+        predict_ahead(predictor, state, step, reach, &mut buffer);
+        for (h, a) in horizons.iter().zip(acc.iter_mut()) {
+            if *h >= 1 && *h <= reach {
+                let p = &buffer[h - 1].mean;
+                let t = &truth[k + h];
+                let e = (p[0] - t[0]).powi(2) + (p[1] - t[1]).powi(2) + (p[2] - t[2]).powi(2);
+                a.add_squared(e);
+            }
+        }
+    }
+}
