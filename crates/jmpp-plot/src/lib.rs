@@ -46,6 +46,8 @@ pub struct Chart<'a> {
     pub log_y: bool,
     /// Equal scales on both axes (maps, trajectories).
     pub equal_aspect: bool,
+    /// Leave room for the legend right of the data instead of drawing it over them.
+    pub legend_outside: bool,
 }
 
 /// Errors while drawing.
@@ -100,6 +102,9 @@ fn draw(
     let all = || series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1) = range(all().map(|p| p.0), false);
     let (mut y0, mut y1) = range(all().map(|p| p.1), chart.log_y);
+    if chart.legend_outside {
+        x1 += (x1 - x0) * 0.45;
+    }
     if chart.equal_aspect {
         // Plot area is roughly (w - 90) × (h - 100); widen the narrower range to match.
         let (pw, ph) = ((w - 90) as f64, (h - 100) as f64);
@@ -135,11 +140,40 @@ fn draw(
                         ctx.draw_series(LineSeries::new(pts, c.stroke_width(2)))?
                     }
                 };
+                let style = s.style;
                 anno.label(s.name.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    let line = |a: i32, b: i32| {
+                        PathElement::new(vec![(x + a, y), (x + b, y)], c.stroke_width(2))
+                    };
+                    let dot = Circle::new((x + 10, y), 3, c.filled());
+                    match style {
+                        Style::Line => {
+                            EmptyElement::at((0, 0))
+                                + line(0, 20)
+                                + line(0, 0)
+                                + Circle::new((x, y), 0, c)
+                        }
+                        Style::Dashed => {
+                            EmptyElement::at((0, 0))
+                                + line(0, 7)
+                                + line(13, 20)
+                                + Circle::new((x, y), 0, c)
+                        }
+                        Style::Points => {
+                            EmptyElement::at((0, 0)) + line(10, 10) + line(10, 10) + dot
+                        }
+                        Style::LinePoints => {
+                            EmptyElement::at((0, 0)) + line(0, 20) + line(0, 0) + dot
+                        }
+                    }
                 });
             }
             ctx.configure_series_labels()
+                .position(if chart.legend_outside {
+                    SeriesLabelPosition::MiddleRight
+                } else {
+                    SeriesLabelPosition::UpperRight
+                })
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .draw()?;
@@ -175,6 +209,7 @@ mod tests {
             y_label: "y",
             log_y: true,
             equal_aspect: false,
+            legend_outside: true,
         };
         line_chart(&path, &chart, &[s]).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();

@@ -98,19 +98,27 @@ pub fn plot(fig: &Fig7, method: usize, dir: &Path) -> anyhow::Result<()> {
     let m = &fig.methods[method];
     let mut xy = Vec::new();
     let mut alt = Vec::new();
+    // Estimates first (markers), truth on top (lines), so both stay visible.
     for (i, (o, est)) in fig.objects.iter().zip(&m.estimates).enumerate() {
         let class = o.class + 1;
-        xy.push(Series {
-            name: format!("class {class}: truth"),
-            points: o.truth.iter().map(|x| (x[0], x[1])).collect(),
-            style: Style::Line,
-            colour: i,
-        });
+        let (truth_colour, estimate_colour) = [(0, 4), (1, 5)][i % 2];
         xy.push(Series {
             name: format!("class {class}: estimate ({})", m.name),
             points: est.iter().map(|(_, g)| (g.mean[0], g.mean[1])).collect(),
             style: Style::Points,
-            colour: i + 2,
+            colour: estimate_colour,
+        });
+        xy.push(Series {
+            name: format!("class {class}: truth"),
+            points: o.truth.iter().map(|x| (x[0], x[1])).collect(),
+            style: Style::Line,
+            colour: truth_colour,
+        });
+        alt.push(Series {
+            name: format!("class {class}: estimate ({})", m.name),
+            points: est.iter().map(|(k, g)| (o.rows[*k].t, g.mean[2])).collect(),
+            style: Style::Points,
+            colour: estimate_colour,
         });
         alt.push(Series {
             name: format!("class {class}: truth"),
@@ -121,13 +129,7 @@ pub fn plot(fig: &Fig7, method: usize, dir: &Path) -> anyhow::Result<()> {
                 .map(|(k, x)| (o.rows[k].t, x[2]))
                 .collect(),
             style: Style::Line,
-            colour: i,
-        });
-        alt.push(Series {
-            name: format!("class {class}: estimate ({})", m.name),
-            points: est.iter().map(|(k, g)| (o.rows[*k].t, g.mean[2])).collect(),
-            style: Style::Points,
-            colour: i + 2,
+            colour: truth_colour,
         });
     }
     line_chart(
@@ -138,6 +140,7 @@ pub fn plot(fig: &Fig7, method: usize, dir: &Path) -> anyhow::Result<()> {
             y_label: "y (m)",
             log_y: false,
             equal_aspect: true,
+            legend_outside: false,
         },
         &xy,
     )?;
@@ -149,6 +152,7 @@ pub fn plot(fig: &Fig7, method: usize, dir: &Path) -> anyhow::Result<()> {
             y_label: "z (m)",
             log_y: false,
             equal_aspect: false,
+            legend_outside: false,
         },
         &alt,
     )?;

@@ -131,6 +131,7 @@ pub fn write(rows: &[Fig8Row], dir: &Path, title: &str) -> anyhow::Result<()> {
             y_label: "position RMSE (m)",
             log_y: true,
             equal_aspect: false,
+            legend_outside: true,
         },
         &series,
     )?;

@@ -1,0 +1,238 @@
+//! End-to-end tests of the `jmpp` binary on real files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn jmpp(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_jmpp"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run jmpp")
+}
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "jmpp failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+#[test]
+fn bad_observation_files_fail_with_file_line_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("missing_column.csv", ":1: field 'z': missing column 'z'"),
+        ("non_numeric.csv", ":3: field 'y': 'abc' is not a number"),
+        ("nan.csv", ":3: field 'z': 'NaN' is not finite"),
+        ("infinite.csv", ":3: field 'z': '-inf' is not finite"),
+        (
+            "time_not_increasing.csv",
+            ":4: field 't': time 1 does not increase within track 'a'",
+        ),
+        (
+            "duplicate_row.csv",
+            ":4: duplicate of an earlier row of track 'a'",
+        ),
+    ];
+    for (file, expected) in cases {
+        let path = data(&format!("bad/{file}"));
+        let out = jmpp(&["track", path.to_str().unwrap()], dir.path());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{file}: {stderr}");
+        assert!(
+            stderr.contains(&format!("{}{expected}", path.display())),
+            "{file}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{file}: {stderr}");
+    }
+}
+
+#[test]
+fn skip_bad_counts_every_skipped_row_by_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = data("mixed.csv");
+    let out = jmpp(
+        &[
+            "track",
+            path.to_str().unwrap(),
+            "--skip-bad",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    );
+    let v = stdout_json(&out);
+    assert_eq!(v["rows"], 12);
+    assert_eq!(v["rows_used"], 8);
+    let skipped = &v["rows_skipped"];
+    assert_eq!(skipped["duplicate_row"], 1);
+    assert_eq!(skipped["not_numeric"], 1);
+    assert_eq!(skipped["time_not_increasing"], 1);
+    assert_eq!(skipped["not_finite"], 1);
+    assert_eq!(v["tracks"], 2);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("4 skipped"), "{stderr}");
+    // One state per used row: every used row follows its track's first measurement here.
+    let states = std::fs::read_to_string(dir.path().join("states.csv")).unwrap();
+    assert_eq!(states.lines().count(), 1 + 8);
+}
+
+#[test]
+fn scenario_with_unknown_key_fails_naming_key_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = data("bad/unknown_key.toml");
+    let out = jmpp(
+        &["simulate", "--scenario", path.to_str().unwrap()],
+        dir.path(),
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{}:12: field 'wind_speed'", path.display())),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn simulate_is_bit_for_bit_reproducible_and_tracks_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = data("small_scenario.toml");
+    let s = scenario.to_str().unwrap();
+    for name in ["a", "b"] {
+        let out = jmpp(
+            &[
+                "simulate",
+                "--scenario",
+                s,
+                "--seed",
+                "42",
+                "--out",
+                &format!("{name}.csv"),
+                "--truth",
+                &format!("{name}-truth.csv"),
+                "--profiles",
+                &format!("{name}.json"),
+            ],
+            dir.path(),
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let read = |f: &str| std::fs::read(dir.path().join(f)).unwrap();
+    assert_eq!(read("a.csv"), read("b.csv"));
+    assert_eq!(read("a-truth.csv"), read("b-truth.csv"));
+    assert_eq!(read("a.json"), read("b.json"));
+    // 2 objects × 20 steps.
+    let obs = String::from_utf8(read("a.csv")).unwrap();
+    assert_eq!(obs.lines().count(), 1 + 40);
+
+    let out = jmpp(
+        &[
+            "track",
+            "a.csv",
+            "--smooth",
+            "--horizon",
+            "3",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    );
+    let v = stdout_json(&out);
+    assert_eq!(v["tracks"], 2);
+    let preds = std::fs::read_to_string(dir.path().join("predictions.csv")).unwrap();
+    assert_eq!(
+        preds.lines().count(),
+        1 + 3 * v["states"].as_u64().unwrap() as usize
+    );
+
+    let out = jmpp(
+        &[
+            "track",
+            "a.csv",
+            "--unknown-input",
+            "estimated",
+            "--inputs",
+            "inputs.csv",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    );
+    let v2 = stdout_json(&out);
+    assert_eq!(v2["states"], v["states"]);
+    let inputs = std::fs::read_to_string(dir.path().join("inputs.csv")).unwrap();
+    assert_eq!(
+        inputs.lines().count(),
+        1 + v["states"].as_u64().unwrap() as usize
+    );
+}
+
+#[test]
+fn fig7_meets_the_paper_and_fig8_has_every_cell() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = stdout_json(&jmpp(
+        &["reproduce", "fig7", "--format", "json"],
+        dir.path(),
+    ));
+    let pos = v["mse_ratio_position"].as_f64().unwrap();
+    let state = v["mse_ratio_state"].as_f64().unwrap();
+    assert!(pos > 0.0 && pos < 0.01, "position MSE ratio {pos}");
+    assert!(state > 0.0 && state < 0.01, "state MSE ratio {state}");
+    let svg = std::fs::read_to_string(dir.path().join("jmpp-reproduce/fig7.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+
+    let v = stdout_json(&jmpp(
+        &["reproduce", "fig8", "--format", "json"],
+        dir.path(),
+    ));
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4 * 3 * 3);
+    for rate in [1.0, 0.8, 0.5, 0.2] {
+        for h in [1, 5, 10] {
+            let cells: Vec<_> = rows
+                .iter()
+                .filter(|r| r["rate"] == rate && r["horizon"] == h)
+                .collect();
+            assert_eq!(cells.len(), 3);
+            assert!(cells.iter().all(|c| c["rmse"].as_f64().unwrap() > 0.0));
+        }
+    }
+    assert!(dir.path().join("jmpp-reproduce/fig8.svg").exists());
+    assert!(dir.path().join("jmpp-reproduce/fig8.csv").exists());
+}
+
+#[test]
+fn bench_filter_reports_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = stdout_json(&jmpp(
+        &[
+            "bench", "filter", "--tracks", "100", "--steps", "20", "--repeat", "1", "--format",
+            "json",
+        ],
+        dir.path(),
+    ));
+    assert!(v["track_updates_per_s"].as_f64().unwrap() > 0.0);
+    assert!(v["state_bytes_per_track"].as_u64().unwrap() <= 400);
+}
+
+#[test]
+fn missing_file_is_an_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = jmpp(&["track", "no-such-file.csv"], dir.path());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr.contains("no-such-file.csv: cannot open"), "{stderr}");
+}
