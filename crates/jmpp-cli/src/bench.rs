@@ -1,10 +1,12 @@
 //! `jmpp bench filter`: throughput of Step 1 on the CV-3D workload (dt 1, Q = I6, R = I3, 20%
 //! of observations missing at random, random initial velocity).
 
-use crate::report::{print_json, Format};
+use crate::report::{create_file, print_json, Format};
 use clap::{Args, Subcommand, ValueEnum};
 use jmpp_core::filter::{AxisKalman, DenseKalman, Filter};
 use jmpp_core::workload::{cv3d_model, cv3d_workload, filter_final_states, Workload};
+use jmpp_io::observations::{read_observations, write_observations, BadRows};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `jmpp bench`.
@@ -19,6 +21,28 @@ pub struct BenchArgs {
 pub enum BenchTarget {
     /// Kalman filter track-updates per second.
     Filter(FilterBenchArgs),
+    /// Write the CV-3D workload as an observations CSV (for the side-by-side with peers).
+    Workload(WorkloadArgs),
+}
+
+/// Arguments of `jmpp bench workload`.
+#[derive(Args, Debug)]
+pub struct WorkloadArgs {
+    /// Number of tracks.
+    #[arg(long, default_value_t = 10_000)]
+    pub tracks: usize,
+    /// Rows per track.
+    #[arg(long, default_value_t = 100)]
+    pub steps: usize,
+    /// Fraction of observations missing.
+    #[arg(long, default_value_t = 0.2)]
+    pub missing: f64,
+    /// Workload seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Observations CSV to write.
+    #[arg(long, short)]
+    pub out: PathBuf,
 }
 
 /// Which implementation.
@@ -51,6 +75,10 @@ pub struct FilterBenchArgs {
     /// Workload seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Time the filter on this observations CSV (every track the same length, as written by
+    /// `jmpp bench workload`) instead of generating the workload.
+    #[arg(long)]
+    pub input: Option<PathBuf>,
     /// Implementation to time.
     #[arg(long, value_enum, default_value_t = Implementation::Axis)]
     pub filter: Implementation,
@@ -82,7 +110,48 @@ fn time_best<F: Filter>(
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
-    let BenchTarget::Filter(a) = args.target;
+    match args.target {
+        BenchTarget::Filter(a) => run_filter(a),
+        BenchTarget::Workload(a) => {
+            anyhow::ensure!(
+                a.tracks > 0 && a.steps > 0,
+                "--tracks and --steps must be positive"
+            );
+            anyhow::ensure!(
+                (0.0..1.0).contains(&a.missing),
+                "--missing must be in [0, 1)"
+            );
+            let w = cv3d_workload(a.tracks, a.steps, a.missing, a.seed);
+            let ids: Vec<String> = (0..w.tracks).map(|i| i.to_string()).collect();
+            write_observations(
+                create_file(&a.out)?,
+                ids.iter()
+                    .enumerate()
+                    .map(|(i, id)| (id.as_str(), w.track(i))),
+            )?;
+            Ok(())
+        }
+    }
+}
+
+/// Read a workload back from an observations CSV: every track must have the same length.
+fn read_workload(path: &Path) -> anyhow::Result<Workload> {
+    let (tracks, _) = read_observations(path, BadRows::Fail)?;
+    let steps = tracks.first().map_or(0, |t| t.rows.len());
+    anyhow::ensure!(steps > 0, "{}: no rows", path.display());
+    anyhow::ensure!(
+        tracks.iter().all(|t| t.rows.len() == steps),
+        "{}: tracks differ in length; the benchmark needs equal lengths",
+        path.display()
+    );
+    Ok(Workload {
+        tracks: tracks.len(),
+        steps,
+        rows: tracks.into_iter().flat_map(|t| t.rows).collect(),
+    })
+}
+
+fn run_filter(mut a: FilterBenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!(
         a.tracks > 0 && a.steps > 0,
         "--tracks and --steps must be positive"
@@ -92,7 +161,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
         (0.0..1.0).contains(&a.missing),
         "--missing must be in [0, 1)"
     );
-    let w = cv3d_workload(a.tracks, a.steps, a.missing, a.seed);
+    let w = match &a.input {
+        Some(path) => read_workload(path)?,
+        None => cv3d_workload(a.tracks, a.steps, a.missing, a.seed),
+    };
+    (a.tracks, a.steps) = (w.tracks, w.steps);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()?;

@@ -47,7 +47,7 @@ pub fn read_scenario(path: &Path) -> Result<Scenario, InputError> {
 
 /// The scenario as TOML text (what `jmpp simulate --print-scenario` shows).
 pub fn scenario_to_toml(scenario: &Scenario) -> String {
-    toml::to_string_pretty(scenario).expect("scenario serialises")
+    toml::to_string(scenario).expect("scenario serialises")
 }
 
 #[cfg(test)]
@@ -81,5 +81,17 @@ mod tests {
         let e = parse_scenario(&text, Path::new("s.toml")).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("observation_rate"));
         assert!(e.line.is_some());
+    }
+}
+
+#[cfg(test)]
+mod shipped_file {
+    use super::*;
+
+    /// `scenarios/paper.toml` stays the built-in `paper` scenario.
+    #[test]
+    fn shipped_paper_scenario_is_the_builtin_one() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
+        assert_eq!(read_scenario(&path).unwrap(), Scenario::paper());
     }
 }

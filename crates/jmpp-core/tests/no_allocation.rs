@@ -1,0 +1,41 @@
+//! The filter's hot loop allocates nothing: a counting global allocator sees zero allocations
+//! while `run_track` filters a whole track with the axis-separated and the dense filter.
+
+use jmpp_core::filter::{AxisKalman, DenseKalman};
+use jmpp_core::tracking::run_track;
+use jmpp_core::workload::{cv3d_model, cv3d_workload};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn filtering_a_track_allocates_nothing() {
+    let w = cv3d_workload(4, 500, 0.2, 3);
+    let model = cv3d_model();
+    let axis = AxisKalman::new(model).unwrap();
+    let dense = DenseKalman::new(model);
+    let mut checksum = 0.0;
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for t in 0..w.tracks {
+        run_track(&axis, w.track(t), |_, s| checksum += s.mean[0]);
+        run_track(&dense, w.track(t), |_, s| checksum += s.mean[0]);
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert!(checksum.is_finite());
+    assert_eq!(after - before, 0, "allocations during filtering");
+}
