@@ -13,6 +13,10 @@
 //! | [`observation`] | — | the observation type every source produces |
 //! | [`filter`] | sec. IV step 1 | Kalman filters with intermittent observations |
 //! | [`unknown_input`] | sec. IV step 1, Fig. 5 | delayed unbiased minimum-variance input and state estimation |
+//! | [`acceleration`] | sec. IV step 2 | speed, heading and vertical changes and their estimation noise |
+//! | [`profile_fit`] | eq. (6) | EM fit of the spike-and-slab profile Θ̂ with the noise held fixed |
+//! | [`classify`] | sec. IV step 3, eqs. (7)–(8) | class posteriors: the paper's, the class-marginal likelihood, QDA |
+//! | [`profiling`] | — | steps 1–3 over many tracks, confusion matrices |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
@@ -33,12 +37,16 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod acceleration;
+pub mod classify;
 pub mod evaluation;
 pub mod filter;
 pub mod metrics;
 pub mod mobility;
 pub mod model;
 pub mod observation;
+pub mod profile_fit;
+pub mod profiling;
 pub mod simulation;
 pub mod smoother;
 pub mod tracking;

@@ -213,10 +213,36 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Result<Vec<SimulatedTrack>, S
 pub fn simulate_track(scenario: &Scenario, class: usize, id: usize, seed: u64) -> SimulatedTrack {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(2 * id as u64);
+    let profile = scenario.classes[class]
+        .prior
+        .sample(scenario.gamma, &mut rng);
+    simulate_with_profile(scenario, class, id, seed, profile, rng)
+}
+
+/// Simulate one object with a given motion profile (e.g. rate 0 everywhere for a pulse-free
+/// calibration run), with the same random streams as [`simulate_track`].
+pub fn simulate_track_with_profile(
+    scenario: &Scenario,
+    class: usize,
+    id: usize,
+    seed: u64,
+    profile: MotionProfile,
+) -> SimulatedTrack {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(2 * id as u64);
+    simulate_with_profile(scenario, class, id, seed, profile, rng)
+}
+
+fn simulate_with_profile(
+    scenario: &Scenario,
+    class: usize,
+    id: usize,
+    seed: u64,
+    profile: MotionProfile,
+    mut rng: ChaCha8Rng,
+) -> SimulatedTrack {
     let mut rng_obs = ChaCha8Rng::seed_from_u64(seed);
     rng_obs.set_stream(2 * id as u64 + 1);
-    let prior = &scenario.classes[class].prior;
-    let profile = prior.sample(scenario.gamma, &mut rng);
     let spatial = scenario.dimensions == Dimensions::Spatial;
     let dt = scenario.dt;
     let a = transition(dt);
