@@ -5,14 +5,18 @@ use jmpp_core::filter::{AxisKalman, DenseKalman};
 use jmpp_core::tracking::run_track;
 use jmpp_core::workload::{cv3d_model, cv3d_workload};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Per thread, so the test harness's own threads do not count.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -30,12 +34,12 @@ fn filtering_a_track_allocates_nothing() {
     let axis = AxisKalman::new(model).unwrap();
     let dense = DenseKalman::new(model);
     let mut checksum = 0.0;
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = ALLOCATIONS.with(Cell::get);
     for t in 0..w.tracks {
         run_track(&axis, w.track(t), |_, s| checksum += s.mean[0]);
         run_track(&dense, w.track(t), |_, s| checksum += s.mean[0]);
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = ALLOCATIONS.with(Cell::get);
     assert!(checksum.is_finite());
     assert_eq!(after - before, 0, "allocations during filtering");
 }
