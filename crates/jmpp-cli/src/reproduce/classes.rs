@@ -2,31 +2,42 @@
 //! separate training set for the supervised methods), run Steps 1–2, and classify with every
 //! method.
 
-use jmpp_core::acceleration::{calibrate_noise, EstimationNoise};
+use jmpp_baselines::assignment::map_to_labels;
+use jmpp_baselines::logistic::Logistic;
+use jmpp_baselines::{clustering, gp, mpo};
+use jmpp_core::acceleration::{calibrate_noise, extract, EstimationNoise};
 use jmpp_core::classify::{
-    Channel, ClassLibrary, MarginalLikelihood, ObjectEvidence, ProductOfExperts, ProfileBayes, Qda,
+    object_evidence, Channel, ClassLibrary, MarginalLikelihood, ObjectEvidence, ProductOfExperts,
+    ProfileBayes, Qda,
 };
 use jmpp_core::model::LinearModel;
 use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profiling::{classify_all, decisions, evidence_for_tracks, Confusion};
+use jmpp_core::profiling::{classify_all, decisions, Confusion};
 use jmpp_core::simulation::{simulate, Scenario};
+use jmpp_core::tracking::estimate_track;
+use rayon::prelude::*;
 
 /// Seed offset of the training set: never the test set's streams.
 pub const TRAINING_SEED_OFFSET: u64 = 1_000_003;
 /// Seed offset of the noise calibration run.
 pub const CALIBRATION_SEED_OFFSET: u64 = 2_000_003;
 /// Objects per class in the training set of the supervised methods.
-pub const TRAINING_OBJECTS_PER_CLASS: usize = 400;
+pub const TRAINING_OBJECTS_PER_CLASS: usize = 300;
 /// Monte Carlo draws per class and channel of the marginal likelihood.
 pub const MARGINAL_DRAWS: usize = 400;
 
-/// One labelled, profiled set of objects.
+/// One labelled, profiled set of objects, with the features of the supervised baselines.
 pub struct LabelledSet {
     pub objects: Vec<ObjectEvidence>,
     pub labels: Vec<usize>,
+    /// MPO features per object.
+    pub mpo: Vec<Vec<f64>>,
+    /// GP features per object.
+    pub gp: Vec<Vec<f64>>,
 }
 
-/// Simulate and profile `scenario` with `seed`.
+/// Simulate and profile `scenario` with `seed`: Step 1 (filter), Step 2 (accelerations and
+/// EM fits), and the baselines' features from the same filtered states.
 pub fn labelled_set(
     scenario: &Scenario,
     model: &LinearModel,
@@ -34,16 +45,88 @@ pub fn labelled_set(
     seed: u64,
 ) -> anyhow::Result<LabelledSet> {
     let tracks = simulate(scenario, seed)?;
-    let objects = evidence_for_tracks(
-        tracks.iter().map(|t| t.rows.as_slice()).collect::<Vec<_>>(),
-        model,
-        noise,
-        &FitOptions::default(),
-    )?;
-    Ok(LabelledSet {
-        objects,
+    let options = FitOptions::default();
+    let per_object: Vec<(ObjectEvidence, Vec<f64>, Vec<f64>)> = tracks
+        .par_iter()
+        .map(|t| {
+            let e = estimate_track(model, &t.rows, false)?;
+            let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
+            let evidence = object_evidence(extract(&e.states, &times), noise, &options);
+            let fixes: Vec<(f64, f64, f64)> = e
+                .states
+                .iter()
+                .map(|(k, g)| (times[*k], g.mean[0], g.mean[1]))
+                .collect();
+            let ts: Vec<f64> = e.states.iter().map(|(k, _)| times[*k]).collect();
+            let speed: Vec<f64> = e
+                .states
+                .iter()
+                .map(|(_, g)| g.mean[3].hypot(g.mean[4]))
+                .collect();
+            let heading: Vec<f64> = e
+                .states
+                .iter()
+                .map(|(_, g)| g.mean[4].atan2(g.mean[3]))
+                .collect();
+            Ok((
+                evidence,
+                mpo::features(&fixes),
+                gp::features(&ts, &speed, &heading),
+            ))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let mut set = LabelledSet {
+        objects: Vec::with_capacity(per_object.len()),
         labels: tracks.iter().map(|t| t.class).collect(),
-    })
+        mpo: Vec::new(),
+        gp: Vec::new(),
+    };
+    for (e, m, g) in per_object {
+        set.objects.push(e);
+        set.mpo.push(m);
+        set.gp.push(g);
+    }
+    Ok(set)
+}
+
+/// The baselines of Table 3 on `test`, supervised ones trained on `train`.
+pub fn baseline_methods(
+    scenario: &Scenario,
+    test: &LabelledSet,
+    train: &LabelledSet,
+    seed: u64,
+) -> Vec<MethodResult> {
+    let classes = scenario.classes.len();
+    let dims = channels(scenario).len();
+    let series: Vec<_> = test.objects.iter().map(|o| &o.series).collect();
+    let pooled = clustering::pool(&series, dims);
+    let n = test.objects.len();
+    let km = clustering::majority(
+        &clustering::kmeans(&pooled.points, classes, 5, seed),
+        &pooled.owner,
+        n,
+        classes,
+    );
+    let fcm = clustering::summed_membership(
+        &clustering::fuzzy_cmeans(&pooled.points, classes, seed),
+        &pooled.owner,
+        n,
+        classes,
+    );
+    let supervised = |train_f: &[Vec<f64>], test_f: &[Vec<f64>]| -> Vec<usize> {
+        let model = Logistic::train(train_f, &train.labels, classes, 1e-3);
+        test_f.iter().map(|f| model.predict(f)).collect()
+    };
+    let result = |name: &str, d: Vec<usize>| MethodResult {
+        name: name.to_string(),
+        confusion: Confusion::new(&d, &test.labels, classes),
+    };
+    vec![
+        result("kmeans", map_to_labels(&km, &test.labels, classes)),
+        result("fcm", map_to_labels(&fcm, &test.labels, classes)),
+        result("mpo", supervised(&train.mpo, &test.mpo)),
+        result("gp", supervised(&train.gp, &test.gp)),
+    ]
 }
 
 /// The result of one method.
@@ -108,4 +191,28 @@ pub fn jmpp_methods(
     push("jmpp-qda", &qda);
     push("jmpp-ensemble", &ProductOfExperts(vec![&qda, &marginal]));
     out
+}
+
+/// Every method of Table 3 on `scenario` with `seed`: calibrate, simulate the test set and a
+/// separate training set, profile both, classify.
+pub fn all_methods(
+    scenario: &Scenario,
+    model: &LinearModel,
+    seed: u64,
+) -> anyhow::Result<Vec<MethodResult>> {
+    let noise = calibration(scenario, model, seed);
+    let test = labelled_set(scenario, model, &noise, seed)?;
+    let mut training = scenario.clone();
+    for c in &mut training.classes {
+        c.objects = TRAINING_OBJECTS_PER_CLASS;
+    }
+    let train = labelled_set(
+        &training,
+        model,
+        &noise,
+        seed.wrapping_add(TRAINING_SEED_OFFSET),
+    )?;
+    let mut methods = jmpp_methods(scenario, &test, &train, seed);
+    methods.extend(baseline_methods(scenario, &test, &train, seed));
+    Ok(methods)
 }

@@ -3,9 +3,63 @@
 pub mod classes;
 pub mod fig7;
 pub mod fig8;
+pub mod fig9;
 pub mod table2;
+pub mod table3;
 
 use clap::{Args, Subcommand};
+
+/// `--seed N` or `--seeds A..B` (inclusive) for experiments reported as mean ± std over seeds.
+#[derive(Args, Debug, Clone)]
+pub struct SeedArgs {
+    /// Random seed of a single run.
+    #[arg(long, default_value_t = 1, conflicts_with = "seeds")]
+    pub seed: u64,
+    /// An inclusive range of seeds, `A..B`: every figure is then mean ± std over them.
+    #[arg(long, value_parser = parse_seed_range)]
+    pub seeds: Option<(u64, u64)>,
+}
+
+impl SeedArgs {
+    /// The seeds to run.
+    pub fn list(&self) -> Vec<u64> {
+        match self.seeds {
+            Some((a, b)) => (a..=b).collect(),
+            None => vec![self.seed],
+        }
+    }
+}
+
+fn parse_seed_range(s: &str) -> Result<(u64, u64), String> {
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("'{s}' is not a range A..B"))?;
+    let a: u64 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{a}' is not a seed"))?;
+    let b: u64 = b
+        .trim()
+        .trim_start_matches('=')
+        .parse()
+        .map_err(|_| format!("'{b}' is not a seed"))?;
+    if b < a {
+        return Err(format!("empty range {s}"));
+    }
+    Ok((a, b))
+}
+
+/// Mean and sample standard deviation (0 for one value).
+pub fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (mean, var.sqrt())
+}
 
 /// Arguments of `jmpp reproduce`.
 #[derive(Args, Debug)]
@@ -23,6 +77,10 @@ pub enum Target {
     Fig8(fig8::Fig8Args),
     /// Table 2: confusion matrix of the paper's pipeline on the Table 1 scenario.
     Table2(table2::Table2Args),
+    /// Table 3: classification success rate of every method, baselines included.
+    Table3(table3::Table3Args),
+    /// Fig. 9: classification success rate against the measurement-noise level (2D).
+    Fig9(fig9::Fig9Args),
 }
 
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
@@ -30,5 +88,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Target::Fig7(a) => fig7::run(a),
         Target::Fig8(a) => fig8::run(a),
         Target::Table2(a) => table2::run(a),
+        Target::Table3(a) => table3::run(a),
+        Target::Fig9(a) => fig9::run(a),
     }
 }

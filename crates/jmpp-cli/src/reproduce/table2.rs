@@ -1,19 +1,27 @@
-//! Table 2: the confusion matrix of the paper's pipeline (300 objects, 100 per class, 3D).
+//! Table 2: the confusion matrix of the paper's pipeline ("jmpp": EM with the noise component
+//! held at its calibrated level, heading channel, Bayes classification under the Table 1
+//! priors) on 300 objects, 100 per class, 3D. Rows predicted, columns actual, as the paper.
 
-use super::classes::{
-    calibration, jmpp_methods, labelled_set, TRAINING_OBJECTS_PER_CLASS, TRAINING_SEED_OFFSET,
-};
-use crate::report::{print_json, Format};
+use super::classes::all_methods;
+use super::{mean_std, SeedArgs};
+use crate::report::{create_dir, create_file, print_json, Format};
 use clap::Args;
 use jmpp_core::model::LinearModel;
 use jmpp_core::simulation::Scenario;
+use std::io::Write;
+use std::path::PathBuf;
 
 /// Arguments of `jmpp reproduce table2`.
 #[derive(Args, Debug)]
 pub struct Table2Args {
-    /// Random seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub seeds: SeedArgs,
+    /// Method whose confusion matrix is shown (any of `reproduce table3`'s).
+    #[arg(long, default_value = "jmpp")]
+    pub method: String,
+    /// Directory for table2.csv.
+    #[arg(long, default_value = "jmpp-reproduce")]
+    pub out: PathBuf,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -22,29 +30,60 @@ pub struct Table2Args {
 pub fn run(args: Table2Args) -> anyhow::Result<()> {
     let scenario = Scenario::paper();
     let model = LinearModel::paper(10.0);
-    let noise = calibration(&scenario, &model, args.seed);
-    let test = labelled_set(&scenario, &model, &noise, args.seed)?;
-    let mut training = scenario.clone();
-    for c in &mut training.classes {
-        c.objects = TRAINING_OBJECTS_PER_CLASS;
+    let classes = scenario.classes.len();
+    let mut total = vec![vec![0usize; classes]; classes];
+    let mut csrs = Vec::new();
+    let seeds = args.seeds.list();
+    for &seed in &seeds {
+        let methods = all_methods(&scenario, &model, seed)?;
+        let m = methods
+            .iter()
+            .find(|m| m.name == args.method)
+            .ok_or_else(|| anyhow::anyhow!("unknown method '{}'", args.method))?;
+        for (t, row) in total.iter_mut().zip(&m.confusion.counts) {
+            for (a, b) in t.iter_mut().zip(row) {
+                *a += b;
+            }
+        }
+        csrs.push(m.confusion.csr());
     }
-    let train = labelled_set(&training, &model, &noise, args.seed + TRAINING_SEED_OFFSET)?;
-    let methods = jmpp_methods(&scenario, &test, &train, args.seed);
+    let (mean, std) = mean_std(&csrs);
+    create_dir(&args.out)?;
+    let mut csv = create_file(&args.out.join("table2.csv"))?;
+    writeln!(csv, "predicted,actual,count")?;
+    for (p, row) in total.iter().enumerate() {
+        for (a, n) in row.iter().enumerate() {
+            writeln!(csv, "{},{},{n}", p + 1, a + 1)?;
+        }
+    }
+    csv.flush()?;
     match args.format {
         Format::Json => print_json(&serde_json::json!({
-            "confusion": methods[0].confusion.counts,
-            "csr": methods[0].confusion.csr(),
+            "method": args.method,
+            "confusion": total,
+            "csr": mean,
+            "csr_std": std,
+            "seeds": seeds,
+            "csr_per_seed": csrs,
         })),
         Format::Table => {
-            println!("noise: {noise:?}");
-            for m in &methods {
-                println!(
-                    "{:<20} csr {:.3}  {:?}",
-                    m.name,
-                    m.confusion.csr(),
-                    m.confusion.counts
-                );
+            println!(
+                "Table 2 ({}, seeds {:?}): rows predicted, columns actual (summed over seeds)",
+                args.method, seeds
+            );
+            print!("{:>10}", "");
+            for a in 1..=classes {
+                print!(" {:>6}", format!("C{a}"));
             }
+            println!();
+            for (p, row) in total.iter().enumerate() {
+                print!("{:>10}", format!("C{}", p + 1));
+                for n in row {
+                    print!(" {n:>6}");
+                }
+                println!();
+            }
+            println!("CSR {mean:.3} ± {std:.3} (paper: 0.91)");
         }
     }
     Ok(())
