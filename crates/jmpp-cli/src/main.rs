@@ -6,6 +6,7 @@
 mod bench;
 mod demo;
 mod model_args;
+mod profile;
 mod report;
 mod reproduce;
 mod simulate;
@@ -29,6 +30,8 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Kalman-filter an observations CSV (intermittent observations), optionally smooth and predict.
     Track(track::TrackArgs),
+    /// Motion profile Θ̂, class posterior and class of every track of observation files.
+    Profile(profile::ProfileArgs),
     /// Reproduce a figure or table of the paper.
     Reproduce(reproduce::ReproduceArgs),
     /// Measure filter throughput.
@@ -41,6 +44,7 @@ fn main() {
         Command::Demo(a) => demo::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Track(a) => track::run(a),
+        Command::Profile(a) => profile::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Bench(a) => bench::run(a),
     };

@@ -327,9 +327,9 @@ impl ClassScorer for MarginalLikelihood {
 /// A product of experts: the sum of several scorers' log-likelihoods. When the experts look at
 /// the same data this counts it more than once, so the posterior is overconfident; its argmax
 /// is still a sound decision rule when the experts err on different objects.
-pub struct ProductOfExperts<'a>(pub Vec<&'a dyn ClassScorer>);
+pub struct ProductOfExperts(pub Vec<Box<dyn ClassScorer>>);
 
-impl ClassScorer for ProductOfExperts<'_> {
+impl ClassScorer for ProductOfExperts {
     fn log_likelihoods(&self, object: &ObjectEvidence) -> Vec<f64> {
         let mut total: Vec<f64> = Vec::new();
         for expert in &self.0 {

@@ -61,6 +61,18 @@ pub enum FitStatus {
     TooFewSamples,
 }
 
+impl FitStatus {
+    /// The snake_case name used in files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FitStatus::Converged => "converged",
+            FitStatus::IterationLimit => "iteration_limit",
+            FitStatus::NoPulses => "no_pulses",
+            FitStatus::TooFewSamples => "too_few_samples",
+        }
+    }
+}
+
 /// The fitted profile of one channel with approximate standard errors.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ChannelFit {

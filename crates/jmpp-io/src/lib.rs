@@ -6,10 +6,12 @@
 //!   with `--skip-bad` counting of rejected rows;
 //! * [`states`]: filtered states, k-step predictions, simulation truth;
 //! * [`scenario`]: scenario TOML files;
+//! * [`library`]: class library JSON files (names and hyper-parameters Ψ);
 //! * [`error`]: errors naming file, line and field.
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod library;
 pub mod observations;
 pub mod scenario;
 pub mod states;

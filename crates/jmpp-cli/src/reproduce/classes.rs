@@ -7,8 +7,8 @@ use jmpp_baselines::logistic::Logistic;
 use jmpp_baselines::{clustering, gp, mpo};
 use jmpp_core::acceleration::{calibrate_noise, extract, EstimationNoise};
 use jmpp_core::classify::{
-    object_evidence, Channel, ClassLibrary, MarginalLikelihood, ObjectEvidence, ProductOfExperts,
-    ProfileBayes, Qda,
+    object_evidence, Channel, ClassLibrary, ClassScorer, MarginalLikelihood, ObjectEvidence,
+    ProductOfExperts, ProfileBayes, Qda,
 };
 use jmpp_core::model::LinearModel;
 use jmpp_core::profile_fit::FitOptions;
@@ -153,6 +153,50 @@ pub fn calibration(scenario: &Scenario, model: &LinearModel, seed: u64) -> Estim
     )
 }
 
+/// The jmpp classifiers, by name: the paper's pipeline on the heading channel, the same on all
+/// channels, the class-marginal likelihood (heading channel), QDA on the EM profiles of all
+/// channels, and the product of the last two.
+pub const JMPP_METHODS: [&str; 5] = [
+    "jmpp",
+    "jmpp-all-channels",
+    "jmpp-marginal",
+    "jmpp-qda",
+    "jmpp-ensemble",
+];
+
+/// Build the classifier `name` (one of [`JMPP_METHODS`]); QDA and the ensemble need `train`.
+pub fn build_scorer(
+    name: &str,
+    library: &ClassLibrary,
+    all: &[Channel],
+    train: Option<&LabelledSet>,
+    seed: u64,
+) -> Box<dyn ClassScorer> {
+    let marginal =
+        || MarginalLikelihood::new(library, vec![Channel::Heading], MARGINAL_DRAWS, seed);
+    let qda = || {
+        let t = train.expect("QDA needs a training set");
+        Qda::train(&t.objects, &t.labels, library.len(), all.to_vec())
+    };
+    match name {
+        "jmpp" => Box::new(ProfileBayes {
+            library: library.clone(),
+            channels: vec![Channel::Heading],
+        }),
+        "jmpp-all-channels" => Box::new(ProfileBayes {
+            library: library.clone(),
+            channels: all.to_vec(),
+        }),
+        "jmpp-marginal" => Box::new(marginal()),
+        "jmpp-qda" => Box::new(qda()),
+        "jmpp-ensemble" => Box::new(ProductOfExperts(vec![
+            Box::new(qda()),
+            Box::new(marginal()),
+        ])),
+        other => panic!("unknown method {other}"),
+    }
+}
+
 /// Evaluate the jmpp methods (the paper's and the stronger ones) on `test`.
 pub fn jmpp_methods(
     scenario: &Scenario,
@@ -164,32 +208,17 @@ pub fn jmpp_methods(
     let classes = library.len();
     let all = channels(scenario);
     let mut out = Vec::new();
-    let mut push = |name: &str, scorer: &dyn jmpp_core::classify::ClassScorer| {
+    let mut push = |name: &str, scorer: &dyn ClassScorer| {
         let d = decisions(&classify_all(scorer, &test.objects));
         out.push(MethodResult {
             name: name.to_string(),
             confusion: Confusion::new(&d, &test.labels, classes),
         });
     };
-    let marginal = MarginalLikelihood::new(&library, vec![Channel::Heading], MARGINAL_DRAWS, seed);
-    let qda = Qda::train(&train.objects, &train.labels, classes, all.clone());
-    push(
-        "jmpp",
-        &ProfileBayes {
-            library: library.clone(),
-            channels: vec![Channel::Heading],
-        },
-    );
-    push(
-        "jmpp-all-channels",
-        &ProfileBayes {
-            library: library.clone(),
-            channels: all.clone(),
-        },
-    );
-    push("jmpp-marginal", &marginal);
-    push("jmpp-qda", &qda);
-    push("jmpp-ensemble", &ProductOfExperts(vec![&qda, &marginal]));
+    for name in JMPP_METHODS {
+        let scorer = build_scorer(name, &library, &all, Some(train), seed);
+        push(name, scorer.as_ref());
+    }
     out
 }
 

@@ -1,0 +1,204 @@
+//! `jmpp profile`: Steps 1–3 on observation files: per track the motion profile Θ̂, the class
+//! posterior and the most probable class under a class library.
+
+use crate::model_args::ModelArgs;
+use crate::report::{create_file, print_json, Format};
+use crate::reproduce::classes::{
+    build_scorer, calibration, labelled_set, JMPP_METHODS, TRAINING_OBJECTS_PER_CLASS,
+    TRAINING_SEED_OFFSET,
+};
+use crate::track::median_step;
+use clap::Args;
+use jmpp_core::classify::{argmax, posterior, Channel, ClassLibrary};
+use jmpp_core::observation::ObservedAxes;
+use jmpp_core::profile_fit::FitOptions;
+use jmpp_core::profiling::evidence_for_tracks;
+use jmpp_core::simulation::{ClassSpec, Dimensions, Scenario};
+use jmpp_io::library::read_library;
+use jmpp_io::observations::{read_observations, BadRows, Track};
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Arguments of `jmpp profile`.
+#[derive(Args, Debug)]
+pub struct ProfileArgs {
+    /// Observations CSV files (`track_id,t,x,y,z`).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Class library: `paper` (Table 1) or a class library JSON file.
+    #[arg(long, default_value = "paper")]
+    pub classes: String,
+    /// Classifier.
+    #[arg(long, default_value = "jmpp-ensemble", value_parser = clap::builder::PossibleValuesParser::new(JMPP_METHODS))]
+    pub method: String,
+    /// Per-track profiles and posteriors CSV.
+    #[arg(long, short, default_value = "profiles.csv")]
+    pub out: PathBuf,
+    /// Seed of the calibration run, the Monte Carlo draws and the training set.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Skip bad rows (counted and reported) instead of stopping at the first.
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Output format of the summary.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
+    let model = args.model.model()?;
+    let library: ClassLibrary = if args.classes == "paper" {
+        ClassLibrary::from_scenario(&Scenario::paper())
+    } else {
+        read_library(std::path::Path::new(&args.classes))?
+    };
+    let bad = if args.skip_bad {
+        BadRows::Skip
+    } else {
+        BadRows::Fail
+    };
+    let mut tracks: Vec<(String, Track)> = Vec::new();
+    for file in &args.files {
+        let (t, report) = read_observations(file, bad)?;
+        if args.skip_bad || report.skipped_total() > 0 {
+            eprintln!("{}: {}", file.display(), report.summary());
+        }
+        let name = file.display().to_string();
+        tracks.extend(t.into_iter().map(|t| (name.clone(), t)));
+    }
+    anyhow::ensure!(!tracks.is_empty(), "no tracks in the input");
+
+    // Calibrate the estimation noise on pulse-free tracks like the data: its median step,
+    // its dimensionality, the model's noises.
+    let mut steps: Vec<f64> = tracks.iter().map(|(_, t)| median_step(&t.rows)).collect();
+    steps.sort_by(f64::total_cmp);
+    let planar = tracks.iter().all(|(_, t)| {
+        t.rows
+            .iter()
+            .filter_map(|r| r.measurement)
+            .all(|m| m.axes == ObservedAxes::Horizontal)
+    });
+    let mut scenario = Scenario::paper();
+    scenario.dt = steps[steps.len() / 2];
+    scenario.dimensions = if planar {
+        Dimensions::Planar
+    } else {
+        Dimensions::Spatial
+    };
+    scenario.measurement_noise = args.model.measurement_noise;
+    scenario.process_noise_position = args.model.process_noise_position;
+    scenario.process_noise_velocity = args.model.process_noise_velocity;
+    scenario.gamma = library.gamma;
+    scenario.classes = library
+        .names
+        .iter()
+        .zip(&library.priors)
+        .map(|(name, prior)| ClassSpec {
+            name: name.clone(),
+            objects: TRAINING_OBJECTS_PER_CLASS,
+            prior: *prior,
+        })
+        .collect();
+    let noise = calibration(&scenario, &model, args.seed);
+    let channels = if planar {
+        vec![Channel::Speed, Channel::Heading]
+    } else {
+        Channel::ALL.to_vec()
+    };
+    let needs_training = matches!(args.method.as_str(), "jmpp-qda" | "jmpp-ensemble");
+    let train = if needs_training {
+        Some(labelled_set(
+            &scenario,
+            &model,
+            &noise,
+            args.seed.wrapping_add(TRAINING_SEED_OFFSET),
+        )?)
+    } else {
+        None
+    };
+    let scorer = build_scorer(&args.method, &library, &channels, train.as_ref(), args.seed);
+    let objects = evidence_for_tracks(
+        tracks
+            .iter()
+            .map(|(_, t)| t.rows.as_slice())
+            .collect::<Vec<_>>(),
+        &model,
+        &noise,
+        &FitOptions::default(),
+    )?;
+    let posteriors: Vec<Vec<f64>> = objects
+        .iter()
+        .map(|o| posterior(&scorer.log_likelihoods(o)))
+        .collect();
+
+    let mut out = create_file(&args.out)?;
+    write!(out, "file,track_id,samples,class")?;
+    for n in &library.names {
+        write!(out, ",p[{n}]")?;
+    }
+    for ch in ["speed", "heading", "vertical"] {
+        write!(out, ",{ch}_rate,{ch}_mean,{ch}_variance,{ch}_status")?;
+    }
+    writeln!(out)?;
+    let mut json_tracks = Vec::new();
+    let mut counts = vec![0usize; library.len()];
+    for (((file, t), o), p) in tracks.iter().zip(&objects).zip(&posteriors) {
+        let c = argmax(p);
+        counts[c] += 1;
+        write!(
+            out,
+            "{file},{},{},{}",
+            t.id,
+            o.series.len(),
+            library.names[c]
+        )?;
+        for v in p {
+            write!(out, ",{v:?}")?;
+        }
+        for fit in &o.fits {
+            match fit {
+                Some(f) => write!(
+                    out,
+                    ",{:?},{:?},{:?},{}",
+                    f.profile.rate,
+                    f.profile.mean,
+                    f.profile.variance,
+                    f.status.name()
+                )?,
+                None => write!(out, ",,,,too_few_samples")?,
+            }
+        }
+        writeln!(out)?;
+        json_tracks.push(serde_json::json!({
+            "file": file, "track_id": t.id, "samples": o.series.len(),
+            "class": library.names[c], "posterior": p,
+            "profile": {"speed": o.fits[0], "heading": o.fits[1], "vertical": o.fits[2]},
+        }));
+    }
+    out.flush()?;
+    match args.format {
+        Format::Json => print_json(&serde_json::json!({
+            "method": args.method,
+            "classes": library.names,
+            "estimation_noise": noise,
+            "tracks": json_tracks,
+        })),
+        Format::Table => {
+            println!(
+                "{} tracks profiled with {} under {} classes (dt {} s, {}):",
+                tracks.len(),
+                args.method,
+                library.len(),
+                scenario.dt,
+                if planar { "2D" } else { "3D" }
+            );
+            for (n, c) in library.names.iter().zip(&counts) {
+                println!("  {n:<16} {c}");
+            }
+            println!("per-track profiles and posteriors: {}", args.out.display());
+        }
+    }
+    Ok(())
+}
