@@ -23,7 +23,7 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 pub struct ProfileArgs {
     /// Observations CSV files (`track_id,t,x,y,z`).
-    #[arg(required = true)]
+    #[arg(required_unless_present = "print_classes")]
     pub files: Vec<PathBuf>,
     /// Class library: `paper` (Table 1) or a class library JSON file.
     #[arg(long, default_value = "paper")]
@@ -37,6 +37,10 @@ pub struct ProfileArgs {
     /// Seed of the calibration run, the Monte Carlo draws and the training set.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Print the class library (`--classes`) as a JSON class-library file and exit: a template
+    /// for your own classes.
+    #[arg(long)]
+    pub print_classes: bool,
     /// Skip bad rows (counted and reported) instead of stopping at the first.
     #[arg(long)]
     pub skip_bad: bool,
@@ -54,6 +58,10 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     } else {
         read_library(std::path::Path::new(&args.classes))?
     };
+    if args.print_classes {
+        println!("{}", jmpp_io::library::library_to_json(&library));
+        return Ok(());
+    }
     let bad = if args.skip_bad {
         BadRows::Skip
     } else {
@@ -101,7 +109,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             prior: *prior,
         })
         .collect();
-    let noise = calibration(&scenario, &model, args.seed);
+    let noise = calibration(&scenario, &model, false, args.seed);
     let channels = if planar {
         vec![Channel::Speed, Channel::Heading]
     } else {

@@ -115,11 +115,13 @@ impl EstimationNoise {
 }
 
 /// Calibrate the estimation noise on `tracks` pulse-free tracks of `scenario` (its noises,
-/// dt, steps, speed and dimensions) filtered with `model`, seeded. The first `burn_in` samples
-/// of each track (filter start-up) are left out.
+/// dt, steps, speed, dimensions and observation rate) filtered with `model` — and RTS-smoothed
+/// when `smooth`, to match how the profiled states are made — seeded. The first 10 samples of
+/// each track (filter start-up) are left out.
 pub fn calibrate_noise(
     scenario: &Scenario,
     model: &LinearModel,
+    smooth: bool,
     tracks: usize,
     seed: u64,
 ) -> EstimationNoise {
@@ -133,14 +135,13 @@ pub fn calibrate_noise(
         heading: silent,
         vertical: silent,
     };
-    let mut s = scenario.clone();
-    s.observation_rate = scenario.observation_rate;
+    let s = scenario;
     let burn_in = 10;
     let (mut n, mut ss, mut sh, mut sv) = (0.0, 0.0, 0.0, 0.0);
     for id in 0..tracks {
-        let t = simulate_track_with_profile(&s, 0, id, seed, profile);
+        let t = simulate_track_with_profile(s, 0, id, seed, profile);
         let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
-        let Ok(e) = estimate_track(model, &t.rows, false) else {
+        let Ok(e) = estimate_track(model, &t.rows, smooth) else {
             continue;
         };
         let a = extract(&e.states, &times);
@@ -178,7 +179,7 @@ mod tests {
     /// notes found (~8) and the heading coefficient is close to it (isotropic velocity error).
     #[test]
     fn calibration_gives_isotropic_noise_of_the_expected_size() {
-        let noise = calibrate_noise(&Scenario::paper(), &LinearModel::paper(10.0), 20, 1);
+        let noise = calibrate_noise(&Scenario::paper(), &LinearModel::paper(10.0), false, 20, 1);
         assert!((4.0..16.0).contains(&noise.speed), "{noise:?}");
         let ratio = noise.heading_coefficient / noise.speed;
         assert!((0.7..1.4).contains(&ratio), "{noise:?}");

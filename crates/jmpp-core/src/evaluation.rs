@@ -1,8 +1,9 @@
 //! Prediction accuracy as in the paper's Fig. 8: position RMSE of k-step predictions
-//! `x̂(k+h | k)` against the true positions, from every row that has an estimate.
+//! `x̂(k+h | k)` against the true positions, from every row that has an estimate, and the
+//! coverage of their 95% ellipsoids.
 
 use crate::filter::{Filter, Gaussian};
-use crate::metrics::PositionRmse;
+use crate::metrics::PredictionScore;
 use crate::model::StateVector;
 use crate::tracking::predict_ahead;
 
@@ -16,7 +17,7 @@ pub fn prediction_errors<F: Filter<State = Gaussian>>(
     truth: &[StateVector],
     step: f64,
     horizons: &[usize],
-    acc: &mut [PositionRmse],
+    acc: &mut [PredictionScore],
 ) {
     assert_eq!(horizons.len(), acc.len(), "one accumulator per horizon");
     let max_h = horizons.iter().copied().max().unwrap_or(0);
@@ -30,10 +31,10 @@ pub fn prediction_errors<F: Filter<State = Gaussian>>(
         predict_ahead(predictor, state, step, reach, &mut buffer);
         for (h, a) in horizons.iter().zip(acc.iter_mut()) {
             if *h >= 1 && *h <= reach {
-                let p = &buffer[h - 1].mean;
+                let g = &buffer[h - 1];
                 let t = &truth[k + h];
-                let e = (p[0] - t[0]).powi(2) + (p[1] - t[1]).powi(2) + (p[2] - t[2]).powi(2);
-                a.add_squared(e);
+                let e = [g.mean[0] - t[0], g.mean[1] - t[1], g.mean[2] - t[2]];
+                a.add(e, &g.cov.fixed_view::<3, 3>(0, 0).into_owned());
             }
         }
     }

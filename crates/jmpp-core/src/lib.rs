@@ -17,6 +17,7 @@
 //! | [`profile_fit`] | eq. (6) | EM fit of the spike-and-slab profile Θ̂ with the noise held fixed |
 //! | [`classify`] | sec. IV step 3, eqs. (7)–(8) | class posteriors: the paper's, the class-marginal likelihood, QDA |
 //! | [`profiling`] | — | steps 1–3 over many tracks, confusion matrices |
+//! | [`class_aware`] | sec. II, IV | class-aware time update from the input moments of a class or profile |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
@@ -38,6 +39,7 @@
 #![warn(missing_docs)]
 
 pub mod acceleration;
+pub mod class_aware;
 pub mod classify;
 pub mod evaluation;
 pub mod filter;

@@ -69,3 +69,42 @@ impl PositionRmse {
         self.count
     }
 }
+
+/// Position RMSE and the coverage of the 95% prediction ellipsoids (Fig. 8 and class-aware
+/// prediction): the fraction of predictions whose true position lies inside
+/// `eᵀ P⁻¹ e ≤ χ²₃(0.95)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PredictionScore {
+    /// Position RMSE.
+    pub rmse: PositionRmse,
+    /// Predictions whose truth lay inside the 95% ellipsoid.
+    pub inside: usize,
+}
+
+/// `χ²₃(0.95)`, the 95% quantile of the chi-square distribution with 3 degrees of freedom.
+pub const CHI2_3_95: f64 = 7.814_727_903_251_178;
+
+impl PredictionScore {
+    /// Add one prediction: the error `e` and the position covariance `p` (row-major 3×3).
+    pub fn add(&mut self, e: [f64; 3], p: &nalgebra::Matrix3<f64>) {
+        self.rmse
+            .add_squared(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+        let e = nalgebra::Vector3::from(e);
+        if let Some(ch) = p.cholesky() {
+            if ch.solve(&e).dot(&e) <= CHI2_3_95 {
+                self.inside += 1;
+            }
+        }
+    }
+
+    /// Merge another score.
+    pub fn merge(&mut self, other: &PredictionScore) {
+        self.rmse.merge(&other.rmse);
+        self.inside += other.inside;
+    }
+
+    /// Coverage of the 95% ellipsoids (NaN when empty).
+    pub fn coverage(&self) -> f64 {
+        self.inside as f64 / self.rmse.count() as f64
+    }
+}

@@ -143,11 +143,18 @@ pub fn channels(scenario: &Scenario) -> Vec<Channel> {
     }
 }
 
-/// Calibrate the estimation noise for `scenario` (40 pulse-free tracks).
-pub fn calibration(scenario: &Scenario, model: &LinearModel, seed: u64) -> EstimationNoise {
+/// Calibrate the estimation noise for `scenario` (40 pulse-free tracks), for filtered states
+/// or, with `smooth`, RTS-smoothed ones.
+pub fn calibration(
+    scenario: &Scenario,
+    model: &LinearModel,
+    smooth: bool,
+    seed: u64,
+) -> EstimationNoise {
     calibrate_noise(
         scenario,
         model,
+        smooth,
         40,
         seed.wrapping_add(CALIBRATION_SEED_OFFSET),
     )
@@ -229,7 +236,7 @@ pub fn all_methods(
     model: &LinearModel,
     seed: u64,
 ) -> anyhow::Result<Vec<MethodResult>> {
-    let noise = calibration(scenario, model, seed);
+    let noise = calibration(scenario, model, false, seed);
     let test = labelled_set(scenario, model, &noise, seed)?;
     let mut training = scenario.clone();
     for c in &mut training.classes {

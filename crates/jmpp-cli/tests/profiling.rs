@@ -1,0 +1,168 @@
+//! End-to-end tests of the profiling and classification commands (Tables 2–3, Figs. 8–9,
+//! `jmpp profile`). Seeds are fixed, so each figure is a deterministic regression check; the
+//! thresholds are the targets less three binomial standard errors of a CSR on 300
+//! objects (√(0.9·0.1/300) ≈ 0.017), so they fail on a real regression, not on noise.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn jmpp(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_jmpp"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run jmpp")
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+#[test]
+fn table3_has_every_method_and_jmpp_beats_the_paper() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&jmpp(
+        &["reproduce", "table3", "--format", "json"],
+        dir.path(),
+    ));
+    let m = &v["methods"];
+    for name in [
+        "kmeans",
+        "fcm",
+        "mpo",
+        "gp",
+        "jmpp",
+        "jmpp-marginal",
+        "jmpp-qda",
+        "jmpp-ensemble",
+    ] {
+        let csr = m[name]["csr"]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{name} missing"));
+        assert!((0.0..=1.0).contains(&csr));
+    }
+    assert!(m["jmpp"]["csr"].as_f64().unwrap() >= 0.91 - 0.05);
+    assert!(m["jmpp-ensemble"]["csr"].as_f64().unwrap() >= 0.98 - 0.05);
+    // Unsupervised baselines on pooled points stay far below the profile methods.
+    assert!(m["kmeans"]["csr"].as_f64().unwrap() < 0.6);
+    let csv = std::fs::read_to_string(dir.path().join("jmpp-reproduce/table3.csv")).unwrap();
+    assert!(csv.starts_with("method,seed,csr\n"));
+}
+
+#[test]
+fn table2_confusion_counts_every_object_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&jmpp(
+        &["reproduce", "table2", "--format", "json"],
+        dir.path(),
+    ));
+    let c = v["confusion"].as_array().unwrap();
+    assert_eq!(c.len(), 3);
+    let mut column_sums = [0u64; 3];
+    let mut diagonal = 0;
+    for (p, row) in c.iter().enumerate() {
+        for (a, n) in row.as_array().unwrap().iter().enumerate() {
+            column_sums[a] += n.as_u64().unwrap();
+            if p == a {
+                diagonal += n.as_u64().unwrap();
+            }
+        }
+    }
+    assert_eq!(column_sums, [100, 100, 100]);
+    assert!((v["csr"].as_f64().unwrap() - diagonal as f64 / 300.0).abs() < 1e-12);
+}
+
+#[test]
+fn profile_classifies_a_simulated_file_with_a_saved_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = jmpp(&["simulate", "--seed", "5", "--steps", "200"], dir.path());
+    assert!(out.status.success());
+    // A library file written by hand from the built-in classes.
+    let lib = json(&jmpp(
+        &["profile", "--print-classes", "observations.csv"],
+        dir.path(),
+    ));
+    std::fs::write(
+        dir.path().join("lib.json"),
+        serde_json::to_string(&lib).unwrap(),
+    )
+    .unwrap();
+    let v = json(&jmpp(
+        &[
+            "profile",
+            "observations.csv",
+            "--classes",
+            "lib.json",
+            "--method",
+            "jmpp",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    ));
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("truth.json")).unwrap())
+            .unwrap();
+    let tracks = v["tracks"].as_array().unwrap();
+    assert_eq!(tracks.len(), 300);
+    let correct = tracks
+        .iter()
+        .zip(truth["tracks"].as_array().unwrap())
+        .filter(|(p, t)| p["class"] == format!("class {}", t["class"]))
+        .count();
+    assert!(correct as f64 / 300.0 >= 0.86, "{correct} of 300");
+    for t in tracks {
+        let p: f64 = t["posterior"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .sum();
+        assert!((p - 1.0).abs() < 1e-9);
+    }
+    let csv = std::fs::read_to_string(dir.path().join("profiles.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 301);
+}
+
+#[test]
+fn fig8_class_aware_reports_coverage_for_every_cell() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&jmpp(
+        &["reproduce", "fig8", "--class-aware", "--format", "json"],
+        dir.path(),
+    ));
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3 * 4 * 3 * 3);
+    // With the true class, r = 1: coverage within 93–97% except where docs/REPRODUCING.md
+    // says why (class 3 one step ahead over-covers).
+    for r in rows
+        .iter()
+        .filter(|r| r["predictor"] == "class-aware-true-class" && r["rate"] == 1.0)
+    {
+        let cov = r["coverage95"].as_f64().unwrap();
+        if !(r["class"] == 3 && r["horizon"] == 1) {
+            assert!((0.92..=0.97).contains(&cov), "{r}");
+        }
+    }
+    // Class-aware RMSE is no worse than class-blind at r = 1, every class and horizon.
+    for blind in rows
+        .iter()
+        .filter(|r| r["predictor"] == "class-blind" && r["rate"] == 1.0)
+    {
+        let aware = rows
+            .iter()
+            .find(|r| {
+                r["predictor"] == "class-aware"
+                    && r["rate"] == 1.0
+                    && r["class"] == blind["class"]
+                    && r["horizon"] == blind["horizon"]
+            })
+            .unwrap();
+        assert!(aware["rmse"].as_f64().unwrap() <= blind["rmse"].as_f64().unwrap() * 1.01);
+    }
+}

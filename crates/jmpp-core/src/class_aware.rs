@@ -1,0 +1,267 @@
+//! Class-aware prediction: the paper's point (sec. II, IV) that class-specific input improves
+//! prediction. Instead of one blind process-noise level, the time update takes the input
+//! statistics of the object's class (or of its own profile Θ): the pulse rate and size of the
+//! speed channel act **along** the track, those of the heading channel **across** it.
+//!
+//! One step of the simulator's motion (see [`crate::simulation`]) turns the horizontal velocity
+//! `v = s·u` into `v' = (s + A)(cos Δ·u + sin Δ·u⊥)` with `A = a·dt`, `Δ = a_θ·dt` independent
+//! spike-and-slab draws, and `v_z' = v_z + a_z·dt`. Its first two moments are closed-form:
+//! for `Δ ~ (1 − λ)δ₀ + λN(μ, σ²)·dt`, `E e^{ikΔ} = (1 − λ) + λ e^{−k²σ²dt²/2} e^{ikμdt}`.
+//! The time update matches them (a moment-matched linear-Gaussian step, as in assumed-density
+//! filtering): the mean velocity is rotated and scaled by `(1 + E A/s)·[E cos Δ, −E sin Δ;
+//! E sin Δ, E cos Δ]`, and the conditional covariance of `v'`, rotated from the track frame,
+//! is added to the paper's fixed process noise. `s²` is taken as `E|v_xy|² = |v̂_xy|² +
+//! tr P_vv` (a heading change preserves speed, so the speed scale must not shrink with the
+//! mean velocity when headings are random).
+//!
+//! Class moments average the per-profile moments over `Θ ~ P(Θ | Ψ_c)`; the moments are linear
+//! in the quantities averaged, and the speed and heading channels are independent under the
+//! prior, so the averages give the class's exact one-step moments.
+
+use crate::filter::{DenseKalman, Filter, Gaussian};
+use crate::mobility::{ChannelProfile, ClassPrior, GammaParameterisation, MotionProfile};
+use crate::model::{InputTreatment, LinearModel, StateCovariance};
+use crate::observation::Measurement;
+use nalgebra::Matrix2;
+use rand::Rng;
+
+/// Expected values of the input functions the time update needs, per step of `dt`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InputMoments {
+    /// `E[A]`, `E[A²]` of the speed change over a step.
+    pub speed: [f64; 2],
+    /// `E cos Δ`, `E sin Δ`, `E cos 2Δ`, `E sin 2Δ` of the heading change over a step.
+    pub heading: [f64; 4],
+    /// `E[a_z dt]`, `E[(a_z dt)²]`.
+    pub vertical: [f64; 2],
+}
+
+fn linear(p: &ChannelProfile, dt: f64) -> [f64; 2] {
+    [
+        p.rate * p.mean * dt,
+        p.rate * (p.variance + p.mean * p.mean) * dt * dt,
+    ]
+}
+
+fn angular(p: &ChannelProfile, dt: f64) -> [f64; 4] {
+    let mut out = [0.0; 4];
+    for (i, k) in [1.0f64, 2.0].into_iter().enumerate() {
+        let damp = (-0.5 * k * k * p.variance * dt * dt).exp();
+        let phase = k * p.mean * dt;
+        out[2 * i] = (1.0 - p.rate) + p.rate * damp * phase.cos();
+        out[2 * i + 1] = p.rate * damp * phase.sin();
+    }
+    out
+}
+
+impl InputMoments {
+    /// Moments of one profile Θ over a step of `dt`.
+    pub fn of_profile(theta: &MotionProfile, dt: f64) -> Self {
+        InputMoments {
+            speed: linear(&theta.speed, dt),
+            heading: angular(&theta.heading, dt),
+            vertical: linear(&theta.vertical, dt),
+        }
+    }
+
+    /// Moments of a class: the average over `draws` profiles drawn from `prior`.
+    pub fn of_class<R: Rng + ?Sized>(
+        prior: &ClassPrior,
+        gamma: GammaParameterisation,
+        dt: f64,
+        draws: usize,
+        rng: &mut R,
+    ) -> Self {
+        let mut m = InputMoments::default();
+        let w = 1.0 / draws.max(1) as f64;
+        for _ in 0..draws.max(1) {
+            let one = InputMoments::of_profile(&prior.sample(gamma, rng), dt);
+            for i in 0..2 {
+                m.speed[i] += w * one.speed[i];
+                m.vertical[i] += w * one.vertical[i];
+            }
+            for i in 0..4 {
+                m.heading[i] += w * one.heading[i];
+            }
+        }
+        m
+    }
+}
+
+/// A Kalman filter whose time update uses the input moments of a class or profile.
+#[derive(Clone, Copy, Debug)]
+pub struct ProfileAwareKalman {
+    dense: DenseKalman,
+    base: LinearModel,
+    moments: InputMoments,
+    /// The step the moments are for (s); other steps scale them as a pulse per step would not,
+    /// so callers predict with this step.
+    pub dt: f64,
+}
+
+impl ProfileAwareKalman {
+    /// A filter on `model`'s noises (its input treatment is replaced by `moments`).
+    pub fn new(model: &LinearModel, moments: InputMoments, dt: f64) -> Self {
+        let base = LinearModel {
+            input: InputTreatment::Folded { variance: 0.0 },
+            ..*model
+        };
+        ProfileAwareKalman {
+            dense: DenseKalman::new(base),
+            base,
+            moments,
+            dt,
+        }
+    }
+}
+
+impl Filter for ProfileAwareKalman {
+    type State = Gaussian;
+
+    fn initiate(&self, z: &Measurement) -> Gaussian {
+        self.dense.initiate(z)
+    }
+
+    fn predict(&self, g: &mut Gaussian, dt: f64) {
+        let m = &self.moments;
+        let (vx, vy) = (g.mean[3], g.mean[4]);
+        let s2 = vx * vx + vy * vy + g.cov[(3, 3)] + g.cov[(4, 4)];
+        let s = s2.sqrt().max(1e-9);
+        let theta = vy.atan2(vx);
+        let [ea, ea2] = m.speed;
+        let [ec, es, ec2, es2] = m.heading;
+        let first = s + ea; // E(s + A)
+        let second = s2 + 2.0 * s * ea + ea2; // E(s + A)²
+                                              // Mean map on the horizontal velocity: (1 + E A / s) · rotation-scaling.
+        let scale = first / s;
+        let b = Matrix2::new(ec, -es, es, ec) * scale;
+        // Conditional covariance in the track frame (along, cross).
+        let (ma, mc) = (first * ec, first * es);
+        let caa = second * 0.5 * (1.0 + ec2) - ma * ma;
+        let ccc = second * 0.5 * (1.0 - ec2) - mc * mc;
+        let cac = second * 0.5 * es2 - ma * mc;
+        let (c, sn) = (theta.cos(), theta.sin());
+        let r = Matrix2::new(c, -sn, sn, c);
+        let q_xy = r * Matrix2::new(caa, cac, cac, ccc) * r.transpose();
+        let [ez, ez2] = m.vertical;
+
+        // Transition: positions move with the old velocity; velocities map through B.
+        let mut f = StateCovariance::identity();
+        for i in 0..3 {
+            f[(i, i + 3)] = dt;
+        }
+        for i in 0..2 {
+            for j in 0..2 {
+                f[(3 + i, 3 + j)] = b[(i, j)];
+            }
+        }
+        let mut q = self.base.process.matrix(dt, 0.0);
+        for i in 0..2 {
+            for j in 0..2 {
+                q[(3 + i, 3 + j)] += q_xy[(i, j)];
+            }
+        }
+        q[(5, 5)] += (ez2 - ez * ez).max(0.0);
+        g.mean = f * g.mean;
+        g.mean[5] += ez;
+        g.cov = f * g.cov * f.transpose() + q;
+    }
+
+    fn update(&self, g: &mut Gaussian, z: &Measurement) {
+        self.dense.update(g, z);
+    }
+
+    fn gaussian(&self, g: &Gaussian) -> Gaussian {
+        *g
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mobility::table1_classes;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// Without pulses the filter is the paper's plain filter.
+    #[test]
+    fn no_pulses_is_the_plain_filter() {
+        let silent = ChannelProfile {
+            rate: 0.0,
+            mean: 0.0,
+            variance: 1.0,
+        };
+        let theta = MotionProfile {
+            speed: silent,
+            heading: silent,
+            vertical: silent,
+        };
+        let model = LinearModel::paper(0.0);
+        let aware = ProfileAwareKalman::new(&model, InputMoments::of_profile(&theta, 1.0), 1.0);
+        let plain = DenseKalman::new(model);
+        let z = Measurement::full(1.0, 2.0, 3.0);
+        let mut a = aware.initiate(&z);
+        let mut p = plain.initiate(&z);
+        a.mean[3] = 5.0;
+        p.mean[3] = 5.0;
+        for k in 0..5 {
+            aware.predict(&mut a, 1.0);
+            plain.predict(&mut p, 1.0);
+            let z = Measurement::full(k as f64, 1.0, 2.0);
+            aware.update(&mut a, &z);
+            plain.update(&mut p, &z);
+        }
+        assert!((a.mean - p.mean).norm() < 1e-9 && (a.cov - p.cov).norm() < 1e-9);
+    }
+
+    /// The one-step velocity moments match a Monte Carlo of the simulator's step.
+    #[test]
+    fn one_step_moments_match_monte_carlo() {
+        let prior = table1_classes()[1];
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let theta = prior.sample(GammaParameterisation::ShapeScale, &mut rng);
+        let moments = InputMoments::of_profile(&theta, 1.0);
+        let model = LinearModel {
+            process: crate::model::ProcessNoise::PerStep {
+                position: 0.0,
+                velocity: 0.0,
+            },
+            ..LinearModel::paper(0.0)
+        };
+        let f = ProfileAwareKalman::new(&model, moments, 1.0);
+        let mut g = Gaussian {
+            mean: crate::model::StateVector::new(0.0, 0.0, 0.0, 6.0, 8.0, 0.0),
+            cov: StateCovariance::zeros(),
+        };
+        f.predict(&mut g, 1.0);
+        let n = 200_000;
+        let (mut mx, mut my, mut sxx) = (0.0, 0.0, 0.0);
+        for _ in 0..n {
+            let s = 10.0 + theta.speed.sample_pulse(&mut rng);
+            let h = 8f64.atan2(6.0) + theta.heading.sample_pulse(&mut rng);
+            let (x, y) = (s * h.cos(), s * h.sin());
+            mx += x;
+            my += y;
+            sxx += x * x;
+        }
+        let (mx, my) = (mx / n as f64, my / n as f64);
+        let vx = sxx / n as f64 - mx * mx;
+        let se_mean = (vx / n as f64).sqrt();
+        assert!(
+            (g.mean[3] - mx).abs() < 5.0 * se_mean,
+            "{} vs {mx}",
+            g.mean[3]
+        );
+        assert!(
+            (g.mean[4] - my).abs() < 5.0 * se_mean * 2.0,
+            "{} vs {my}",
+            g.mean[4]
+        );
+        // Variance: relative sampling error of a variance ~ sqrt(2/n) × kurtosis factor.
+        assert!(
+            (g.cov[(3, 3)] - vx).abs() < 0.05 * vx,
+            "{} vs {vx}",
+            g.cov[(3, 3)]
+        );
+    }
+}
