@@ -19,7 +19,7 @@
 
 use crate::acceleration::{AccelerationSeries, EstimationNoise};
 use crate::mobility::{ChannelPrior, ChannelProfile, ClassPrior, GammaParameterisation};
-use crate::profile_fit::{fit_channel, log_add, ChannelFit, FitOptions};
+use crate::profile_fit::{excess_log_likelihood, fit_channel, log_add, ChannelFit, FitOptions};
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -247,64 +247,31 @@ impl MarginalLikelihood {
     }
 }
 
-/// `ln ∫ p(a | Θ) dP(Θ)` over equally weighted draws, for one channel.
-///
-/// Per sample the mixture density is written relative to its noise component,
-/// `p(a_k | Θ) = φ₀(a_k) · ((1 − λ) + λ e^{d_k})` with `d_k = ln φ₁(a_k) − ln φ₀(a_k)`; the
-/// `φ₀` factor is common to every draw and class and is left out. The factors are multiplied
-/// in blocks of 16 and their logarithm taken once per block (each factor lies in
-/// `[1 − λ, 1 + e³⁰]`, so a block can neither overflow nor underflow); a sample with
-/// `d_k > 30` contributes `ln λ + d_k` directly (relative error below e⁻³⁰).
-fn ln_marginal(a: &[f64], noise: &[f64], draws: &[ChannelProfile], buf: &mut Vec<f64>) -> f64 {
-    // buf holds a_k² / (2 n_k) and ln n_k per sample.
-    buf.clear();
-    buf.extend(a.iter().zip(noise).map(|(&x, &n)| x * x / (2.0 * n)));
-    let half_sq = &buf[..];
+/// `ln p(a | Θ_m)` for every draw `Θ_m` (less a constant of the data), one channel.
+pub fn draw_log_likelihoods(a: &[f64], noise: &[f64], draws: &[ChannelProfile]) -> Vec<f64> {
+    let half_sq: Vec<f64> = a
+        .iter()
+        .zip(noise)
+        .map(|(&x, &n)| x * x / (2.0 * n))
+        .collect();
     let homoscedastic = noise.windows(2).all(|w| w[0] == w[1]);
-    let mut acc = f64::NEG_INFINITY;
-    for p in draws {
-        let (lam, ln_lam) = (p.rate, p.rate.ln());
-        let keep = 1.0 - lam;
-        let mut ll = 0.0;
-        let mut block = 1.0;
-        let mut in_block = 0;
-        let (c_const, inv_const) = {
-            let v = p.variance + noise.first().copied().unwrap_or(1.0);
-            (
-                -0.5 * (v / noise.first().copied().unwrap_or(1.0)).ln(),
-                1.0 / v,
-            )
-        };
-        for k in 0..a.len() {
-            let (c, inv) = if homoscedastic {
-                (c_const, inv_const)
-            } else {
-                let v = p.variance + noise[k];
-                (-0.5 * (v / noise[k]).ln(), 1.0 / v)
-            };
-            let e = a[k] - p.mean;
-            let d = c - 0.5 * e * e * inv + half_sq[k];
-            if d > 30.0 {
-                ll += ln_lam + d;
-            } else {
-                block *= keep + lam * d.exp();
-                in_block += 1;
-                if in_block == 16 {
-                    ll += block.ln();
-                    block = 1.0;
-                    in_block = 0;
-                }
-            }
-        }
-        ll += block.ln();
-        acc = log_add(acc, ll);
-    }
+    draws
+        .iter()
+        .map(|p| excess_log_likelihood(a, noise, &half_sq, homoscedastic, p))
+        .collect()
+}
+
+/// `ln ∫ p(a | Θ) dP(Θ)` over equally weighted draws, for one channel (less a constant of the
+/// data common to every class).
+fn ln_marginal(a: &[f64], noise: &[f64], draws: &[ChannelProfile]) -> f64 {
+    let acc = draw_log_likelihoods(a, noise, draws)
+        .into_iter()
+        .fold(f64::NEG_INFINITY, log_add);
     acc - (draws.len() as f64).ln()
 }
 
 impl ClassScorer for MarginalLikelihood {
     fn log_likelihoods(&self, object: &ObjectEvidence) -> Vec<f64> {
-        let mut buffer = Vec::with_capacity(object.series.len());
         self.draws
             .iter()
             .map(|per_channel| {
@@ -315,7 +282,6 @@ impl ClassScorer for MarginalLikelihood {
                             object.samples(ch),
                             &object.noise[ch.index()],
                             &per_channel[ch.index()],
-                            &mut buffer,
                         )
                     })
                     .sum()

@@ -123,6 +123,51 @@ pub fn log_add(a: f64, b: f64) -> f64 {
     }
 }
 
+/// The log-likelihood of samples `a` (noise variances `noise`) under `p`, less its noise-only
+/// part `Σ ln φ₀(a_k)` (a constant of the data): `Σ ln((1 − λ) + λ e^{d_k})` with
+/// `d_k = ln φ₁(a_k) − ln φ₀(a_k)`. `half_sq[k] = a_k² / (2 n_k)`; `homoscedastic` says all
+/// `n_k` are equal, which saves a logarithm per sample.
+///
+/// The factors are multiplied in blocks of 16 and their logarithm taken once per block (each
+/// factor lies in `[1 − λ, 1 + e³⁰]`, so a block can neither overflow nor underflow); a sample
+/// with `d_k > 30` contributes `ln λ + d_k` directly (relative error below e⁻³⁰). One `exp`
+/// per sample instead of an `exp` and a `ln`.
+pub fn excess_log_likelihood(
+    a: &[f64],
+    noise: &[f64],
+    half_sq: &[f64],
+    homoscedastic: bool,
+    p: &ChannelProfile,
+) -> f64 {
+    let (lam, keep, ln_lam) = (p.rate, 1.0 - p.rate, p.rate.ln());
+    let c_const = noise
+        .first()
+        .map_or(0.0, |&n0| -0.5 * ((p.variance + n0) / n0).ln());
+    let (mut ll, mut block, mut in_block) = (0.0, 1.0, 0);
+    for k in 0..a.len() {
+        let v = p.variance + noise[k];
+        let c = if homoscedastic {
+            c_const
+        } else {
+            -0.5 * (v / noise[k]).ln()
+        };
+        let e = a[k] - p.mean;
+        let d = c - 0.5 * e * e / v + half_sq[k];
+        if d > 30.0 {
+            ll += ln_lam + d;
+        } else {
+            block *= keep + lam * d.exp();
+            in_block += 1;
+            if in_block == 16 {
+                ll += block.ln();
+                block = 1.0;
+                in_block = 0;
+            }
+        }
+    }
+    ll + block.ln()
+}
+
 /// One channel's data and bounds, for the EM map.
 struct EmProblem<'a> {
     a: &'a [f64],
@@ -180,36 +225,9 @@ impl EmProblem<'_> {
         q
     }
 
-    /// The log-likelihood less its noise-only part `Σ ln φ₀(a_k)` (a constant of the data):
-    /// `Σ ln((1 − λ) + λ e^{d_k})`, with the block-product evaluation of
-    /// [`crate::classify`]'s marginal likelihood (one `exp` per sample).
+    /// The log-likelihood less its noise-only part, see [`excess_log_likelihood`].
     fn excess_log_likelihood(&self, p: &ChannelProfile) -> f64 {
-        let (a, noise) = (self.a, self.noise);
-        let (lam, keep, ln_lam) = (p.rate, 1.0 - p.rate, p.rate.ln());
-        let c_const = -0.5 * ((p.variance + noise[0]) / noise[0]).ln();
-        let (mut ll, mut block, mut in_block) = (0.0, 1.0, 0);
-        for k in 0..a.len() {
-            let v = p.variance + noise[k];
-            let c = if self.homoscedastic {
-                c_const
-            } else {
-                -0.5 * (v / noise[k]).ln()
-            };
-            let e = a[k] - p.mean;
-            let d = c - 0.5 * e * e / v + self.half_sq[k];
-            if d > 30.0 {
-                ll += ln_lam + d;
-            } else {
-                block *= keep + lam * d.exp();
-                in_block += 1;
-                if in_block == 16 {
-                    ll += block.ln();
-                    block = 1.0;
-                    in_block = 0;
-                }
-            }
-        }
-        ll + block.ln()
+        excess_log_likelihood(self.a, self.noise, &self.half_sq, self.homoscedastic, p)
     }
 
     /// Parameters in an unconstrained space (logit λ, μ, ln σ²) for the SQUAREM extrapolation.
