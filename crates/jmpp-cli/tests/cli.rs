@@ -1,30 +1,7 @@
 //! End-to-end tests of the `jmpp` binary on real files.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn jmpp(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_jmpp"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run jmpp")
-}
-
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
-
-fn stdout_json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "jmpp failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
+mod common;
+use common::{data, jmpp, stdout_json};
 
 #[test]
 fn bad_observation_files_fail_with_file_line_and_field() {

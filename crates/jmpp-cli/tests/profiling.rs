@@ -3,25 +3,8 @@
 //! thresholds are the targets less three binomial standard errors of a CSR on 300
 //! objects (√(0.9·0.1/300) ≈ 0.017), so they fail on a real regression, not on noise.
 
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn jmpp(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_jmpp"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run jmpp")
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("JSON")
-}
+mod common;
+use common::{jmpp, stdout_json as json};
 
 #[test]
 fn table3_has_every_method_and_jmpp_beats_the_paper() {

@@ -18,7 +18,7 @@
 //! variance of the increments of its estimate; the simulation measures exactly that.
 
 use crate::filter::Gaussian;
-use crate::mobility::{ChannelProfile, MotionProfile};
+use crate::mobility::MotionProfile;
 use crate::model::LinearModel;
 use crate::simulation::{simulate_track_with_profile, Scenario};
 use crate::tracking::estimate_track;
@@ -125,16 +125,7 @@ pub fn calibrate_noise(
     tracks: usize,
     seed: u64,
 ) -> EstimationNoise {
-    let silent = ChannelProfile {
-        rate: 0.0,
-        mean: 0.0,
-        variance: 1.0,
-    };
-    let profile = MotionProfile {
-        speed: silent,
-        heading: silent,
-        vertical: silent,
-    };
+    let profile = MotionProfile::PULSE_FREE;
     let s = scenario;
     let burn_in = 10;
     let (mut n, mut ss, mut sh, mut sv) = (0.0, 0.0, 0.0, 0.0);

@@ -186,16 +186,7 @@ mod tests {
     /// Without pulses the filter is the paper's plain filter.
     #[test]
     fn no_pulses_is_the_plain_filter() {
-        let silent = ChannelProfile {
-            rate: 0.0,
-            mean: 0.0,
-            variance: 1.0,
-        };
-        let theta = MotionProfile {
-            speed: silent,
-            heading: silent,
-            vertical: silent,
-        };
+        let theta = MotionProfile::PULSE_FREE;
         let model = LinearModel::paper(0.0);
         let aware = ProfileAwareKalman::new(&model, InputMoments::of_profile(&theta, 1.0), 1.0);
         let plain = DenseKalman::new(model);

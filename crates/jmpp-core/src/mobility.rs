@@ -90,6 +90,23 @@ pub struct MotionProfile {
     pub vertical: ChannelProfile,
 }
 
+impl MotionProfile {
+    /// No pulses on any channel: the object moves only by the process noise (pulse-free
+    /// calibration runs).
+    pub const PULSE_FREE: MotionProfile = {
+        let silent = ChannelProfile {
+            rate: 0.0,
+            mean: 0.0,
+            variance: 1.0,
+        };
+        MotionProfile {
+            speed: silent,
+            heading: silent,
+            vertical: silent,
+        }
+    };
+}
+
 /// Errors in hyper-parameters.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PriorError {
