@@ -18,6 +18,7 @@
 //! | [`classify`] | sec. IV step 3, eqs. (7)–(8) | class posteriors: the paper's, the class-marginal likelihood, QDA |
 //! | [`profiling`] | — | steps 1–3 over many tracks, confusion matrices |
 //! | [`class_aware`] | sec. II, IV | class-aware time update from the input moments of a class or profile |
+//! | [`hyper_fit`] | sec. IV step 4 | maximum-likelihood refit of Ψ_c from member profiles |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
@@ -43,6 +44,7 @@ pub mod class_aware;
 pub mod classify;
 pub mod evaluation;
 pub mod filter;
+pub mod hyper_fit;
 pub mod metrics;
 pub mod mobility;
 pub mod model;
