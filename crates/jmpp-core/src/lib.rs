@@ -19,6 +19,7 @@
 //! | [`profiling`] | — | steps 1–3 over many tracks, confusion matrices |
 //! | [`class_aware`] | sec. II, IV | class-aware time update from the input moments of a class or profile |
 //! | [`hyper_fit`] | sec. IV step 4 | maximum-likelihood refit of Ψ_c from member profiles |
+//! | [`online`] | sec. IV step 4, eq. (9) | segment-wise online profiling of interleaved tracks |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
@@ -49,6 +50,7 @@ pub mod metrics;
 pub mod mobility;
 pub mod model;
 pub mod observation;
+pub mod online;
 pub mod profile_fit;
 pub mod profiling;
 pub mod simulation;
