@@ -7,7 +7,9 @@
 //! ([`crate::assignment`]).
 
 use jmpp_core::acceleration::AccelerationSeries;
-use rand::{Rng, SeedableRng};
+pub use jmpp_core::clustering::kmeans;
+use jmpp_core::clustering::{dist2, seed_centres};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// Pooled, z-scored points and the trajectory each belongs to.
@@ -39,80 +41,6 @@ pub fn pool(series: &[&AccelerationSeries], dims: usize) -> PooledPoints {
         }
     }
     PooledPoints { points, owner }
-}
-
-fn dist2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum()
-}
-
-/// k-means++ seeding (Arthur & Vassilvitskii 2007).
-fn seed_centres(points: &[Vec<f64>], k: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
-    let mut centres = vec![points[rng.gen_range(0..points.len())].clone()];
-    let mut d: Vec<f64> = points.iter().map(|p| dist2(p, &centres[0])).collect();
-    while centres.len() < k {
-        let total: f64 = d.iter().sum();
-        let mut u = rng.gen::<f64>() * total;
-        let mut pick = points.len() - 1;
-        for (i, di) in d.iter().enumerate() {
-            u -= di;
-            if u <= 0.0 {
-                pick = i;
-                break;
-            }
-        }
-        centres.push(points[pick].clone());
-        for (di, p) in d.iter_mut().zip(points) {
-            *di = di.min(dist2(p, centres.last().unwrap()));
-        }
-    }
-    centres
-}
-
-/// Lloyd's k-means from k-means++ seeds, best of `restarts` by inertia; returns the cluster of
-/// every point.
-pub fn kmeans(points: &[Vec<f64>], k: usize, restarts: usize, seed: u64) -> Vec<usize> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut best: Option<(f64, Vec<usize>)> = None;
-    for _ in 0..restarts.max(1) {
-        let mut centres = seed_centres(points, k, &mut rng);
-        let mut assign = vec![0; points.len()];
-        for _ in 0..300 {
-            let mut changed = false;
-            for (a, p) in assign.iter_mut().zip(points) {
-                let c = (0..k)
-                    .min_by(|&i, &j| dist2(p, &centres[i]).total_cmp(&dist2(p, &centres[j])))
-                    .unwrap();
-                changed |= *a != c;
-                *a = c;
-            }
-            let dims = points[0].len();
-            let mut sums = vec![vec![0.0; dims]; k];
-            let mut counts = vec![0usize; k];
-            for (a, p) in assign.iter().zip(points) {
-                counts[*a] += 1;
-                for d in 0..dims {
-                    sums[*a][d] += p[d];
-                }
-            }
-            for c in 0..k {
-                if counts[c] > 0 {
-                    centres[c] = sums[c].iter().map(|s| s / counts[c] as f64).collect();
-                }
-            }
-            if !changed {
-                break;
-            }
-        }
-        let inertia: f64 = assign
-            .iter()
-            .zip(points)
-            .map(|(a, p)| dist2(p, &centres[*a]))
-            .sum();
-        if best.as_ref().is_none_or(|(b, _)| inertia < *b) {
-            best = Some((inertia, assign));
-        }
-    }
-    best.map(|(_, a)| a).unwrap_or_default()
 }
 
 /// Fuzzy c-means (Bezdek 1981) with fuzzifier `m = 2`, from k-means++ seeds; returns the
@@ -180,6 +108,8 @@ pub fn summed_membership(u: &[Vec<f64>], owner: &[usize], objects: usize, k: usi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use rand::Rng;
 
     #[test]
     fn kmeans_and_fcm_find_three_blobs() {

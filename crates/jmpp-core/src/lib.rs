@@ -20,6 +20,7 @@
 //! | [`class_aware`] | sec. II, IV | class-aware time update from the input moments of a class or profile |
 //! | [`hyper_fit`] | sec. IV step 4 | maximum-likelihood refit of Ψ_c from member profiles |
 //! | [`online`] | sec. IV step 4, eq. (9) | segment-wise online profiling of interleaved tracks |
+//! | [`clustering`] | sec. IV step 4 | seeded k-means++ |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
@@ -43,6 +44,7 @@
 pub mod acceleration;
 pub mod class_aware;
 pub mod classify;
+pub mod clustering;
 pub mod evaluation;
 pub mod filter;
 pub mod hyper_fit;
