@@ -21,6 +21,7 @@
 //! | [`hyper_fit`] | sec. IV step 4 | maximum-likelihood refit of Ψ_c from member profiles |
 //! | [`online`] | sec. IV step 4, eq. (9) | segment-wise online profiling of interleaved tracks |
 //! | [`clustering`] | sec. IV step 4 | seeded k-means++ |
+//! | [`assignment`] | — | Hungarian method for identities and label maps |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
@@ -42,6 +43,7 @@
 #![warn(missing_docs)]
 
 pub mod acceleration;
+pub mod assignment;
 pub mod class_aware;
 pub mod classify;
 pub mod clustering;
