@@ -22,6 +22,7 @@
 //! | [`online`] | sec. IV step 4, eq. (9) | segment-wise online profiling of interleaved tracks |
 //! | [`clustering`] | sec. IV step 4 | seeded k-means++ |
 //! | [`assignment`] | — | Hungarian method for identities and label maps |
+//! | [`recognition`] | sec. IV step 4 | re-clustering (BIC or the paper's criterion), stable ids, births and deaths, refit |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
@@ -57,6 +58,7 @@ pub mod observation;
 pub mod online;
 pub mod profile_fit;
 pub mod profiling;
+pub mod recognition;
 pub mod simulation;
 pub mod smoother;
 pub mod tracking;
