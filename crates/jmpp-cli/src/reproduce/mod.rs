@@ -1,6 +1,7 @@
 //! `jmpp reproduce`: the paper's figures and tables, one file per experiment.
 
 pub mod classes;
+pub mod fig11;
 pub mod fig7;
 pub mod fig8;
 pub mod fig9;
@@ -81,6 +82,8 @@ pub enum Target {
     Table3(table3::Table3Args),
     /// Fig. 9: classification success rate against the measurement-noise level (2D).
     Fig9(fig9::Fig9Args),
+    /// Fig. 11: probability of recognising a new class after n objects of it.
+    Fig11(fig11::Fig11Args),
 }
 
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
@@ -90,5 +93,6 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Target::Table2(a) => table2::run(a),
         Target::Table3(a) => table3::run(a),
         Target::Fig9(a) => fig9::run(a),
+        Target::Fig11(a) => fig11::run(a),
     }
 }
