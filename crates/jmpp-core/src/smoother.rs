@@ -45,3 +45,61 @@ pub fn rts_smooth(model: &LinearModel, times: &[f64], filtered: &[Gaussian]) -> 
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::AxisKalman;
+    use crate::model::{transition, StateVector};
+    use crate::observation::{Measurement, Observation};
+    use crate::tracking::filter_track;
+    use crate::workload::cv3d_model;
+    use rand::{Rng, SeedableRng};
+    use rand_distr::StandardNormal;
+
+    /// On constant-velocity tracks filtered with the true model (Q = I6, R = I3), the smoother
+    /// ends where the filter ends, never reports a larger variance, and its velocity errors are
+    /// smaller: the mean squared velocity error over 60 tracks × 160 interior steps falls to
+    /// about 0.28 of the filter's (seed 3), and the bound 0.5 is many sampling errors away (the
+    /// estimate averages ~29,000 squared errors).
+    #[test]
+    fn smoothing_never_inflates_and_reduces_velocity_error() {
+        let model = cv3d_model();
+        let f = AxisKalman::new(model).unwrap();
+        let a = transition(1.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let (mut ef, mut es) = (0.0, 0.0);
+        for _ in 0..60 {
+            let mut x = StateVector::new(0.0, 0.0, 0.0, 5.0, -2.0, 1.0);
+            let mut truth = Vec::new();
+            let mut rows = Vec::new();
+            for k in 0..200 {
+                truth.push(x);
+                let mut z = || -> f64 { rng.sample(StandardNormal) };
+                let m = Measurement::full(x[0] + z(), x[1] + z(), x[2] + z());
+                rows.push(Observation {
+                    t: k as f64,
+                    measurement: Some(m),
+                });
+                x = a * x + StateVector::from_fn(|_, _| rng.sample(StandardNormal));
+            }
+            let filtered: Vec<Gaussian> = filter_track(&f, &rows)
+                .into_iter()
+                .map(|(_, g)| g)
+                .collect();
+            let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+            let smoothed = rts_smooth(&model, &times, &filtered);
+            assert_eq!(smoothed.last(), filtered.last());
+            for k in 20..180 {
+                for i in 0..6 {
+                    assert!(smoothed[k].cov[(i, i)] <= filtered[k].cov[(i, i)] * (1.0 + 1e-12));
+                }
+                for i in 3..6 {
+                    ef += (filtered[k].mean[i] - truth[k][i]).powi(2);
+                    es += (smoothed[k].mean[i] - truth[k][i]).powi(2);
+                }
+            }
+        }
+        assert!(es < 0.5 * ef, "smoothed/filtered = {}", es / ef);
+    }
+}
