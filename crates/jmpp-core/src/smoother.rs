@@ -90,14 +90,18 @@ mod tests {
             let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
             let smoothed = rts_smooth(&model, &times, &filtered);
             assert_eq!(smoothed.last(), filtered.last());
-            for k in 20..180 {
+            for ((sm, fi), tr) in smoothed
+                .iter()
+                .zip(&filtered)
+                .zip(&truth)
+                .skip(20)
+                .take(160)
+            {
                 for i in 0..6 {
-                    assert!(smoothed[k].cov[(i, i)] <= filtered[k].cov[(i, i)] * (1.0 + 1e-12));
+                    assert!(sm.cov[(i, i)] <= fi.cov[(i, i)] * (1.0 + 1e-12));
                 }
-                for i in 3..6 {
-                    ef += (filtered[k].mean[i] - truth[k][i]).powi(2);
-                    es += (smoothed[k].mean[i] - truth[k][i]).powi(2);
-                }
+                ef += (fi.mean - tr).fixed_rows::<3>(3).norm_squared();
+                es += (sm.mean - tr).fixed_rows::<3>(3).norm_squared();
             }
         }
         assert!(es < 0.5 * ef, "smoothed/filtered = {}", es / ef);
