@@ -120,16 +120,16 @@ fn fig8_class_aware_reports_coverage_for_every_cell() {
         dir.path(),
     ));
     let rows = v["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 3 * 4 * 3 * 3);
-    // With the true class, r = 1: coverage within 93–97% except where docs/REPRODUCING.md
-    // says why (class 3 one step ahead over-covers).
+    assert_eq!(rows.len(), 4 * 4 * 3 * 3);
+    // Mixture predictor, estimated class, r = 1: coverage within 93–97% except where
+    // docs/REPRODUCING.md says why (class 3 one step ahead over-covers).
     for r in rows
         .iter()
-        .filter(|r| r["predictor"] == "class-aware-true-class" && r["rate"] == 1.0)
+        .filter(|r| r["predictor"] == "class-aware-mixture" && r["rate"] == 1.0)
     {
         let cov = r["coverage95"].as_f64().unwrap();
         if !(r["class"] == 3 && r["horizon"] == 1) {
-            assert!((0.92..=0.97).contains(&cov), "{r}");
+            assert!((0.93..=0.97).contains(&cov), "{r}");
         }
     }
     // Class-aware RMSE is no worse than class-blind at r = 1, every class and horizon.

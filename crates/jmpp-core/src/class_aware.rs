@@ -176,6 +176,43 @@ impl Filter for ProfileAwareKalman {
     }
 }
 
+/// Predict `horizon` steps ahead from `g` with the mixture over `draws` (input moments of
+/// individual profiles Θ drawn from a class), moment-matched at each horizon:
+/// `mean = avg mᵢ`, `cov = avg(Pᵢ + mᵢmᵢᵀ) − mean·meanᵀ`. Where a class's objects differ, the
+/// h-step spread is an average over objects of compounded turning (`E_Θ[(E cos Δ)^h]`), not
+/// the compounding of the class-average turn (`(E_Θ E cos Δ)^h`), which the single
+/// moment-matched filter gives; the mixture keeps that difference. `scratch` is reused.
+pub fn predict_mixture(
+    model: &LinearModel,
+    draws: &[InputMoments],
+    g: &Gaussian,
+    dt: f64,
+    horizon: usize,
+    out: &mut Vec<Gaussian>,
+    scratch: &mut Vec<Gaussian>,
+) {
+    out.clear();
+    out.resize(
+        horizon,
+        Gaussian {
+            mean: crate::model::StateVector::zeros(),
+            cov: StateCovariance::zeros(),
+        },
+    );
+    let w = 1.0 / draws.len().max(1) as f64;
+    for m in draws {
+        let f = ProfileAwareKalman::new(model, *m, dt);
+        crate::tracking::predict_ahead(&f, g, dt, horizon, scratch);
+        for (o, p) in out.iter_mut().zip(scratch.iter()) {
+            o.mean += p.mean * w;
+            o.cov += (p.cov + p.mean * p.mean.transpose()) * w;
+        }
+    }
+    for o in out.iter_mut() {
+        o.cov -= o.mean * o.mean.transpose();
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,6 +290,57 @@ mod tests {
             (g.cov[(3, 3)] - vx).abs() < 0.05 * vx,
             "{} vs {vx}",
             g.cov[(3, 3)]
+        );
+    }
+
+    /// A mixture of identical profiles is the single moment-matched prediction; a mixture of
+    /// two different ones has the mixture's mean and a covariance at least each part's spread
+    /// about that mean would give.
+    #[test]
+    fn mixture_prediction_reduces_to_the_single_filter() {
+        let model = LinearModel::paper(0.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let classes = table1_classes();
+        let m1 = InputMoments::of_profile(
+            &classes[1].sample(GammaParameterisation::ShapeScale, &mut rng),
+            1.0,
+        );
+        let m3 = InputMoments::of_profile(
+            &classes[2].sample(GammaParameterisation::ShapeScale, &mut rng),
+            1.0,
+        );
+        let mut g =
+            ProfileAwareKalman::new(&model, m1, 1.0).initiate(&Measurement::full(0.0, 0.0, 0.0));
+        g.mean[3] = 10.0;
+        let (mut out, mut scratch, mut single) = (Vec::new(), Vec::new(), Vec::new());
+        predict_mixture(&model, &[m1, m1], &g, 1.0, 5, &mut out, &mut scratch);
+        crate::tracking::predict_ahead(
+            &ProfileAwareKalman::new(&model, m1, 1.0),
+            &g,
+            1.0,
+            5,
+            &mut single,
+        );
+        for (a, b) in out.iter().zip(&single) {
+            assert!(
+                (a.mean - b.mean).norm() < 1e-9 && (a.cov - b.cov).norm() < 1e-6 * b.cov.norm()
+            );
+        }
+        predict_mixture(&model, &[m1, m3], &g, 1.0, 5, &mut out, &mut scratch);
+        let mut other = Vec::new();
+        crate::tracking::predict_ahead(
+            &ProfileAwareKalman::new(&model, m3, 1.0),
+            &g,
+            1.0,
+            5,
+            &mut other,
+        );
+        let mean = (single[4].mean + other[4].mean) * 0.5;
+        assert!((out[4].mean - mean).norm() < 1e-9);
+        let spread = (single[4].mean - mean) * (single[4].mean - mean).transpose();
+        assert!(
+            out[4].cov[(0, 0)]
+                >= 0.5 * (single[4].cov[(0, 0)] + other[4].cov[(0, 0)]) + spread[(0, 0)] - 1e-6
         );
     }
 }

@@ -19,6 +19,24 @@ pub fn prediction_errors<F: Filter<State = Gaussian>>(
     horizons: &[usize],
     acc: &mut [PredictionScore],
 ) {
+    score_predictions(
+        |g, reach, out| predict_ahead(predictor, g, step, reach, out),
+        states,
+        truth,
+        horizons,
+        acc,
+    )
+}
+
+/// [`prediction_errors`] with any predictor: `predict(x̂, h_max, out)` writes the predictions
+/// for `h = 1..=h_max` into `out`.
+pub fn score_predictions(
+    mut predict: impl FnMut(&Gaussian, usize, &mut Vec<Gaussian>),
+    states: &[(usize, Gaussian)],
+    truth: &[StateVector],
+    horizons: &[usize],
+    acc: &mut [PredictionScore],
+) {
     assert_eq!(horizons.len(), acc.len(), "one accumulator per horizon");
     let max_h = horizons.iter().copied().max().unwrap_or(0);
     let mut buffer = Vec::with_capacity(max_h);
@@ -28,7 +46,7 @@ pub fn prediction_errors<F: Filter<State = Gaussian>>(
             continue;
         }
         let reach = max_h.min(truth.len() - 1 - k);
-        predict_ahead(predictor, state, step, reach, &mut buffer);
+        predict(state, reach, &mut buffer);
         for (h, a) in horizons.iter().zip(acc.iter_mut()) {
             if *h >= 1 && *h <= reach {
                 let g = &buffer[h - 1];

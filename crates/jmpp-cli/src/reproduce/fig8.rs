@@ -9,11 +9,11 @@ use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
 use jmpp_core::acceleration::extract;
-use jmpp_core::class_aware::{InputMoments, ProfileAwareKalman};
+use jmpp_core::class_aware::{predict_mixture, InputMoments, ProfileAwareKalman};
 use jmpp_core::classify::{
     argmax, object_evidence, Channel, ClassLibrary, ClassScorer, MarginalLikelihood,
 };
-use jmpp_core::evaluation::prediction_errors;
+use jmpp_core::evaluation::{prediction_errors, score_predictions};
 use jmpp_core::metrics::PredictionScore;
 use jmpp_core::model::LinearModel;
 use jmpp_core::profile_fit::FitOptions;
@@ -55,6 +55,11 @@ pub struct Fig8Args {
 pub const CLASS_BLIND: &str = "class-blind";
 /// Class-aware with the class estimated from the track.
 pub const CLASS_AWARE: &str = "class-aware";
+/// Class-aware filter with the estimated class, predicting with the mixture over the class's
+/// profiles (see `jmpp_core::class_aware::predict_mixture`).
+pub const CLASS_AWARE_MIXTURE: &str = "class-aware-mixture";
+/// Profiles drawn per class for the mixture predictor.
+pub const MIXTURE_DRAWS: usize = 32;
 /// Class-aware with the true class (the oracle).
 pub const CLASS_AWARE_TRUE: &str = "class-aware-true-class";
 
@@ -144,6 +149,15 @@ pub fn compute(
         .iter()
         .map(|p| InputMoments::of_class(p, library.gamma, scenario.dt, 4000, &mut rng))
         .collect();
+    let mixtures: Vec<Vec<InputMoments>> = library
+        .priors
+        .iter()
+        .map(|p| {
+            (0..MIXTURE_DRAWS)
+                .map(|_| InputMoments::of_profile(&p.sample(library.gamma, &mut rng), scenario.dt))
+                .collect()
+        })
+        .collect();
     let classifier =
         MarginalLikelihood::new(&library, vec![Channel::Heading], MARGINAL_DRAWS, seed);
     let bar = progress(RATES.len() as u64, "fig8");
@@ -180,6 +194,28 @@ pub fn compute(
                         let mut acc = Scores::default();
                         prediction_errors(&f, &states, &t.truth, s.dt, &HORIZONS, &mut acc);
                         out.push((name, acc));
+                        if name == CLASS_AWARE {
+                            let mut acc = Scores::default();
+                            let mut scratch = Vec::new();
+                            score_predictions(
+                                |g, reach, buf| {
+                                    predict_mixture(
+                                        model,
+                                        &mixtures[c],
+                                        g,
+                                        s.dt,
+                                        reach,
+                                        buf,
+                                        &mut scratch,
+                                    )
+                                },
+                                &states,
+                                &t.truth,
+                                &HORIZONS,
+                                &mut acc,
+                            );
+                            out.push((CLASS_AWARE_MIXTURE, acc));
+                        }
                     }
                 }
                 Ok((t.class, out))
