@@ -1,12 +1,20 @@
 //! `jmpp demo`: the main job on built-in data. Simulates the paper's Table 1 scenario, tracks
-//! every object, predicts 10 s ahead from the last estimate of each, reproduces Figs. 7 and 8,
-//! and writes everything into one directory.
+//! every object, predicts 10 s ahead from the last estimate of each, profiles and classifies
+//! every object (Steps 2–3), reproduces Figs. 7 and 8, and writes everything into one
+//! directory.
 
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, Format};
+use crate::reproduce::classes::calibration;
 use crate::reproduce::{fig7, fig8};
 use crate::simulate::write_simulation;
 use clap::Args;
+use jmpp_core::acceleration::extract;
+use jmpp_core::classify::{
+    argmax, object_evidence, Channel, ClassLibrary, ClassScorer, ProfileBayes,
+};
+use jmpp_core::profile_fit::FitOptions;
+use jmpp_core::profiling::Confusion;
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::{estimate_track, predict_ahead, predictor_for};
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
@@ -77,6 +85,34 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     states.flush()?;
     predictions.flush()?;
 
+    // Steps 2–3: profile every track and classify it with the paper's pipeline.
+    let noise = calibration(&scenario, &model, false, args.seed);
+    let times: Vec<Vec<f64>> = tracks
+        .iter()
+        .map(|t| t.rows.iter().map(|r| r.t).collect())
+        .collect();
+    let library = ClassLibrary::from_scenario(&scenario);
+    let scorer = ProfileBayes {
+        library: library.clone(),
+        channels: vec![Channel::Heading],
+    };
+    let decided: Vec<usize> = estimates
+        .par_iter()
+        .zip(&times)
+        .map(|(e, t)| {
+            let o = object_evidence(extract(&e.states, t), &noise, &FitOptions::default());
+            argmax(&scorer.log_likelihoods(&o))
+        })
+        .collect();
+    let labels: Vec<usize> = tracks.iter().map(|t| t.class).collect();
+    let confusion = Confusion::new(&decided, &labels, library.len());
+    let mut classes_csv = create_file(&dir.join("classes.csv"))?;
+    writeln!(classes_csv, "track_id,true_class,class")?;
+    for (t, c) in tracks.iter().zip(&decided) {
+        writeln!(classes_csv, "{},{},{}", t.id, t.class + 1, c + 1)?;
+    }
+    classes_csv.flush()?;
+
     let f7 = fig7::compute(args.seed, &model, args.model.input_variance)?;
     fig7::plot(&f7, 0, dir)?;
     let f8 = fig8::summarise(&[fig8::compute(&scenario, &model, args.seed, false)?]);
@@ -92,6 +128,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
         "fig7-altitude.svg",
         "fig8.csv",
         "fig8.svg",
+        "classes.csv",
     ];
     let folded = &f7.methods[0];
     let estimated = &f7.methods[1];
@@ -106,6 +143,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
                 "estimated": {"mse_ratio_state": estimated.total.state(), "mse_ratio_position": estimated.total.position()},
             },
             "fig8": fig8::to_json(&f8),
+            "classification": {"method": "jmpp", "csr": confusion.csr(), "confusion": confusion.counts},
             "out": dir,
             "files": files,
         })),
@@ -131,6 +169,10 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
             );
             println!("Fig. 8 position RMSE (m) of k-step predictions:");
             fig8::print_table(&f8);
+            println!(
+                "Steps 2-3 (EM profiles, Bayes classification under Table 1, heading channel): CSR {:.3} (paper: 0.91)",
+                confusion.csr()
+            );
             println!("wrote {} into {}/", files.join(", "), dir.display());
         }
     }
