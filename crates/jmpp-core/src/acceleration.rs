@@ -166,8 +166,10 @@ mod tests {
         assert_eq!(wrap_angle(0.25), 0.25);
     }
 
-    /// Calibration on the paper scenario: the speed-change noise variance is of the order the
-    /// notes found (~8) and the heading coefficient is close to it (isotropic velocity error).
+    /// Calibration on the paper scenario: the speed-change noise variance is a few (m/s²)²
+    /// (4.2 measured; the notes, with their own filter settings, found ~8) and the heading
+    /// coefficient matches it (an isotropic velocity error has equal along- and cross-track
+    /// variance; the ratio's sampling error over ~5,800 samples is a few percent).
     #[test]
     fn calibration_gives_isotropic_noise_of_the_expected_size() {
         let noise = calibrate_noise(&Scenario::paper(), &LinearModel::paper(10.0), false, 20, 1);

@@ -81,19 +81,14 @@ impl Filter for DenseKalman {
         let mut mean = StateVector::zeros();
         let mut cov = StateCovariance::zeros();
         let n = z.observed_axis_count();
-        for i in 0..3 {
-            if i < n {
-                mean[i] = z.position[i];
-                cov[(i, i)] = self.r[(i, i)];
+        for i in 0..n {
+            mean[i] = z.position[i];
+            for j in 0..n {
+                cov[(i, j)] = self.r[(i, j)];
             }
-            cov[(i + 3, i + 3)] = self.model.initiation.velocity_variance;
         }
-        if n == 3 {
-            for i in 0..3 {
-                for j in 0..3 {
-                    cov[(i, j)] = self.r[(i, j)];
-                }
-            }
+        for i in 3..6 {
+            cov[(i, i)] = self.model.initiation.velocity_variance;
         }
         Gaussian { mean, cov }
     }
@@ -174,7 +169,8 @@ impl AxisNoise {
     }
 }
 
-/// The axis-separated Kalman filter for models where [`LinearModel::is_axis_separable`].
+/// The axis-separated Kalman filter, for models whose process noise does not couple axes and
+/// whose measurement noise is diagonal ([`AxisKalman::new`] returns `None` otherwise).
 #[derive(Clone, Copy, Debug)]
 pub struct AxisKalman {
     noise: AxisNoise,

@@ -16,7 +16,7 @@
 //! increment per step; [`crate::simulation`] produces it as `F·a = v_new − v_old` from speed and
 //! heading changes, as the reproduction notes found works.
 
-use nalgebra::{Matrix2, Matrix3, Matrix6, SMatrix, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 /// Number of state components `[x y z vx vy vz]`.
@@ -240,12 +240,6 @@ impl LinearModel {
             initiation: TrackInitiation::default(),
         }
     }
-
-    /// Whether the model decouples into three independent `(position, velocity)` axes, which
-    /// [`crate::filter::AxisKalman`] exploits.
-    pub fn is_axis_separable(&self) -> bool {
-        self.process.axis_block(1.0, 0.0).is_some() && self.measurement.diagonal().is_some()
-    }
 }
 
 /// Expand three per-axis 2×2 symmetric blocks `[pp, pv, vv]` into the 6×6 matrix on the
@@ -259,11 +253,6 @@ pub fn axis_blocks_to_dense(blocks: &[[f64; 3]; 3]) -> StateCovariance {
         m[(i + 3, i + 3)] = b[2];
     }
     m
-}
-
-/// The 2×2 block of one axis as a matrix (for tests and conversions).
-pub fn axis_block_matrix(b: [f64; 3]) -> Matrix2<f64> {
-    Matrix2::new(b[0], b[1], b[1], b[2])
 }
 
 #[cfg(test)]

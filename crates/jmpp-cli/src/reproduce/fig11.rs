@@ -46,12 +46,8 @@ pub struct Fig11Args {
     /// Scenario file: the last class is the new one (default: the shipped fig11 scenario).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
-    /// Directory for fig11.csv and fig11.svg.
-    #[arg(long, default_value = "jmpp-reproduce")]
-    pub out: PathBuf,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
+    #[command(flatten)]
+    pub output: super::OutputArgs,
 }
 
 /// Step 1–2 profile of every track (heading channel; the clustering features use only it).
@@ -161,15 +157,15 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
             .map(|(n, _)| *n)
     };
 
-    create_dir(&args.out)?;
-    let mut csv = create_file(&args.out.join("fig11.csv"))?;
+    create_dir(&args.output.out)?;
+    let mut csv = create_file(&args.output.out.join("fig11.csv"))?;
     writeln!(csv, "n_new,p_detect")?;
     for (n, p) in n_new.iter().zip(&p_detect) {
         writeln!(csv, "{n},{p}")?;
     }
     csv.flush()?;
     line_chart(
-        &args.out.join("fig11.svg"),
+        &args.output.out.join("fig11.svg"),
         &Chart {
             title: "Fig. 11: probability of reporting the new class",
             x_label: "objects of the new class received",
@@ -197,7 +193,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         CriterionArg::Default => "default",
         CriterionArg::Paper => "paper",
     };
-    match args.format {
+    match args.output.format {
         Format::Json => print_json(&serde_json::json!({
             "criterion": name,
             "repetitions": counts.len(),
@@ -222,7 +218,10 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
                 first_at(0.8),
                 first_at(0.99)
             );
-            println!("files: {0}/fig11.csv, {0}/fig11.svg", args.out.display());
+            println!(
+                "files: {0}/fig11.csv, {0}/fig11.svg",
+                args.output.out.display()
+            );
         }
     }
     Ok(())

@@ -11,7 +11,7 @@ use jmpp_core::model::{InputTreatment, LinearModel};
 use jmpp_core::simulation::{simulate_track, Scenario, SimulatedTrack};
 use jmpp_core::tracking::estimate_track;
 use jmpp_plot::{line_chart, Chart, Series, Style};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Arguments of `jmpp reproduce fig7`.
 #[derive(Args, Debug)]
@@ -19,12 +19,8 @@ pub struct Fig7Args {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Directory for fig7.svg and fig7-altitude.svg.
-    #[arg(long, default_value = "jmpp-reproduce")]
-    pub out: PathBuf,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
+    #[command(flatten)]
+    pub output: super::OutputArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }
@@ -162,14 +158,14 @@ pub fn plot(fig: &Fig7, method: usize, dir: &Path) -> anyhow::Result<()> {
 pub fn run(args: Fig7Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
     let fig = compute(args.seed, &model, args.model.input_variance)?;
-    create_dir(&args.out)?;
+    create_dir(&args.output.out)?;
     let chosen = match args.model.unknown_input {
         UnknownInput::Folded => 0,
         UnknownInput::Estimated => 1,
     };
-    plot(&fig, chosen, &args.out)?;
+    plot(&fig, chosen, &args.output.out)?;
     let m = &fig.methods[chosen];
-    match args.format {
+    match args.output.format {
         Format::Json => {
             let method_json = |m: &Fig7Method| {
                 serde_json::json!({
@@ -187,7 +183,7 @@ pub fn run(args: Fig7Args) -> anyhow::Result<()> {
                 "method": m.name,
                 "seed": args.seed,
                 "methods": fig.methods.iter().map(|m| (m.name.to_string(), method_json(m))).collect::<serde_json::Map<_, _>>(),
-                "svg": [args.out.join("fig7.svg"), args.out.join("fig7-altitude.svg")],
+                "svg": [args.output.out.join("fig7.svg"), args.output.out.join("fig7-altitude.svg")],
             }))
         }
         Format::Table => {
@@ -219,8 +215,8 @@ pub fn run(args: Fig7Args) -> anyhow::Result<()> {
             }
             println!(
                 "figures: {}/fig7.svg, {}/fig7-altitude.svg ({})",
-                args.out.display(),
-                args.out.display(),
+                args.output.out.display(),
+                args.output.out.display(),
                 m.name
             );
         }

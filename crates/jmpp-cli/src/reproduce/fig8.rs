@@ -25,7 +25,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The rates of the figure.
 pub const RATES: [f64; 4] = [1.0, 0.8, 0.5, 0.2];
@@ -41,12 +41,8 @@ pub struct Fig8Args {
     /// prediction ellipsoids: the class estimated by `jmpp-marginal`, and the true class.
     #[arg(long)]
     pub class_aware: bool,
-    /// Directory for fig8.csv and fig8.svg.
-    #[arg(long, default_value = "jmpp-reproduce")]
-    pub out: PathBuf,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
+    #[command(flatten)]
+    pub output: super::OutputArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }
@@ -385,20 +381,23 @@ pub fn run(args: Fig8Args) -> anyhow::Result<()> {
         .map(|&seed| compute(&Scenario::paper(), &model, seed, args.class_aware))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let rows = summarise(&per_seed);
-    create_dir(&args.out)?;
+    create_dir(&args.output.out)?;
     write(
         &rows,
-        &args.out,
+        &args.output.out,
         "Fig. 8: prediction RMSE against update rate r",
     )?;
-    match args.format {
+    match args.output.format {
         Format::Json => print_json(&to_json(&rows)),
         Format::Table => {
             println!(
                 "Fig. 8 (seeds {seeds:?}): position RMSE (m) of k-step predictions, mean over seeds"
             );
             print_table(&rows);
-            println!("files: {0}/fig8.csv, {0}/fig8.svg", args.out.display());
+            println!(
+                "files: {0}/fig8.csv, {0}/fig8.svg",
+                args.output.out.display()
+            );
         }
     }
     Ok(())

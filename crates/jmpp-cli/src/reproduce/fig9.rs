@@ -12,7 +12,6 @@ use jmpp_core::model::{LinearModel, MeasurementNoise};
 use jmpp_core::simulation::{Dimensions, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use std::io::Write;
-use std::path::PathBuf;
 
 /// Measurement-noise standard deviations (m).
 pub const NOISE_SD: [f64; 5] = [0.5, 1.0, 2.0, 4.0, 8.0];
@@ -22,12 +21,8 @@ pub const NOISE_SD: [f64; 5] = [0.5, 1.0, 2.0, 4.0, 8.0];
 pub struct Fig9Args {
     #[command(flatten)]
     pub seeds: SeedArgs,
-    /// Directory for fig9.csv and fig9.svg.
-    #[arg(long, default_value = "jmpp-reproduce")]
-    pub out: PathBuf,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
+    #[command(flatten)]
+    pub output: super::OutputArgs,
 }
 
 pub fn run(args: Fig9Args) -> anyhow::Result<()> {
@@ -56,8 +51,8 @@ pub fn run(args: Fig9Args) -> anyhow::Result<()> {
         }
     }
     bar.finish_and_clear();
-    create_dir(&args.out)?;
-    let mut csv = create_file(&args.out.join("fig9.csv"))?;
+    create_dir(&args.output.out)?;
+    let mut csv = create_file(&args.output.out.join("fig9.csv"))?;
     writeln!(csv, "noise_sd,method,csr,csr_std,seeds")?;
     for (sd, name, v) in &rows {
         let (m, s) = mean_std(v);
@@ -87,7 +82,7 @@ pub fn run(args: Fig9Args) -> anyhow::Result<()> {
         })
         .collect();
     line_chart(
-        &args.out.join("fig9.svg"),
+        &args.output.out.join("fig9.svg"),
         &Chart {
             title: "Fig. 9: CSR against measurement noise (2D)",
             x_label: "log2 of measurement-noise standard deviation (m)",
@@ -98,7 +93,7 @@ pub fn run(args: Fig9Args) -> anyhow::Result<()> {
         },
         &series,
     )?;
-    match args.format {
+    match args.output.format {
         Format::Json => print_json(&serde_json::json!({
             "seeds": seeds,
             "rows": rows.iter().map(|(sd, name, v)| {
@@ -124,7 +119,10 @@ pub fn run(args: Fig9Args) -> anyhow::Result<()> {
                 }
                 println!();
             }
-            println!("files: {0}/fig9.csv, {0}/fig9.svg", args.out.display());
+            println!(
+                "files: {0}/fig9.csv, {0}/fig9.svg",
+                args.output.out.display()
+            );
         }
     }
     Ok(())

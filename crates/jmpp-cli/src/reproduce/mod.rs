@@ -10,6 +10,17 @@ pub mod table3;
 
 use clap::{Args, Subcommand};
 
+/// Where and how an experiment reports: `--out DIR` for its CSV and SVG files, `--format`.
+#[derive(Args, Debug, Clone)]
+pub struct OutputArgs {
+    /// Directory for the experiment's CSV and SVG files.
+    #[arg(long, default_value = "jmpp-reproduce")]
+    pub out: std::path::PathBuf,
+    /// Output format on standard output.
+    #[arg(long, value_enum, default_value_t = crate::report::Format::Table)]
+    pub format: crate::report::Format,
+}
+
 /// `--seed N` or `--seeds A..B` (inclusive) for experiments reported as mean ± std over seeds.
 #[derive(Args, Debug, Clone)]
 pub struct SeedArgs {

@@ -9,7 +9,6 @@ use clap::Args;
 use jmpp_core::model::LinearModel;
 use jmpp_core::simulation::Scenario;
 use std::io::Write;
-use std::path::PathBuf;
 
 /// Arguments of `jmpp reproduce table2`.
 #[derive(Args, Debug)]
@@ -19,12 +18,8 @@ pub struct Table2Args {
     /// Method whose confusion matrix is shown (any of `reproduce table3`'s).
     #[arg(long, default_value = "jmpp")]
     pub method: String,
-    /// Directory for table2.csv.
-    #[arg(long, default_value = "jmpp-reproduce")]
-    pub out: PathBuf,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
+    #[command(flatten)]
+    pub output: super::OutputArgs,
 }
 
 pub fn run(args: Table2Args) -> anyhow::Result<()> {
@@ -48,8 +43,8 @@ pub fn run(args: Table2Args) -> anyhow::Result<()> {
         csrs.push(m.confusion.csr());
     }
     let (mean, std) = mean_std(&csrs);
-    create_dir(&args.out)?;
-    let mut csv = create_file(&args.out.join("table2.csv"))?;
+    create_dir(&args.output.out)?;
+    let mut csv = create_file(&args.output.out.join("table2.csv"))?;
     writeln!(csv, "predicted,actual,count")?;
     for (p, row) in total.iter().enumerate() {
         for (a, n) in row.iter().enumerate() {
@@ -57,7 +52,7 @@ pub fn run(args: Table2Args) -> anyhow::Result<()> {
         }
     }
     csv.flush()?;
-    match args.format {
+    match args.output.format {
         Format::Json => print_json(&serde_json::json!({
             "method": args.method,
             "confusion": total,

@@ -9,19 +9,14 @@ use clap::Args;
 use jmpp_core::model::LinearModel;
 use jmpp_core::simulation::Scenario;
 use std::io::Write;
-use std::path::PathBuf;
 
 /// Arguments of `jmpp reproduce table3`.
 #[derive(Args, Debug)]
 pub struct Table3Args {
     #[command(flatten)]
     pub seeds: SeedArgs,
-    /// Directory for table3.csv.
-    #[arg(long, default_value = "jmpp-reproduce")]
-    pub out: PathBuf,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Table)]
-    pub format: Format,
+    #[command(flatten)]
+    pub output: super::OutputArgs,
 }
 
 /// The paper's CSR per method, where it gives one.
@@ -55,8 +50,8 @@ pub fn run(args: Table3Args) -> anyhow::Result<()> {
             per_method[i].push(m.confusion.csr());
         }
     }
-    create_dir(&args.out)?;
-    let mut csv = create_file(&args.out.join("table3.csv"))?;
+    create_dir(&args.output.out)?;
+    let mut csv = create_file(&args.output.out.join("table3.csv"))?;
     writeln!(csv, "method,seed,csr")?;
     for (name, v) in names.iter().zip(&per_method) {
         for (seed, csr) in seeds.iter().zip(v) {
@@ -64,7 +59,7 @@ pub fn run(args: Table3Args) -> anyhow::Result<()> {
         }
     }
     csv.flush()?;
-    match args.format {
+    match args.output.format {
         Format::Json => {
             let methods: serde_json::Map<String, serde_json::Value> = names
                 .iter()
