@@ -446,7 +446,9 @@ mod tests {
         assert!(fit.profile.rate > 0.97, "{fit:?}");
     }
 
-    /// EM never decreases the likelihood it reports relative to its starting point.
+    /// With a different noise variance per sample (as on the heading channel), λ̂ and σ̂² are
+    /// recovered within 10 complete-data standard errors (5 after doubling them, since they
+    /// are lower bounds).
     #[test]
     fn heteroscedastic_noise_is_handled() {
         let truth = ChannelProfile {
