@@ -10,6 +10,7 @@
 //! | [`model`] | sec. III, eq. (1) | `A(dt)`, `F`, `H`, process noise `Q`, measurement noise `R` |
 //! | [`mobility`] | eqs. (3)–(4), Table 1 | motion profiles Θ and class hyper-parameters Ψ |
 //! | [`simulation`] | sec. V | the generative simulator and the Table 1 scenario |
+//! | [`geodesy`] | — | WGS-84 geodetic ↔ ECEF ↔ local East-North-Up
 //! | [`observation`] | — | the observation type every source produces |
 //! | [`filter`] | sec. IV step 1 | Kalman filters with intermittent observations |
 //! | [`unknown_input`] | sec. IV step 1, Fig. 5 | delayed unbiased minimum-variance input and state estimation |
@@ -24,6 +25,7 @@
 //! | [`assignment`] | — | Hungarian method for identities and label maps |
 //! | [`recognition`] | sec. IV step 4 | re-clustering (BIC or the paper's criterion), stable ids, births and deaths, refit |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
+//! | [`track_cleaning`] | — | duplicates, duplicate times, repeated positions, gap splits of recorded tracks, counted
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
 //! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
 //! | [`evaluation`] | sec. V, Fig. 8 | k-step prediction error against truth |
@@ -50,6 +52,7 @@ pub mod classify;
 pub mod clustering;
 pub mod evaluation;
 pub mod filter;
+pub mod geodesy;
 pub mod hyper_fit;
 pub mod metrics;
 pub mod mobility;
@@ -61,6 +64,7 @@ pub mod profiling;
 pub mod recognition;
 pub mod simulation;
 pub mod smoother;
+pub mod track_cleaning;
 pub mod tracking;
 pub mod unknown_input;
 pub mod workload;

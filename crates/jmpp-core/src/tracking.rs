@@ -42,6 +42,104 @@ pub fn filter_track<F: Filter>(filter: &F, rows: &[Observation]) -> Vec<(usize, 
     out
 }
 
+/// The innovation gate of [`filter_track_gated`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gate {
+    /// Reject a measurement whose normalised innovation squared `νᵀ S⁻¹ ν` exceeds the
+    /// chi-square quantile with this tail probability (e.g. 0.001), for its number of axes.
+    pub tail: f64,
+    /// After this many consecutive rejections the filter restarts at the next measurement
+    /// (the track has left the model, not the measurements).
+    pub restart_after: usize,
+}
+
+impl Default for Gate {
+    fn default() -> Self {
+        Gate {
+            tail: 0.001,
+            restart_after: 3,
+        }
+    }
+}
+
+/// Chi-square quantile for 2 or 3 degrees of freedom at upper tail `p`: 2 dof in closed form
+/// (`−2 ln p`); 3 dof by Wilson–Hilferty with a Newton polish on the exact CDF.
+pub fn chi2_quantile(dof: usize, p: f64) -> f64 {
+    if dof == 2 {
+        return -2.0 * p.ln();
+    }
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    let d = ChiSquared::new(dof as f64).expect("positive dof");
+    d.inverse_cdf(1.0 - p)
+}
+
+/// What the gate did on one track.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GateReport {
+    /// Measurements rejected as outliers (filtered as missing).
+    pub rejected: usize,
+    /// Restarts after [`Gate::restart_after`] consecutive rejections.
+    pub restarts: usize,
+}
+
+/// [`filter_track`] with an innovation gate (Bar-Shalom, Li & Kirubarajan 2001, sec. 5.4):
+/// a measurement whose normalised innovation squared under the predicted covariance
+/// `S = H P Hᵀ + R` (`r`: the measurement noise) exceeds the gate is filtered as missing and
+/// counted. A track that fails the gate [`Gate::restart_after`] times in a row restarts at the
+/// next measurement.
+pub fn filter_track_gated<F: Filter>(
+    filter: &F,
+    rows: &[Observation],
+    r: &nalgebra::Matrix3<f64>,
+    gate: &Gate,
+) -> (Vec<(usize, Gaussian)>, GateReport) {
+    let mut out = Vec::with_capacity(rows.len());
+    let mut report = GateReport::default();
+    let Some(first) = rows.iter().position(|r| r.measurement.is_some()) else {
+        return (out, report);
+    };
+    let limits = [chi2_quantile(2, gate.tail), chi2_quantile(3, gate.tail)];
+    let mut state = filter.initiate(rows[first].measurement.as_ref().expect("measured row"));
+    let mut t_prev = rows[first].t;
+    let mut misses = 0;
+    out.push((first, filter.gaussian(&state)));
+    for (i, row) in rows.iter().enumerate().skip(first + 1) {
+        filter.predict(&mut state, row.t - t_prev);
+        t_prev = row.t;
+        if let Some(z) = &row.measurement {
+            let g = filter.gaussian(&state);
+            let m = z.observed_axis_count();
+            let nu = z.position - g.mean.fixed_rows::<3>(0);
+            let s = g.cov.fixed_view::<3, 3>(0, 0) + r;
+            let nis = if m == 3 {
+                s.cholesky().map(|c| nu.dot(&c.solve(&nu)))
+            } else {
+                let nu2 = nu.fixed_rows::<2>(0).into_owned();
+                s.fixed_view::<2, 2>(0, 0)
+                    .into_owned()
+                    .cholesky()
+                    .map(|c| nu2.dot(&c.solve(&nu2)))
+            };
+            let limit = limits[if m == 3 { 1 } else { 0 }];
+            if nis.is_some_and(|v| v <= limit) {
+                filter.update(&mut state, z);
+                misses = 0;
+            } else {
+                report.rejected += 1;
+                misses += 1;
+                if misses > gate.restart_after {
+                    report.restarts += 1;
+                    report.rejected -= 1;
+                    state = filter.initiate(z);
+                    misses = 0;
+                }
+            }
+        }
+        out.push((i, filter.gaussian(&state)));
+    }
+    (out, report)
+}
+
 /// k-step predictions `x̂(k+h | k)` for `h = 1..=horizon`, each a further time update of
 /// `step` seconds with no measurement, written into `out` (cleared first).
 pub fn predict_ahead<F: Filter>(
@@ -133,4 +231,62 @@ pub fn predictor_for(model: &LinearModel) -> DenseKalman {
         };
     }
     DenseKalman::new(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::DenseKalman;
+    use crate::model::{MeasurementNoise, ProcessNoise};
+    use crate::observation::Measurement;
+
+    fn model() -> LinearModel {
+        LinearModel {
+            process: ProcessNoise::WhiteAcceleration {
+                spectral_density: 0.1,
+            },
+            measurement: MeasurementNoise::Isotropic(1.0),
+            ..LinearModel::paper(0.0)
+        }
+    }
+
+    /// A straight track at 10 m/s with one altitude spike of 30 km: the spike is rejected, no
+    /// restart; a track that jumps 50 km and stays there restarts after the set number of
+    /// rejections and follows the new position.
+    #[test]
+    fn gate_rejects_spikes_and_restarts_after_jumps() {
+        let f = DenseKalman::new(model());
+        let r = model().measurement.matrix();
+        let mut rows: Vec<Observation> = (0..60)
+            .map(|k| Observation {
+                t: k as f64,
+                measurement: Some(Measurement::full(10.0 * k as f64, 0.0, 100.0)),
+            })
+            .collect();
+        rows[30].measurement = Some(Measurement::full(300.0, 0.0, 30_100.0));
+        let (est, rep) = filter_track_gated(&f, &rows, &r, &Gate::default());
+        assert_eq!(
+            rep,
+            GateReport {
+                rejected: 1,
+                restarts: 0
+            }
+        );
+        assert!((est[31].1.mean[2] - 100.0).abs() < 5.0);
+        for row in rows.iter_mut().skip(40) {
+            if let Some(z) = &mut row.measurement {
+                z.position.x += 50_000.0;
+            }
+        }
+        let (est, rep) = filter_track_gated(&f, &rows, &r, &Gate::default());
+        assert_eq!(rep.restarts, 1);
+        assert_eq!(rep.rejected, 1 + 3);
+        assert!((est[59].1.mean[0] - (50_000.0 + 590.0)).abs() < 10.0);
+    }
+
+    #[test]
+    fn chi2_quantiles() {
+        assert!((chi2_quantile(3, 0.001) - 16.266).abs() < 1e-3);
+        assert!((chi2_quantile(2, 0.001) - 13.816).abs() < 1e-3);
+    }
 }
