@@ -141,16 +141,16 @@ mod tests {
             lon: 0.0,
             alt: 0.0,
         });
-        assert!((pole[2] - 6_356_752.3142).abs() < 1e-4, "{pole:?}");
+        assert!((pole[2] - 6_356_752.314_2).abs() < 1e-4, "{pole:?}");
         let p = geodetic_to_ecef(&Geodetic {
             lat: 45.0,
             lon: 45.0,
             alt: 1000.0,
         });
         // N(45°) = 6 388 838.2901 m: X = Y = (N + h)/2, Z = (N (1 − e²) + h)/√2.
-        assert!((p[0] - 3_194_919.1450).abs() < 1e-3, "{p:?}");
-        assert!((p[1] - 3_194_919.1450).abs() < 1e-3);
-        assert!((p[2] - 4_488_055.5158).abs() < 1e-3, "{p:?}");
+        assert!((p[0] - 3_194_919.145_0).abs() < 1e-3, "{p:?}");
+        assert!((p[1] - 3_194_919.145_0).abs() < 1e-3);
+        assert!((p[2] - 4_488_055.515_8).abs() < 1e-3, "{p:?}");
     }
 
     /// Geodetic → ENU → geodetic returns within 1 mm (and 1e-9° ≈ 0.1 mm) for points from the
