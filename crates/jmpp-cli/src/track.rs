@@ -4,10 +4,18 @@ use crate::model_args::ModelArgs;
 use crate::report::{create_file, print_json, Format};
 use anyhow::Context;
 use clap::Args;
+use jmpp_core::filter::KalmanFilter;
+use jmpp_core::geodesy::Geodetic;
+use jmpp_core::model::{InputTreatment, LinearModel};
 use jmpp_core::observation::Observation;
-use jmpp_core::tracking::{estimate_track, predict_ahead, predictor_for, TrackEstimates};
-use jmpp_io::observations::{read_observations, BadRows, ReadReport, Track};
+use jmpp_core::track_cleaning::{clean_track, CleaningReport, CleaningSettings, RepeatedPositions};
+use jmpp_core::tracking::{
+    estimate_track, filter_track_gated, predict_ahead, predictor_for, Gate, GateReport,
+    TrackEstimates,
+};
+use jmpp_io::observations::{BadRows, Track};
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
+use jmpp_io::tracks::{read_tracks, ReadOptions};
 use rayon::prelude::*;
 use std::io::Write;
 use std::path::PathBuf;
@@ -15,8 +23,25 @@ use std::path::PathBuf;
 /// Arguments of `jmpp track`.
 #[derive(Args, Debug)]
 pub struct TrackArgs {
-    /// Observations CSV (`track_id,t,x,y,z`; empty x,y,z where missing, empty z for 2D).
-    pub file: PathBuf,
+    /// Observation files: local `track_id,t,x,y,z` (empty x,y,z where missing, empty z for
+    /// 2D) or geodetic `track_id,t,lat,lon[,alt_m],...` (WGS-84; empty alt_m for 2D), plain or
+    /// gzip; several files share one ENU frame.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// ENU origin `LAT,LON[,ALT]` for geodetic files (default: the data's centroid, height 0).
+    #[arg(long, value_parser = parse_origin)]
+    pub origin: Option<Geodetic>,
+    /// Split a track where consecutive rows are more than this many seconds apart.
+    #[arg(long, default_value_t = 600.0)]
+    pub max_gap: f64,
+    /// Keep rows that repeat the previous fix's position as fixes (default: filter them as
+    /// missing observations: a stale position is not a new fix).
+    #[arg(long)]
+    pub keep_repeated: bool,
+    /// Innovation gate: reject measurements whose normalised innovation squared is beyond the
+    /// chi-square quantile of this upper-tail probability (e.g. 0.001); off by default.
+    #[arg(long)]
+    pub gate: Option<f64>,
     /// Where to write the filtered states CSV.
     #[arg(long, short, default_value = "states.csv")]
     pub out: PathBuf,
@@ -55,6 +80,52 @@ pub fn median_step(rows: &[Observation]) -> f64 {
     d[d.len() / 2]
 }
 
+/// Parse `LAT,LON[,ALT]`.
+pub fn parse_origin(s: &str) -> Result<Geodetic, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{p}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [lat, lon] | [lat, lon, _] if lat.abs() <= 90.0 && lon.abs() <= 180.0 => Ok(Geodetic {
+            lat: *lat,
+            lon: *lon,
+            alt: v.get(2).copied().unwrap_or(0.0),
+        }),
+        [_, _] | [_, _, _] => Err("latitude must be within ±90 and longitude within ±180".into()),
+        _ => Err("expected LAT,LON or LAT,LON,ALT".into()),
+    }
+}
+
+/// Step 1 with the innovation gate (folded input, no smoothing).
+fn estimate_gated(
+    model: &LinearModel,
+    rows: &[Observation],
+    gate: &Gate,
+) -> (TrackEstimates, GateReport) {
+    let r = model.measurement.matrix();
+    let first = rows
+        .iter()
+        .position(|r| r.measurement.is_some())
+        .unwrap_or(rows.len());
+    let (states, report) = match KalmanFilter::for_model(*model) {
+        KalmanFilter::Axis(f) => filter_track_gated(&f, rows, &r, gate),
+        KalmanFilter::Dense(f) => filter_track_gated(&f, rows, &r, gate),
+    };
+    (
+        TrackEstimates {
+            states,
+            inputs: None,
+            rows_before_first_measurement: first,
+        },
+        report,
+    )
+}
+
 pub fn run(args: TrackArgs) -> anyhow::Result<()> {
     let model = args.model.model()?;
     if let Some(step) = args.step {
@@ -68,14 +139,90 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
     } else {
         BadRows::Fail
     };
-    let (tracks, report): (Vec<Track>, ReadReport) = read_observations(&args.file, bad)?;
-    if args.skip_bad || report.skipped_total() > 0 {
-        eprintln!("{}: {}", args.file.display(), report.summary());
+    anyhow::ensure!(
+        args.max_gap > 0.0,
+        "--max-gap must be positive, got {}",
+        args.max_gap
+    );
+    let gate = match args.gate {
+        Some(tail) => {
+            anyhow::ensure!(
+                tail > 0.0 && tail < 1.0,
+                "--gate is a tail probability in (0, 1), got {tail}"
+            );
+            anyhow::ensure!(
+                !args.smooth && matches!(model.input, InputTreatment::Folded { .. }),
+                "--gate works with the folded-input filter without --smooth"
+            );
+            Some(Gate {
+                tail,
+                ..Gate::default()
+            })
+        }
+        None => None,
+    };
+    let set = read_tracks(
+        &args.files,
+        &ReadOptions {
+            bad_rows: bad,
+            origin: args.origin,
+        },
+    )?;
+    let mut report = jmpp_io::observations::ReadReport::default();
+    for (path, r) in &set.files {
+        if args.skip_bad || r.skipped_total() > 0 {
+            eprintln!("{}: {}", path.display(), r.summary());
+        }
+        report.rows += r.rows;
+        report.used += r.used;
+        for (p, n) in &r.skipped {
+            *report.skipped.entry(*p).or_default() += n;
+        }
     }
-    let estimates: Vec<TrackEstimates> = tracks
+    // Clean every track: duplicates, duplicate times, repeated positions, gaps.
+    let cleaning_settings = CleaningSettings {
+        max_gap: args.max_gap,
+        repeated: if args.keep_repeated {
+            RepeatedPositions::Keep
+        } else {
+            RepeatedPositions::Missing
+        },
+    };
+    let mut cleaning = CleaningReport::default();
+    let mut tracks: Vec<Track> = Vec::new();
+    for t in set.tracks {
+        let (pieces, r) = clean_track(&t.rows, &cleaning_settings);
+        cleaning.add(&r);
+        for (k, rows) in pieces.into_iter().enumerate() {
+            tracks.push(Track {
+                id: if k == 0 {
+                    t.id.clone()
+                } else {
+                    format!("{}#{k}", t.id)
+                },
+                rows,
+                attributes: t.attributes.clone(),
+            });
+        }
+    }
+    let results: Vec<(TrackEstimates, GateReport)> = tracks
         .par_iter()
-        .map(|t| estimate_track(&model, &t.rows, args.smooth))
+        .map(|t| match &gate {
+            Some(g) => Ok(estimate_gated(&model, &t.rows, g)),
+            None => {
+                estimate_track(&model, &t.rows, args.smooth).map(|e| (e, GateReport::default()))
+            }
+        })
         .collect::<Result<_, _>>()?;
+    let mut gated = GateReport::default();
+    let estimates: Vec<TrackEstimates> = results
+        .into_iter()
+        .map(|(e, g)| {
+            gated.rejected += g.rejected;
+            gated.restarts += g.restarts;
+            e
+        })
+        .collect();
 
     let mut out = create_file(&args.out)?;
     writeln!(out, "{STATES_HEADER}")?;
@@ -148,11 +295,22 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         .collect();
     match args.format {
         Format::Json => print_json(&serde_json::json!({
-            "file": args.file,
+            "files": args.files,
+            "origin": set.origin.map(|o| [o.lat, o.lon, o.alt]),
             "tracks": tracks.len(),
             "rows": report.rows,
             "rows_used": report.used,
             "rows_skipped": skipped,
+            "cleaning": {
+                "exact_duplicates": cleaning.exact_duplicates,
+                "duplicate_times": cleaning.duplicate_times,
+                "repeated_positions": cleaning.repeated_positions,
+                "gap_splits": cleaning.gap_splits,
+            },
+            "gate": {
+                "rejected": gated.rejected,
+                "restarts": gated.restarts,
+            },
             "rows_before_first_measurement": unestimated,
             "states": states,
             "states_file": args.out,
@@ -166,6 +324,39 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             );
             for (k, v) in &skipped {
                 println!("rows skipped ({k:<17}) {v}");
+            }
+            if let Some(o) = set.origin {
+                println!(
+                    "ENU origin                     {:.6}, {:.6}, {:.1} m",
+                    o.lat, o.lon, o.alt
+                );
+            }
+            println!(
+                "dropped: exact duplicates      {}",
+                cleaning.exact_duplicates
+            );
+            println!(
+                "dropped: duplicate times       {}",
+                cleaning.duplicate_times
+            );
+            println!(
+                "repeated positions ({})  {}",
+                if args.keep_repeated {
+                    "kept   "
+                } else {
+                    "missing"
+                },
+                cleaning.repeated_positions
+            );
+            println!(
+                "splits at gaps > {:<6} s      {}",
+                args.max_gap, cleaning.gap_splits
+            );
+            if gate.is_some() {
+                println!(
+                    "gated outliers / restarts      {} / {}",
+                    gated.rejected, gated.restarts
+                );
             }
             println!("rows before first measurement  {unestimated}");
             println!(

@@ -24,6 +24,8 @@ pub enum Problem {
     DuplicateRow,
     /// A scenario key is unknown or a value has the wrong type.
     InvalidScenario,
+    /// A value outside its range (latitude beyond ±90°, longitude beyond ±180°).
+    OutOfRange,
 }
 
 impl Problem {
@@ -39,6 +41,7 @@ impl Problem {
             Problem::TimeNotIncreasing => "time_not_increasing",
             Problem::DuplicateRow => "duplicate_row",
             Problem::InvalidScenario => "invalid_scenario",
+            Problem::OutOfRange => "out_of_range",
         }
     }
 }

@@ -15,5 +15,6 @@ pub mod library;
 pub mod observations;
 pub mod scenario;
 pub mod states;
+pub mod tracks;
 
 pub use error::{InputError, Problem};

@@ -16,6 +16,8 @@ pub struct Track {
     pub id: String,
     /// Its rows.
     pub rows: Vec<Observation>,
+    /// Extra columns (beyond the position columns) of the track's first row, e.g. a label.
+    pub attributes: Vec<(String, String)>,
 }
 
 /// What to do with a bad row.
@@ -173,6 +175,7 @@ pub fn read_observations_from(
                         tracks.push(Track {
                             id: id.to_string(),
                             rows: Vec::new(),
+                            attributes: Vec::new(),
                         });
                         tracks.len() - 1
                     }

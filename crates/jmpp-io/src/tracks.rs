@@ -1,0 +1,454 @@
+//! Recorded tracks from one or more files, whatever their frame:
+//!
+//! * the **geodetic** CSV `track_id,t,lat,lon[,alt_m][,more columns]` (WGS-84 degrees, metres,
+//!   seconds), converted to a local East-North-Up frame about a given origin or the data's own
+//!   centroid. An empty `alt_m` (AIS has none) makes a horizontal-only measurement: such rows
+//!   are tracked in 2D, not given a guessed height. Empty `lat` and `lon` make a missing
+//!   observation. Extra columns (e.g. `label`, `source`) are carried as the track's
+//!   attributes, from its first row.
+//! * the **local-frame** CSV `track_id,t,x,y,z` ([`crate::observations`]).
+//!
+//! The header tells them apart; a gzip file (by its magic bytes, whatever its name) is
+//! decompressed on the fly. In geodetic files rows of one track must not go back in time;
+//! equal times and duplicates are left for [`jmpp_core::track_cleaning`] to count.
+
+use crate::error::{InputError, Problem};
+use crate::observations::{read_observations_from, BadRows, ReadReport, Track};
+use jmpp_core::geodesy::{EnuFrame, Geodetic};
+use jmpp_core::observation::{Measurement, Observation};
+use std::collections::HashMap;
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+
+/// How to read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReadOptions {
+    /// Bad rows: fail (default) or skip and count.
+    pub bad_rows: BadRows,
+    /// Origin of the ENU frame for geodetic files; `None`: the centroid of all geodetic rows
+    /// (mean latitude and longitude, height 0).
+    pub origin: Option<Geodetic>,
+}
+
+/// Tracks read from several files.
+#[derive(Clone, Debug, Default)]
+pub struct TrackSet {
+    /// Every track, in file order, then in order of first appearance.
+    pub tracks: Vec<Track>,
+    /// The file each track came from (index into `files`).
+    pub track_file: Vec<usize>,
+    /// The files with their read reports.
+    pub files: Vec<(PathBuf, ReadReport)>,
+    /// The ENU origin used, when any file was geodetic.
+    pub origin: Option<Geodetic>,
+}
+
+/// Open a file, decompressing gzip transparently.
+pub fn open_input(path: &Path) -> Result<Box<dyn Read>, InputError> {
+    let file = std::fs::File::open(path)
+        .map_err(|e| InputError::new(path, None, None, Problem::Io, format!("cannot open: {e}")))?;
+    let mut reader = BufReader::new(file);
+    let magic = reader
+        .fill_buf()
+        .map_err(|e| InputError::new(path, None, None, Problem::Io, e.to_string()))?;
+    if magic.starts_with(&[0x1f, 0x8b]) {
+        Ok(Box::new(flate2::read::MultiGzDecoder::new(reader)))
+    } else {
+        Ok(Box::new(reader))
+    }
+}
+
+/// One geodetic row before conversion.
+struct RawRow {
+    t: f64,
+    position: Option<(f64, f64, Option<f64>)>,
+}
+
+struct RawTrack {
+    id: String,
+    rows: Vec<RawRow>,
+    attributes: Vec<(String, String)>,
+}
+
+/// Read every file into one set of tracks in a common frame.
+pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet, InputError> {
+    let mut set = TrackSet::default();
+    // Per file, in order: local tracks, or geodetic rows to convert once the origin is known.
+    let mut per_file: Vec<Result<Vec<Track>, Vec<RawTrack>>> = Vec::new();
+    for (fi, path) in paths.iter().enumerate() {
+        let mut reader = BufReader::new(open_input(path)?);
+        let mut first = String::new();
+        reader
+            .read_line(&mut first)
+            .map_err(|e| InputError::new(path, Some(1), None, Problem::Io, e.to_string()))?;
+        let header: Vec<String> = first
+            .trim_end()
+            .split(',')
+            .map(|h| h.trim().to_string())
+            .collect();
+        let chained = std::io::Cursor::new(first.into_bytes()).chain(reader);
+        if header.iter().any(|h| h == "lat") || header.iter().any(|h| h == "lon") {
+            let (raw, report) = read_geodetic(chained, path, options.bad_rows)?;
+            set.files.push((path.clone(), report));
+            per_file.push(Err(raw));
+        } else {
+            let (tracks, report) = read_observations_from(chained, path, options.bad_rows)?;
+            set.files.push((path.clone(), report));
+            per_file.push(Ok(tracks));
+        }
+        debug_assert_eq!(per_file.len(), fi + 1);
+    }
+    let geodetic: Vec<&Vec<RawTrack>> = per_file.iter().filter_map(|f| f.as_ref().err()).collect();
+    let origin = options.origin.unwrap_or_else(|| {
+        let (mut lat, mut lon, mut n) = (0.0, 0.0, 0usize);
+        for tracks in &geodetic {
+            for r in tracks.iter().flat_map(|t| &t.rows) {
+                if let Some((la, lo, _)) = r.position {
+                    lat += la;
+                    lon += lo;
+                    n += 1;
+                }
+            }
+        }
+        let n = n.max(1) as f64;
+        Geodetic {
+            lat: lat / n,
+            lon: lon / n,
+            alt: 0.0,
+        }
+    });
+    let frame = EnuFrame::new(origin);
+    if !geodetic.is_empty() {
+        set.origin = Some(origin);
+    }
+    for (fi, file) in per_file.into_iter().enumerate() {
+        let tracks = match file {
+            Ok(local) => {
+                set.track_file.extend(std::iter::repeat_n(fi, local.len()));
+                set.tracks.extend(local);
+                continue;
+            }
+            Err(raw) => raw,
+        };
+        for t in tracks {
+            let rows = t
+                .rows
+                .iter()
+                .map(|r| Observation {
+                    t: r.t,
+                    measurement: r.position.map(|(lat, lon, alt)| {
+                        let e = frame.to_enu(&Geodetic {
+                            lat,
+                            lon,
+                            alt: alt.unwrap_or(0.0),
+                        });
+                        match alt {
+                            Some(_) => Measurement::full(e[0], e[1], e[2]),
+                            None => Measurement::horizontal(e[0], e[1]),
+                        }
+                    }),
+                })
+                .collect();
+            set.tracks.push(Track {
+                id: t.id,
+                rows,
+                attributes: t.attributes,
+            });
+            set.track_file.push(fi);
+        }
+    }
+    Ok(set)
+}
+
+fn field_number(
+    raw: &str,
+    name: &str,
+    path: &Path,
+    line: u64,
+    range: f64,
+) -> Result<Option<f64>, InputError> {
+    let raw = raw.trim();
+    if raw.is_empty() {
+        return Ok(None);
+    }
+    let v: f64 = raw.parse().map_err(|_| {
+        InputError::new(
+            path,
+            Some(line),
+            Some(name),
+            Problem::NotNumeric,
+            format!("'{raw}' is not a number"),
+        )
+    })?;
+    if !v.is_finite() {
+        return Err(InputError::new(
+            path,
+            Some(line),
+            Some(name),
+            Problem::NotFinite,
+            format!("'{raw}' is not finite"),
+        ));
+    }
+    if v.abs() > range {
+        return Err(InputError::new(
+            path,
+            Some(line),
+            Some(name),
+            Problem::OutOfRange,
+            format!("{v} is outside ±{range}"),
+        ));
+    }
+    Ok(Some(v))
+}
+
+fn read_geodetic(
+    reader: impl Read,
+    path: &Path,
+    bad_rows: BadRows,
+) -> Result<(Vec<RawTrack>, ReadReport), InputError> {
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(reader);
+    let headers = csv
+        .headers()
+        .map_err(|e| InputError::new(path, Some(1), None, Problem::Io, e.to_string()))?
+        .clone();
+    let find = |name: &str| headers.iter().position(|h| h.trim() == name);
+    let need = |name: &str| {
+        find(name).ok_or_else(|| {
+            InputError::new(
+                path,
+                Some(1),
+                Some(name),
+                Problem::MissingColumn,
+                format!(
+                    "missing column '{name}' (header is '{}'; expected track_id,t,lat,lon[,alt_m])",
+                    headers.iter().collect::<Vec<_>>().join(",")
+                ),
+            )
+        })
+    };
+    let (c_id, c_t, c_lat, c_lon) = (need("track_id")?, need("t")?, need("lat")?, need("lon")?);
+    let c_alt = find("alt_m");
+    let extra: Vec<usize> = (0..headers.len())
+        .filter(|i| ![Some(c_id), Some(c_t), Some(c_lat), Some(c_lon), c_alt].contains(&Some(*i)))
+        .collect();
+    let mut tracks: Vec<RawTrack> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    let mut report = ReadReport::default();
+    let mut record = csv::StringRecord::new();
+    loop {
+        let line = csv.position().line();
+        match csv.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    None,
+                    Problem::Io,
+                    e.to_string(),
+                ))
+            }
+        }
+        let line = record.position().map_or(line, |p| p.line());
+        report.rows += 1;
+        let parsed = (|| -> Result<(String, RawRow), InputError> {
+            if record.len() != headers.len() {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    None,
+                    Problem::FieldCount,
+                    format!(
+                        "{} fields where the header has {}",
+                        record.len(),
+                        headers.len()
+                    ),
+                ));
+            }
+            let id = record.get(c_id).unwrap_or("").trim();
+            if id.is_empty() {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    Some("track_id"),
+                    Problem::NotNumeric,
+                    "empty track id",
+                ));
+            }
+            let t = field_number(record.get(c_t).unwrap_or(""), "t", path, line, f64::MAX)?
+                .ok_or_else(|| {
+                    InputError::new(
+                        path,
+                        Some(line),
+                        Some("t"),
+                        Problem::NotNumeric,
+                        "empty time",
+                    )
+                })?;
+            let lat = field_number(record.get(c_lat).unwrap_or(""), "lat", path, line, 90.0)?;
+            let lon = field_number(record.get(c_lon).unwrap_or(""), "lon", path, line, 180.0)?;
+            let alt = match c_alt {
+                Some(c) => field_number(record.get(c).unwrap_or(""), "alt_m", path, line, 1e6)?,
+                None => None,
+            };
+            let position = match (lat, lon) {
+                (Some(la), Some(lo)) => Some((la, lo, alt)),
+                (None, None) => None,
+                (None, _) | (_, None) => {
+                    return Err(InputError::new(
+                        path,
+                        Some(line),
+                        Some(if lat.is_none() { "lat" } else { "lon" }),
+                        Problem::PartialPosition,
+                        "lat and lon must both be given or both be empty",
+                    ))
+                }
+            };
+            if let Some(&i) = index.get(id) {
+                if let Some(last) = tracks[i].rows.last() {
+                    if t < last.t {
+                        return Err(InputError::new(
+                            path,
+                            Some(line),
+                            Some("t"),
+                            Problem::TimeNotIncreasing,
+                            format!(
+                                "time {t} goes back within track '{id}' (previous row: t = {})",
+                                last.t
+                            ),
+                        ));
+                    }
+                }
+            }
+            Ok((id.to_string(), RawRow { t, position }))
+        })();
+        match parsed {
+            Ok((id, row)) => {
+                report.used += 1;
+                let i = *index.entry(id.clone()).or_insert_with(|| {
+                    tracks.push(RawTrack {
+                        id,
+                        rows: Vec::new(),
+                        attributes: extra
+                            .iter()
+                            .map(|&c| {
+                                (
+                                    headers[c].trim().to_string(),
+                                    record.get(c).unwrap_or("").trim().to_string(),
+                                )
+                            })
+                            .collect(),
+                    });
+                    tracks.len() - 1
+                });
+                tracks[i].rows.push(row);
+            }
+            Err(e) => match bad_rows {
+                BadRows::Fail => return Err(e),
+                BadRows::Skip => *report.skipped.entry(e.problem).or_default() += 1,
+            },
+        }
+    }
+    Ok((tracks, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn write(dir: &Path, name: &str, text: &str, gz: bool) -> PathBuf {
+        let p = dir.join(name);
+        let f = std::fs::File::create(&p).unwrap();
+        if gz {
+            let mut e = flate2::write::GzEncoder::new(f, flate2::Compression::default());
+            e.write_all(text.as_bytes()).unwrap();
+            e.finish().unwrap();
+        } else {
+            let mut f = f;
+            f.write_all(text.as_bytes()).unwrap();
+        }
+        p
+    }
+
+    const GEO: &str = "track_id,t,lat,lon,alt_m,label,source\n\
+        a,0,47.0,8.0,500,glider,x\n\
+        a,1,47.0001,8.0,510,glider,x\n\
+        s,0,47.0,8.001,,ship,y\n\
+        s,10,,,,ship,y\n";
+
+    /// Geodetic (plain and gzip) and local files in one call: shared origin, ENU positions,
+    /// 2D rows where the altitude is empty, missing rows, attributes carried.
+    #[test]
+    fn reads_geodetic_gzip_and_local_files_together() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = write(dir.path(), "a.csv", GEO, false);
+        let b = write(dir.path(), "b.csv.gz", GEO, true);
+        let c = write(dir.path(), "c.csv", "track_id,t,x,y,z\nq,0,1,2,3\n", false);
+        let origin = Geodetic {
+            lat: 47.0,
+            lon: 8.0,
+            alt: 0.0,
+        };
+        let set = read_tracks(
+            &[a, b, c],
+            &ReadOptions {
+                origin: Some(origin),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(set.tracks.len(), 5);
+        assert_eq!(set.files.iter().map(|(_, r)| r.rows).sum::<usize>(), 9);
+        let glider = &set.tracks[0];
+        assert_eq!(glider.id, "a");
+        assert_eq!(
+            glider.attributes,
+            vec![
+                ("label".into(), "glider".into()),
+                ("source".into(), "x".into())
+            ]
+        );
+        let z0 = glider.rows[0].measurement.unwrap();
+        assert!(z0.position.x.abs() < 1e-6 && (z0.position.z - 500.0).abs() < 1e-6);
+        let z1 = glider.rows[1].measurement.unwrap();
+        assert!((z1.position.y - 11.12).abs() < 0.05, "{z1:?}");
+        let ship = &set.tracks[1];
+        assert_eq!(ship.rows[0].measurement.unwrap().observed_axis_count(), 2);
+        assert!(ship.rows[1].measurement.is_none());
+        assert_eq!(set.track_file, vec![0, 0, 1, 1, 2]);
+    }
+
+    /// Bad values name file, line and field; with skipping they are counted.
+    #[test]
+    fn bad_geodetic_rows() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write(
+            dir.path(),
+            "bad.csv",
+            "track_id,t,lat,lon,alt_m\na,0,95,8,1\na,1,47,,1\na,2,47,8,x\na,1.5,47,8,1\n",
+            false,
+        );
+        let err = read_tracks(std::slice::from_ref(&p), &ReadOptions::default()).unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("bad.csv:2") && text.contains("lat"), "{text}");
+        let set = read_tracks(
+            &[p],
+            &ReadOptions {
+                bad_rows: BadRows::Skip,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let r = &set.files[0].1;
+        assert_eq!(r.rows, 4);
+        assert_eq!(r.used + r.skipped_total(), 4);
+        assert_eq!(r.skipped.get(&Problem::OutOfRange), Some(&1));
+        assert_eq!(r.skipped.get(&Problem::PartialPosition), Some(&1));
+        assert_eq!(r.skipped.get(&Problem::NotNumeric), Some(&1));
+    }
+}
