@@ -62,11 +62,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         println!("{}", jmpp_io::library::library_to_json(&library));
         return Ok(());
     }
-    let bad = if args.skip_bad {
-        BadRows::Skip
-    } else {
-        BadRows::Fail
-    };
+    let bad = BadRows::skip_if(args.skip_bad);
     let mut tracks: Vec<(String, Track)> = Vec::new();
     for file in &args.files {
         let (t, report) = read_observations(file, bad)?;

@@ -4,13 +4,11 @@ use crate::model_args::ModelArgs;
 use crate::report::{create_file, print_json, Format};
 use anyhow::Context;
 use clap::Args;
-use jmpp_core::filter::KalmanFilter;
 use jmpp_core::geodesy::Geodetic;
-use jmpp_core::model::{InputTreatment, LinearModel};
 use jmpp_core::observation::Observation;
 use jmpp_core::track_cleaning::{clean_track, CleaningReport, CleaningSettings, RepeatedPositions};
 use jmpp_core::tracking::{
-    estimate_track, filter_track_gated, predict_ahead, predictor_for, Gate, GateReport,
+    estimate_track, estimate_track_gated, predict_ahead, predictor_for, Gate, GateReport,
     TrackEstimates,
 };
 use jmpp_io::observations::{BadRows, Track};
@@ -90,40 +88,15 @@ pub fn parse_origin(s: &str) -> Result<Geodetic, String> {
                 .map_err(|_| format!("'{p}' is not a number"))
         })
         .collect::<Result<_, _>>()?;
-    match v.as_slice() {
-        [lat, lon] | [lat, lon, _] if lat.abs() <= 90.0 && lon.abs() <= 180.0 => Ok(Geodetic {
-            lat: *lat,
-            lon: *lon,
-            alt: v.get(2).copied().unwrap_or(0.0),
-        }),
-        [_, _] | [_, _, _] => Err("latitude must be within ±90 and longitude within ±180".into()),
-        _ => Err("expected LAT,LON or LAT,LON,ALT".into()),
-    }
-}
-
-/// Step 1 with the innovation gate (folded input, no smoothing).
-fn estimate_gated(
-    model: &LinearModel,
-    rows: &[Observation],
-    gate: &Gate,
-) -> (TrackEstimates, GateReport) {
-    let r = model.measurement.matrix();
-    let first = rows
-        .iter()
-        .position(|r| r.measurement.is_some())
-        .unwrap_or(rows.len());
-    let (states, report) = match KalmanFilter::for_model(*model) {
-        KalmanFilter::Axis(f) => filter_track_gated(&f, rows, &r, gate),
-        KalmanFilter::Dense(f) => filter_track_gated(&f, rows, &r, gate),
+    let (lat, lon, alt) = match *v.as_slice() {
+        [lat, lon] => (lat, lon, 0.0),
+        [lat, lon, alt] => (lat, lon, alt),
+        _ => return Err("expected LAT,LON or LAT,LON,ALT".into()),
     };
-    (
-        TrackEstimates {
-            states,
-            inputs: None,
-            rows_before_first_measurement: first,
-        },
-        report,
-    )
+    if lat.abs() > 90.0 || lon.abs() > 180.0 {
+        return Err("latitude must be within ±90 and longitude within ±180".into());
+    }
+    Ok(Geodetic { lat, lon, alt })
 }
 
 pub fn run(args: TrackArgs) -> anyhow::Result<()> {
@@ -134,11 +107,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             "--step must be positive, got {step}"
         );
     }
-    let bad = if args.skip_bad {
-        BadRows::Skip
-    } else {
-        BadRows::Fail
-    };
+    let bad = BadRows::skip_if(args.skip_bad);
     anyhow::ensure!(
         args.max_gap > 0.0,
         "--max-gap must be positive, got {}",
@@ -150,10 +119,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
                 tail > 0.0 && tail < 1.0,
                 "--gate is a tail probability in (0, 1), got {tail}"
             );
-            anyhow::ensure!(
-                !args.smooth && matches!(model.input, InputTreatment::Folded { .. }),
-                "--gate works with the folded-input filter without --smooth"
-            );
+            anyhow::ensure!(!args.smooth, "--gate and --smooth cannot be combined yet");
             Some(Gate {
                 tail,
                 ..Gate::default()
@@ -173,11 +139,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         if args.skip_bad || r.skipped_total() > 0 {
             eprintln!("{}: {}", path.display(), r.summary());
         }
-        report.rows += r.rows;
-        report.used += r.used;
-        for (p, n) in &r.skipped {
-            *report.skipped.entry(*p).or_default() += n;
-        }
+        report.add(r);
     }
     // Clean every track: duplicates, duplicate times, repeated positions, gaps.
     let cleaning_settings = CleaningSettings {
@@ -208,7 +170,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
     let results: Vec<(TrackEstimates, GateReport)> = tracks
         .par_iter()
         .map(|t| match &gate {
-            Some(g) => Ok(estimate_gated(&model, &t.rows, g)),
+            Some(g) => estimate_track_gated(&model, &t.rows, g),
             None => {
                 estimate_track(&model, &t.rows, args.smooth).map(|e| (e, GateReport::default()))
             }
@@ -218,8 +180,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
     let estimates: Vec<TrackEstimates> = results
         .into_iter()
         .map(|(e, g)| {
-            gated.rejected += g.rejected;
-            gated.restarts += g.restarts;
+            gated.add(&g);
             e
         })
         .collect();

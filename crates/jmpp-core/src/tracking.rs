@@ -62,15 +62,12 @@ impl Default for Gate {
     }
 }
 
-/// Chi-square quantile for 2 or 3 degrees of freedom at upper tail `p`: 2 dof in closed form
-/// (`−2 ln p`); 3 dof by Wilson–Hilferty with a Newton polish on the exact CDF.
+/// Chi-square quantile with `dof` degrees of freedom at upper tail `p` (statrs' inverse CDF).
 pub fn chi2_quantile(dof: usize, p: f64) -> f64 {
-    if dof == 2 {
-        return -2.0 * p.ln();
-    }
     use statrs::distribution::{ChiSquared, ContinuousCDF};
-    let d = ChiSquared::new(dof as f64).expect("positive dof");
-    d.inverse_cdf(1.0 - p)
+    ChiSquared::new(dof as f64)
+        .expect("positive dof")
+        .inverse_cdf(1.0 - p)
 }
 
 /// What the gate did on one track.
@@ -82,11 +79,19 @@ pub struct GateReport {
     pub restarts: usize,
 }
 
+impl GateReport {
+    /// Add another track's counts.
+    pub fn add(&mut self, o: &GateReport) {
+        self.rejected += o.rejected;
+        self.restarts += o.restarts;
+    }
+}
+
 /// [`filter_track`] with an innovation gate (Bar-Shalom, Li & Kirubarajan 2001, sec. 5.4):
 /// a measurement whose normalised innovation squared under the predicted covariance
 /// `S = H P Hᵀ + R` (`r`: the measurement noise) exceeds the gate is filtered as missing and
-/// counted. A track that fails the gate [`Gate::restart_after`] times in a row restarts at the
-/// next measurement.
+/// counted. After [`Gate::restart_after`] rejections in a row, the next measurement that fails
+/// the gate restarts the track instead (counted as a restart, not a rejection).
 pub fn filter_track_gated<F: Filter>(
     filter: &F,
     rows: &[Observation],
@@ -124,15 +129,16 @@ pub fn filter_track_gated<F: Filter>(
             if nis.is_some_and(|v| v <= limit) {
                 filter.update(&mut state, z);
                 misses = 0;
+            } else if misses == gate.restart_after {
+                report.restarts += 1;
+                state = filter.initiate(z);
+                misses = 0;
             } else {
+                // Rejected: the estimate is the prediction already in hand.
                 report.rejected += 1;
                 misses += 1;
-                if misses > gate.restart_after {
-                    report.restarts += 1;
-                    report.rejected -= 1;
-                    state = filter.initiate(z);
-                    misses = 0;
-                }
+                out.push((i, g));
+                continue;
             }
         }
         out.push((i, filter.gaussian(&state)));
@@ -174,6 +180,18 @@ pub enum EstimationError {
     /// Smoothing was asked of the input estimator.
     #[error("smoothing applies to the folded-input Kalman filter, not to the estimated input")]
     SmoothingNeedsFoldedInput,
+    /// The innovation gate was asked of the input estimator.
+    #[error(
+        "the innovation gate applies to the folded-input Kalman filter, not to the estimated input"
+    )]
+    GateNeedsFoldedInput,
+}
+
+/// Index of the first row with a measurement (`rows.len()` when there is none).
+fn first_measured(rows: &[Observation]) -> usize {
+    rows.iter()
+        .position(|r| r.measurement.is_some())
+        .unwrap_or(rows.len())
 }
 
 /// Step 1 on one track: the folded-input Kalman filter (axis or dense form, whichever is exact
@@ -183,10 +201,7 @@ pub fn estimate_track(
     rows: &[Observation],
     smooth: bool,
 ) -> Result<TrackEstimates, EstimationError> {
-    let first = rows
-        .iter()
-        .position(|r| r.measurement.is_some())
-        .unwrap_or(rows.len());
+    let first = first_measured(rows);
     match model.input {
         InputTreatment::Folded { .. } => {
             let mut states = match KalmanFilter::for_model(*model) {
@@ -219,6 +234,32 @@ pub fn estimate_track(
             })
         }
     }
+}
+
+/// Step 1 on one track with the innovation gate of [`filter_track_gated`]: the folded-input
+/// Kalman filter (axis or dense form), measurement noise from the model.
+pub fn estimate_track_gated(
+    model: &LinearModel,
+    rows: &[Observation],
+    gate: &Gate,
+) -> Result<(TrackEstimates, GateReport), EstimationError> {
+    if !matches!(model.input, InputTreatment::Folded { .. }) {
+        return Err(EstimationError::GateNeedsFoldedInput);
+    }
+    let r = model.measurement.matrix();
+    let (states, report) = match KalmanFilter::for_model(*model) {
+        KalmanFilter::Axis(f) => filter_track_gated(&f, rows, &r, gate),
+        KalmanFilter::Dense(f) => filter_track_gated(&f, rows, &r, gate),
+    };
+    let first = first_measured(rows);
+    Ok((
+        TrackEstimates {
+            states,
+            inputs: None,
+            rows_before_first_measurement: first,
+        },
+        report,
+    ))
 }
 
 /// The filter used to predict ahead from any estimate of `model`: the dense filter with the

@@ -10,6 +10,7 @@
 //! * [`error`]: errors naming file, line and field.
 #![warn(missing_docs)]
 
+mod csv_records;
 pub mod error;
 pub mod library;
 pub mod observations;

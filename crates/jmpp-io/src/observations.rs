@@ -3,6 +3,7 @@
 //! empty for a horizontal-only measurement (2D scenarios, AIS). Extra columns are ignored.
 //! Tracks may be interleaved; within a track time must increase.
 
+use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
 use jmpp_core::observation::{Measurement, Observation};
 use std::collections::{BTreeMap, HashMap};
@@ -30,6 +31,17 @@ pub enum BadRows {
     Skip,
 }
 
+impl BadRows {
+    /// [`BadRows::Skip`] when `skip` (a `--skip-bad` flag), else [`BadRows::Fail`].
+    pub fn skip_if(skip: bool) -> Self {
+        if skip {
+            BadRows::Skip
+        } else {
+            BadRows::Fail
+        }
+    }
+}
+
 /// How many rows were read, used and skipped (by kind).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ReadReport {
@@ -42,6 +54,15 @@ pub struct ReadReport {
 }
 
 impl ReadReport {
+    /// Add another file's counts.
+    pub fn add(&mut self, other: &ReadReport) {
+        self.rows += other.rows;
+        self.used += other.used;
+        for (p, n) in &other.skipped {
+            *self.skipped.entry(*p).or_default() += n;
+        }
+    }
+
     /// Total rows skipped.
     pub fn skipped_total(&self) -> usize {
         self.skipped.values().sum()
@@ -62,56 +83,6 @@ impl ReadReport {
     }
 }
 
-fn column(headers: &csv::StringRecord, name: &str, file: &Path) -> Result<usize, InputError> {
-    headers
-        .iter()
-        .position(|h| h.trim() == name)
-        .ok_or_else(|| {
-            InputError::new(
-                file,
-                Some(1),
-                Some(name),
-                Problem::MissingColumn,
-                format!(
-                    "missing column '{name}' (header is '{}'; expected track_id,t,x,y,z)",
-                    headers.iter().collect::<Vec<_>>().join(",")
-                ),
-            )
-        })
-}
-
-fn number(
-    record: &csv::StringRecord,
-    index: usize,
-    name: &str,
-    file: &Path,
-    line: u64,
-) -> Result<Option<f64>, InputError> {
-    let raw = record.get(index).unwrap_or("").trim();
-    if raw.is_empty() {
-        return Ok(None);
-    }
-    let v: f64 = raw.parse().map_err(|_| {
-        InputError::new(
-            file,
-            Some(line),
-            Some(name),
-            Problem::NotNumeric,
-            format!("'{raw}' is not a number"),
-        )
-    })?;
-    if !v.is_finite() {
-        return Err(InputError::new(
-            file,
-            Some(line),
-            Some(name),
-            Problem::NotFinite,
-            format!("'{raw}' is not finite"),
-        ));
-    }
-    Ok(Some(v))
-}
-
 /// Read an observations CSV. With [`BadRows::Skip`] bad rows are counted in the report and
 /// left out; otherwise the first bad row is an error.
 pub fn read_observations(
@@ -129,109 +100,45 @@ pub fn read_observations_from(
     path: &Path,
     bad_rows: BadRows,
 ) -> Result<(Vec<Track>, ReadReport), InputError> {
-    let mut csv = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .from_reader(reader);
-    let headers = csv
-        .headers()
-        .map_err(|e| InputError::new(path, Some(1), None, Problem::Io, e.to_string()))?
-        .clone();
-    let cols = [
-        column(&headers, "track_id", path)?,
-        column(&headers, "t", path)?,
-        column(&headers, "x", path)?,
-        column(&headers, "y", path)?,
-        column(&headers, "z", path)?,
-    ];
+    let (mut csv, headers) = open_csv(reader, path)?;
+    let col = |name: &str| column(&headers, name, path, "track_id,t,x,y,z");
+    let cols = [col("track_id")?, col("t")?, col("x")?, col("y")?, col("z")?];
     let mut tracks: Vec<Track> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut report = ReadReport::default();
-    let mut record = csv::StringRecord::new();
-    loop {
-        let line = csv.position().line();
-        match csv.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => {
-                return Err(InputError::new(
-                    path,
-                    Some(line),
-                    None,
-                    Problem::Io,
-                    e.to_string(),
-                ))
-            }
-        }
-        let line = record.position().map_or(line, |p| p.line());
-        report.rows += 1;
-        match parse_row(&record, &headers, &cols, path, line, &tracks, &index) {
-            Ok((id, obs)) => {
-                report.used += 1;
-                let i = match index.get(id) {
-                    Some(&i) => i,
-                    None => {
-                        index.insert(id.to_string(), tracks.len());
-                        tracks.push(Track {
-                            id: id.to_string(),
-                            rows: Vec::new(),
-                            attributes: Vec::new(),
-                        });
-                        tracks.len() - 1
-                    }
-                };
-                tracks[i].rows.push(obs);
-            }
-            Err(e) => match bad_rows {
-                BadRows::Fail => return Err(e),
-                BadRows::Skip => *report.skipped.entry(e.problem).or_default() += 1,
-            },
-        }
-    }
+    for_each_row(
+        &mut csv,
+        &headers,
+        path,
+        bad_rows,
+        &mut report,
+        |record, line| {
+            let (id, obs) = parse_row(record, &cols, path, line, &tracks, &index)?;
+            let i = *index.entry(id.to_string()).or_insert_with(|| {
+                tracks.push(Track {
+                    id: id.to_string(),
+                    rows: Vec::new(),
+                    attributes: Vec::new(),
+                });
+                tracks.len() - 1
+            });
+            tracks[i].rows.push(obs);
+            Ok(())
+        },
+    )?;
     Ok((tracks, report))
 }
 
 fn parse_row<'r>(
     record: &'r csv::StringRecord,
-    headers: &csv::StringRecord,
     cols: &[usize; 5],
     path: &Path,
     line: u64,
     tracks: &[Track],
     index: &HashMap<String, usize>,
 ) -> Result<(&'r str, Observation), InputError> {
-    if record.len() != headers.len() {
-        return Err(InputError::new(
-            path,
-            Some(line),
-            None,
-            Problem::FieldCount,
-            format!(
-                "{} fields where the header has {}",
-                record.len(),
-                headers.len()
-            ),
-        ));
-    }
-    let id = record.get(cols[0]).unwrap_or("").trim();
-    if id.is_empty() {
-        return Err(InputError::new(
-            path,
-            Some(line),
-            Some("track_id"),
-            Problem::NotNumeric,
-            "empty track id",
-        ));
-    }
-    let t = number(record, cols[1], "t", path, line)?.ok_or_else(|| {
-        InputError::new(
-            path,
-            Some(line),
-            Some("t"),
-            Problem::NotNumeric,
-            "empty time",
-        )
-    })?;
+    let id = track_id(record, cols[0], path, line)?;
+    let t = time(record, cols[1], path, line)?;
     let x = number(record, cols[2], "x", path, line)?;
     let y = number(record, cols[3], "y", path, line)?;
     let z = number(record, cols[4], "z", path, line)?;

@@ -12,6 +12,7 @@
 //! decompressed on the fly. In geodetic files rows of one track must not go back in time;
 //! equal times and duplicates are left for [`jmpp_core::track_cleaning`] to count.
 
+use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
 use crate::observations::{read_observations_from, BadRows, ReadReport, Track};
 use jmpp_core::geodesy::{EnuFrame, Geodetic};
@@ -70,12 +71,18 @@ struct RawTrack {
     attributes: Vec<(String, String)>,
 }
 
+/// What one file gave.
+enum FileTracks {
+    Local(Vec<Track>),
+    Geodetic(Vec<RawTrack>),
+}
+
 /// Read every file into one set of tracks in a common frame.
 pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet, InputError> {
     let mut set = TrackSet::default();
     // Per file, in order: local tracks, or geodetic rows to convert once the origin is known.
-    let mut per_file: Vec<Result<Vec<Track>, Vec<RawTrack>>> = Vec::new();
-    for (fi, path) in paths.iter().enumerate() {
+    let mut per_file: Vec<FileTracks> = Vec::new();
+    for path in paths {
         let mut reader = BufReader::new(open_input(path)?);
         let mut first = String::new();
         reader
@@ -90,15 +97,20 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
         if header.iter().any(|h| h == "lat") || header.iter().any(|h| h == "lon") {
             let (raw, report) = read_geodetic(chained, path, options.bad_rows)?;
             set.files.push((path.clone(), report));
-            per_file.push(Err(raw));
+            per_file.push(FileTracks::Geodetic(raw));
         } else {
             let (tracks, report) = read_observations_from(chained, path, options.bad_rows)?;
             set.files.push((path.clone(), report));
-            per_file.push(Ok(tracks));
+            per_file.push(FileTracks::Local(tracks));
         }
-        debug_assert_eq!(per_file.len(), fi + 1);
     }
-    let geodetic: Vec<&Vec<RawTrack>> = per_file.iter().filter_map(|f| f.as_ref().err()).collect();
+    let geodetic: Vec<&Vec<RawTrack>> = per_file
+        .iter()
+        .filter_map(|f| match f {
+            FileTracks::Geodetic(raw) => Some(raw),
+            FileTracks::Local(_) => None,
+        })
+        .collect();
     let origin = options.origin.unwrap_or_else(|| {
         let (mut lat, mut lon, mut n) = (0.0, 0.0, 0usize);
         for tracks in &geodetic {
@@ -123,12 +135,12 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
     }
     for (fi, file) in per_file.into_iter().enumerate() {
         let tracks = match file {
-            Ok(local) => {
+            FileTracks::Local(local) => {
                 set.track_file.extend(std::iter::repeat_n(fi, local.len()));
                 set.tracks.extend(local);
                 continue;
             }
-            Err(raw) => raw,
+            FileTracks::Geodetic(raw) => raw,
         };
         for t in tracks {
             let rows = t
@@ -160,45 +172,26 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
     Ok(set)
 }
 
-fn field_number(
-    raw: &str,
+/// A number in column `index` within `±range`, `None` when empty.
+fn bounded_number(
+    record: &csv::StringRecord,
+    index: usize,
     name: &str,
     path: &Path,
     line: u64,
     range: f64,
 ) -> Result<Option<f64>, InputError> {
-    let raw = raw.trim();
-    if raw.is_empty() {
-        return Ok(None);
-    }
-    let v: f64 = raw.parse().map_err(|_| {
-        InputError::new(
-            path,
-            Some(line),
-            Some(name),
-            Problem::NotNumeric,
-            format!("'{raw}' is not a number"),
-        )
-    })?;
-    if !v.is_finite() {
-        return Err(InputError::new(
-            path,
-            Some(line),
-            Some(name),
-            Problem::NotFinite,
-            format!("'{raw}' is not finite"),
-        ));
-    }
-    if v.abs() > range {
-        return Err(InputError::new(
+    let v = number(record, index, name, path, line)?;
+    match v {
+        Some(v) if v.abs() > range => Err(InputError::new(
             path,
             Some(line),
             Some(name),
             Problem::OutOfRange,
             format!("{v} is outside ±{range}"),
-        ));
+        )),
+        _ => Ok(v),
     }
-    Ok(Some(v))
 }
 
 fn read_geodetic(
@@ -206,93 +199,30 @@ fn read_geodetic(
     path: &Path,
     bad_rows: BadRows,
 ) -> Result<(Vec<RawTrack>, ReadReport), InputError> {
-    let mut csv = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .from_reader(reader);
-    let headers = csv
-        .headers()
-        .map_err(|e| InputError::new(path, Some(1), None, Problem::Io, e.to_string()))?
-        .clone();
-    let find = |name: &str| headers.iter().position(|h| h.trim() == name);
-    let need = |name: &str| {
-        find(name).ok_or_else(|| {
-            InputError::new(
-                path,
-                Some(1),
-                Some(name),
-                Problem::MissingColumn,
-                format!(
-                    "missing column '{name}' (header is '{}'; expected track_id,t,lat,lon[,alt_m])",
-                    headers.iter().collect::<Vec<_>>().join(",")
-                ),
-            )
-        })
-    };
-    let (c_id, c_t, c_lat, c_lon) = (need("track_id")?, need("t")?, need("lat")?, need("lon")?);
-    let c_alt = find("alt_m");
+    let (mut csv, headers) = open_csv(reader, path)?;
+    let col = |name: &str| column(&headers, name, path, "track_id,t,lat,lon[,alt_m]");
+    let (c_id, c_t, c_lat, c_lon) = (col("track_id")?, col("t")?, col("lat")?, col("lon")?);
+    let c_alt = headers.iter().position(|h| h.trim() == "alt_m");
     let extra: Vec<usize> = (0..headers.len())
         .filter(|i| ![Some(c_id), Some(c_t), Some(c_lat), Some(c_lon), c_alt].contains(&Some(*i)))
         .collect();
     let mut tracks: Vec<RawTrack> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut report = ReadReport::default();
-    let mut record = csv::StringRecord::new();
-    loop {
-        let line = csv.position().line();
-        match csv.read_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => {
-                return Err(InputError::new(
-                    path,
-                    Some(line),
-                    None,
-                    Problem::Io,
-                    e.to_string(),
-                ))
-            }
-        }
-        let line = record.position().map_or(line, |p| p.line());
-        report.rows += 1;
-        let parsed = (|| -> Result<(String, RawRow), InputError> {
-            if record.len() != headers.len() {
-                return Err(InputError::new(
-                    path,
-                    Some(line),
-                    None,
-                    Problem::FieldCount,
-                    format!(
-                        "{} fields where the header has {}",
-                        record.len(),
-                        headers.len()
-                    ),
-                ));
-            }
-            let id = record.get(c_id).unwrap_or("").trim();
-            if id.is_empty() {
-                return Err(InputError::new(
-                    path,
-                    Some(line),
-                    Some("track_id"),
-                    Problem::NotNumeric,
-                    "empty track id",
-                ));
-            }
-            let t = field_number(record.get(c_t).unwrap_or(""), "t", path, line, f64::MAX)?
-                .ok_or_else(|| {
-                    InputError::new(
-                        path,
-                        Some(line),
-                        Some("t"),
-                        Problem::NotNumeric,
-                        "empty time",
-                    )
-                })?;
-            let lat = field_number(record.get(c_lat).unwrap_or(""), "lat", path, line, 90.0)?;
-            let lon = field_number(record.get(c_lon).unwrap_or(""), "lon", path, line, 180.0)?;
+    for_each_row(
+        &mut csv,
+        &headers,
+        path,
+        bad_rows,
+        &mut report,
+        |record, line| {
+            let id = track_id(record, c_id, path, line)?;
+            let t = time(record, c_t, path, line)?;
+            let lat = bounded_number(record, c_lat, "lat", path, line, 90.0)?;
+            let lon = bounded_number(record, c_lon, "lon", path, line, 180.0)?;
             let alt = match c_alt {
-                Some(c) => field_number(record.get(c).unwrap_or(""), "alt_m", path, line, 1e6)?,
+                // Above 1000 km is not a height of anything this reads.
+                Some(c) => bounded_number(record, c, "alt_m", path, line, 1e6)?,
                 None => None,
             };
             let position = match (lat, lon) {
@@ -308,51 +238,41 @@ fn read_geodetic(
                     ))
                 }
             };
-            if let Some(&i) = index.get(id) {
-                if let Some(last) = tracks[i].rows.last() {
-                    if t < last.t {
-                        return Err(InputError::new(
-                            path,
-                            Some(line),
-                            Some("t"),
-                            Problem::TimeNotIncreasing,
-                            format!(
-                                "time {t} goes back within track '{id}' (previous row: t = {})",
-                                last.t
-                            ),
-                        ));
-                    }
+            let previous = index.get(id).and_then(|&i| tracks[i].rows.last());
+            if let Some(last) = previous {
+                if t < last.t {
+                    return Err(InputError::new(
+                        path,
+                        Some(line),
+                        Some("t"),
+                        Problem::TimeNotIncreasing,
+                        format!(
+                            "time {t} goes back within track '{id}' (previous row: t = {})",
+                            last.t
+                        ),
+                    ));
                 }
             }
-            Ok((id.to_string(), RawRow { t, position }))
-        })();
-        match parsed {
-            Ok((id, row)) => {
-                report.used += 1;
-                let i = *index.entry(id.clone()).or_insert_with(|| {
-                    tracks.push(RawTrack {
-                        id,
-                        rows: Vec::new(),
-                        attributes: extra
-                            .iter()
-                            .map(|&c| {
-                                (
-                                    headers[c].trim().to_string(),
-                                    record.get(c).unwrap_or("").trim().to_string(),
-                                )
-                            })
-                            .collect(),
-                    });
-                    tracks.len() - 1
+            let i = *index.entry(id.to_string()).or_insert_with(|| {
+                tracks.push(RawTrack {
+                    id: id.to_string(),
+                    rows: Vec::new(),
+                    attributes: extra
+                        .iter()
+                        .map(|&c| {
+                            (
+                                headers[c].trim().to_string(),
+                                record.get(c).unwrap_or("").trim().to_string(),
+                            )
+                        })
+                        .collect(),
                 });
-                tracks[i].rows.push(row);
-            }
-            Err(e) => match bad_rows {
-                BadRows::Fail => return Err(e),
-                BadRows::Skip => *report.skipped.entry(e.problem).or_default() += 1,
-            },
-        }
-    }
+                tracks.len() - 1
+            });
+            tracks[i].rows.push(RawRow { t, position });
+            Ok(())
+        },
+    )?;
     Ok((tracks, report))
 }
 

@@ -1,0 +1,171 @@
+//! The record loop and typed fields shared by the CSV readers: every row read is counted, used
+//! or skipped under a [`Problem`], and every error names file, line and field.
+
+use crate::error::{InputError, Problem};
+use crate::observations::{BadRows, ReadReport};
+use std::path::Path;
+
+/// A CSV reader (header row, flexible field counts: checked per row) and its header.
+pub(crate) fn open_csv<R: std::io::Read>(
+    reader: R,
+    path: &Path,
+) -> Result<(csv::Reader<R>, csv::StringRecord), InputError> {
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(reader);
+    let headers = csv
+        .headers()
+        .map_err(|e| InputError::new(path, Some(1), None, Problem::Io, e.to_string()))?
+        .clone();
+    Ok((csv, headers))
+}
+
+/// The index of column `name`; `expected` describes the format in the error.
+pub(crate) fn column(
+    headers: &csv::StringRecord,
+    name: &str,
+    path: &Path,
+    expected: &str,
+) -> Result<usize, InputError> {
+    headers
+        .iter()
+        .position(|h| h.trim() == name)
+        .ok_or_else(|| {
+            InputError::new(
+                path,
+                Some(1),
+                Some(name),
+                Problem::MissingColumn,
+                format!(
+                    "missing column '{name}' (header is '{}'; expected {expected})",
+                    headers.iter().collect::<Vec<_>>().join(",")
+                ),
+            )
+        })
+}
+
+/// Call `row(record, line)` for every data row. A row with the wrong number of fields, or one
+/// `row` rejects, stops the read ([`BadRows::Fail`]) or is counted in `report`
+/// ([`BadRows::Skip`]); read errors always stop it.
+pub(crate) fn for_each_row<R: std::io::Read>(
+    csv: &mut csv::Reader<R>,
+    headers: &csv::StringRecord,
+    path: &Path,
+    bad_rows: BadRows,
+    report: &mut ReadReport,
+    mut row: impl FnMut(&csv::StringRecord, u64) -> Result<(), InputError>,
+) -> Result<(), InputError> {
+    let mut record = csv::StringRecord::new();
+    loop {
+        let line = csv.position().line();
+        match csv.read_record(&mut record) {
+            Ok(false) => return Ok(()),
+            Ok(true) => {}
+            Err(e) => {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    None,
+                    Problem::Io,
+                    e.to_string(),
+                ))
+            }
+        }
+        let line = record.position().map_or(line, |p| p.line());
+        report.rows += 1;
+        let result = if record.len() != headers.len() {
+            Err(InputError::new(
+                path,
+                Some(line),
+                None,
+                Problem::FieldCount,
+                format!(
+                    "{} fields where the header has {}",
+                    record.len(),
+                    headers.len()
+                ),
+            ))
+        } else {
+            row(&record, line)
+        };
+        match result {
+            Ok(()) => report.used += 1,
+            Err(e) => match bad_rows {
+                BadRows::Fail => return Err(e),
+                BadRows::Skip => *report.skipped.entry(e.problem).or_default() += 1,
+            },
+        }
+    }
+}
+
+/// The non-empty track id in column `index`.
+pub(crate) fn track_id<'r>(
+    record: &'r csv::StringRecord,
+    index: usize,
+    path: &Path,
+    line: u64,
+) -> Result<&'r str, InputError> {
+    let id = record.get(index).unwrap_or("").trim();
+    if id.is_empty() {
+        return Err(InputError::new(
+            path,
+            Some(line),
+            Some("track_id"),
+            Problem::NotNumeric,
+            "empty track id",
+        ));
+    }
+    Ok(id)
+}
+
+/// A finite number in column `index`, `None` when the field is empty.
+pub(crate) fn number(
+    record: &csv::StringRecord,
+    index: usize,
+    name: &str,
+    path: &Path,
+    line: u64,
+) -> Result<Option<f64>, InputError> {
+    let raw = record.get(index).unwrap_or("").trim();
+    if raw.is_empty() {
+        return Ok(None);
+    }
+    let v: f64 = raw.parse().map_err(|_| {
+        InputError::new(
+            path,
+            Some(line),
+            Some(name),
+            Problem::NotNumeric,
+            format!("'{raw}' is not a number"),
+        )
+    })?;
+    if !v.is_finite() {
+        return Err(InputError::new(
+            path,
+            Some(line),
+            Some(name),
+            Problem::NotFinite,
+            format!("'{raw}' is not finite"),
+        ));
+    }
+    Ok(Some(v))
+}
+
+/// The time in column `index`, which must be given.
+pub(crate) fn time(
+    record: &csv::StringRecord,
+    index: usize,
+    path: &Path,
+    line: u64,
+) -> Result<f64, InputError> {
+    number(record, index, "t", path, line)?.ok_or_else(|| {
+        InputError::new(
+            path,
+            Some(line),
+            Some("t"),
+            Problem::NotNumeric,
+            "empty time",
+        )
+    })
+}
