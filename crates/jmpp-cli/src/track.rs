@@ -1,19 +1,17 @@
 //! `jmpp track`: Step 1 on an observations CSV.
 
+use crate::input::InputArgs;
 use crate::model_args::ModelArgs;
 use crate::report::{create_file, print_json, Format};
 use anyhow::Context;
 use clap::Args;
 use jmpp_core::geodesy::Geodetic;
 use jmpp_core::observation::Observation;
-use jmpp_core::track_cleaning::{clean_track, CleaningReport, CleaningSettings, RepeatedPositions};
 use jmpp_core::tracking::{
     estimate_track, estimate_track_gated, predict_ahead, predictor_for, Gate, GateReport,
     TrackEstimates,
 };
-use jmpp_io::observations::{BadRows, Track};
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
-use jmpp_io::tracks::{read_tracks, ReadOptions};
 use rayon::prelude::*;
 use std::io::Write;
 use std::path::PathBuf;
@@ -21,21 +19,8 @@ use std::path::PathBuf;
 /// Arguments of `jmpp track`.
 #[derive(Args, Debug)]
 pub struct TrackArgs {
-    /// Observation files: local `track_id,t,x,y,z` (empty x,y,z where missing, empty z for
-    /// 2D) or geodetic `track_id,t,lat,lon[,alt_m],...` (WGS-84; empty alt_m for 2D), plain or
-    /// gzip; several files share one ENU frame.
-    #[arg(required = true)]
-    pub files: Vec<PathBuf>,
-    /// ENU origin `LAT,LON[,ALT]` for geodetic files (default: the data's centroid, height 0).
-    #[arg(long, value_parser = parse_origin)]
-    pub origin: Option<Geodetic>,
-    /// Split a track where consecutive rows are more than this many seconds apart.
-    #[arg(long, default_value_t = 600.0)]
-    pub max_gap: f64,
-    /// Keep rows that repeat the previous fix's position as fixes (default: filter them as
-    /// missing observations: a stale position is not a new fix).
-    #[arg(long)]
-    pub keep_repeated: bool,
+    #[command(flatten)]
+    pub input: InputArgs,
     /// Innovation gate: reject measurements whose normalised innovation squared is beyond the
     /// chi-square quantile of this upper-tail probability (e.g. 0.001); off by default.
     #[arg(long)]
@@ -58,9 +43,6 @@ pub struct TrackArgs {
     /// Where to write input estimates (with --unknown-input estimated).
     #[arg(long)]
     pub inputs: Option<PathBuf>,
-    /// Skip bad rows (counted and reported) instead of stopping at the first.
-    #[arg(long)]
-    pub skip_bad: bool,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -107,12 +89,6 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             "--step must be positive, got {step}"
         );
     }
-    let bad = BadRows::skip_if(args.skip_bad);
-    anyhow::ensure!(
-        args.max_gap > 0.0,
-        "--max-gap must be positive, got {}",
-        args.max_gap
-    );
     let gate = match args.gate {
         Some(tail) => {
             anyhow::ensure!(
@@ -127,46 +103,8 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    let set = read_tracks(
-        &args.files,
-        &ReadOptions {
-            bad_rows: bad,
-            origin: args.origin,
-        },
-    )?;
-    let mut report = jmpp_io::observations::ReadReport::default();
-    for (path, r) in &set.files {
-        if args.skip_bad || r.skipped_total() > 0 {
-            eprintln!("{}: {}", path.display(), r.summary());
-        }
-        report.add(r);
-    }
-    // Clean every track: duplicates, duplicate times, repeated positions, gaps.
-    let cleaning_settings = CleaningSettings {
-        max_gap: args.max_gap,
-        repeated: if args.keep_repeated {
-            RepeatedPositions::Keep
-        } else {
-            RepeatedPositions::Missing
-        },
-    };
-    let mut cleaning = CleaningReport::default();
-    let mut tracks: Vec<Track> = Vec::new();
-    for t in set.tracks {
-        let (pieces, r) = clean_track(&t.rows, &cleaning_settings);
-        cleaning.add(&r);
-        for (k, rows) in pieces.into_iter().enumerate() {
-            tracks.push(Track {
-                id: if k == 0 {
-                    t.id.clone()
-                } else {
-                    format!("{}#{k}", t.id)
-                },
-                rows,
-                attributes: t.attributes.clone(),
-            });
-        }
-    }
+    let input = args.input.read_clean()?;
+    let tracks = &input.tracks;
     let results: Vec<(TrackEstimates, GateReport)> = tracks
         .par_iter()
         .map(|t| match &gate {
@@ -249,25 +187,17 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         .iter()
         .map(|e| e.rows_before_first_measurement)
         .sum();
-    let skipped: serde_json::Map<String, serde_json::Value> = report
-        .skipped
-        .iter()
-        .map(|(p, n)| (p.name().to_string(), (*n).into()))
-        .collect();
+    let skipped = input.skipped_json();
+    let (report, cleaning) = (&input.report, &input.cleaning);
     match args.format {
         Format::Json => print_json(&serde_json::json!({
-            "files": args.files,
-            "origin": set.origin.map(|o| [o.lat, o.lon, o.alt]),
+            "files": input.files_json(),
+            "origin": input.origin.map(|o| [o.lat, o.lon, o.alt]),
             "tracks": tracks.len(),
             "rows": report.rows,
             "rows_used": report.used,
             "rows_skipped": skipped,
-            "cleaning": {
-                "exact_duplicates": cleaning.exact_duplicates,
-                "duplicate_times": cleaning.duplicate_times,
-                "repeated_positions": cleaning.repeated_positions,
-                "gap_splits": cleaning.gap_splits,
-            },
+            "cleaning": input.cleaning_json(),
             "gate": {
                 "rejected": gated.rejected,
                 "restarts": gated.restarts,
@@ -286,7 +216,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             for (k, v) in &skipped {
                 println!("rows skipped ({k:<17}) {v}");
             }
-            if let Some(o) = set.origin {
+            if let Some(o) = input.origin {
                 println!(
                     "ENU origin                     {:.6}, {:.6}, {:.1} m",
                     o.lat, o.lon, o.alt
@@ -302,7 +232,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             );
             println!(
                 "repeated positions ({})  {}",
-                if args.keep_repeated {
+                if args.input.keep_repeated {
                     "kept   "
                 } else {
                     "missing"
@@ -311,7 +241,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             );
             println!(
                 "splits at gaps > {:<6} s      {}",
-                args.max_gap, cleaning.gap_splits
+                args.input.max_gap, cleaning.gap_splits
             );
             if gate.is_some() {
                 println!(

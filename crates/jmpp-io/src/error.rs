@@ -26,6 +26,19 @@ pub enum Problem {
     InvalidScenario,
     /// A value outside its range (latitude beyond ±90°, longitude beyond ±180°).
     OutOfRange,
+    /// A Mode S / ADS-B input line or frame that is malformed (not hex, wrong length, no
+    /// timestamp where one is needed).
+    BadFrame,
+    /// A Mode S frame that does not decode (parity/CRC failure or unknown format): normal in
+    /// radio reception, always counted, never fatal.
+    Undecodable,
+    /// A valid message that carries no position (identification, velocity, surveillance
+    /// replies, SBS-1 messages other than positions): counted, never fatal.
+    NotPosition,
+    /// A position message whose CPR position could not be resolved: no partner of the other
+    /// parity within 30 s and no usable reference, or refused by the decoder's plausibility
+    /// checks (speed above 1200 km/h). Counted, never fatal.
+    PositionUnresolved,
 }
 
 impl Problem {
@@ -42,6 +55,10 @@ impl Problem {
             Problem::DuplicateRow => "duplicate_row",
             Problem::InvalidScenario => "invalid_scenario",
             Problem::OutOfRange => "out_of_range",
+            Problem::BadFrame => "bad_frame",
+            Problem::Undecodable => "undecodable",
+            Problem::NotPosition => "not_position",
+            Problem::PositionUnresolved => "position_unresolved",
         }
     }
 }

@@ -7,9 +7,12 @@
 //! * [`states`]: filtered states, k-step predictions, simulation truth;
 //! * [`scenario`]: scenario TOML files;
 //! * [`library`]: class library JSON files (names and hyper-parameters Ψ);
+//! * [`tracks`]: recorded tracks from geodetic CSV, local CSV and ADS-B, in one ENU frame;
+//! * [`adsb`]: SBS-1 text, and Beast and AVR Mode S frames (feature `adsb`, with rs1090);
 //! * [`error`]: errors naming file, line and field.
 #![warn(missing_docs)]
 
+pub mod adsb;
 mod csv_records;
 pub mod error;
 pub mod library;
@@ -17,5 +20,8 @@ pub mod observations;
 pub mod scenario;
 pub mod states;
 pub mod tracks;
+mod utc_time;
+
+pub use utc_time::parse_start_time;
 
 pub use error::{InputError, Problem};

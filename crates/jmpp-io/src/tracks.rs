@@ -8,10 +8,14 @@
 //!   attributes, from its first row.
 //! * the **local-frame** CSV `track_id,t,x,y,z` ([`crate::observations`]).
 //!
-//! The header tells them apart; a gzip file (by its magic bytes, whatever its name) is
+//! * **ADS-B**: SBS-1 text, Beast binary and AVR hex ([`crate::adsb`]), one track per aircraft,
+//!   from a file or a live `tcp://HOST:PORT` source.
+//!
+//! The first bytes and the header tell them apart; a gzip file (by its magic bytes, whatever its name) is
 //! decompressed on the fly. In geodetic files rows of one track must not go back in time;
 //! equal times and duplicates are left for [`jmpp_core::track_cleaning`] to count.
 
+use crate::adsb::{read_adsb, AdsbFormat, AdsbOptions};
 use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
 use crate::observations::{read_observations_from, BadRows, ReadReport, Track};
@@ -29,6 +33,11 @@ pub struct ReadOptions {
     /// Origin of the ENU frame for geodetic files; `None`: the centroid of all geodetic rows
     /// (mean latitude and longitude, height 0).
     pub origin: Option<Geodetic>,
+    /// ADS-B decoding: receiver reference and start time.
+    pub adsb: AdsbOptions,
+    /// How long to listen to a live `tcp://HOST:PORT` source (seconds); `None`: until the
+    /// peer closes the connection.
+    pub listen: Option<f64>,
 }
 
 /// Tracks read from several files.
@@ -59,22 +68,72 @@ pub fn open_input(path: &Path) -> Result<Box<dyn Read>, InputError> {
     }
 }
 
-/// One geodetic row before conversion.
-struct RawRow {
-    t: f64,
-    position: Option<(f64, f64, Option<f64>)>,
+/// A live TCP source (`tcp://HOST:PORT`, as dump1090 and readsb serve Beast on 30005, AVR on
+/// 30002 and SBS-1 on 30003), read until the peer closes or `listen` seconds have passed.
+fn connect(path: &Path, address: &str, listen: Option<f64>) -> Result<Box<dyn Read>, InputError> {
+    let stream = std::net::TcpStream::connect(address).map_err(|e| {
+        InputError::new(
+            path,
+            None,
+            None,
+            Problem::Io,
+            format!("cannot connect: {e}"),
+        )
+    })?;
+    let deadline =
+        listen.map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s));
+    Ok(Box::new(ListenFor { stream, deadline }))
 }
 
-struct RawTrack {
-    id: String,
-    rows: Vec<RawRow>,
-    attributes: Vec<(String, String)>,
+/// A TCP stream that ends (reads as end of input) at a deadline.
+struct ListenFor {
+    stream: std::net::TcpStream,
+    deadline: Option<std::time::Instant>,
+}
+
+impl Read for ListenFor {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let Some(deadline) = self.deadline else {
+            return self.stream.read(buf);
+        };
+        loop {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return Ok(0);
+            }
+            self.stream.set_read_timeout(Some(left))?;
+            match self.stream.read(buf) {
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) => {}
+                other => return other,
+            }
+        }
+    }
+}
+
+/// One geodetic row before conversion to the local frame: time, and latitude, longitude
+/// (degrees) and height (m, `None` when unknown), or no position (a missing observation).
+#[derive(Debug)]
+pub(crate) struct GeodeticRow {
+    pub(crate) t: f64,
+    pub(crate) position: Option<(f64, f64, Option<f64>)>,
+}
+
+/// A track of geodetic rows, from a geodetic CSV or an ADS-B decoder.
+#[derive(Debug)]
+pub(crate) struct GeodeticTrack {
+    pub(crate) id: String,
+    pub(crate) rows: Vec<GeodeticRow>,
+    pub(crate) attributes: Vec<(String, String)>,
 }
 
 /// What one file gave.
 enum FileTracks {
     Local(Vec<Track>),
-    Geodetic(Vec<RawTrack>),
+    Geodetic(Vec<GeodeticTrack>),
 }
 
 /// Read every file into one set of tracks in a common frame.
@@ -83,7 +142,27 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
     // Per file, in order: local tracks, or geodetic rows to convert once the origin is known.
     let mut per_file: Vec<FileTracks> = Vec::new();
     for path in paths {
-        let mut reader = BufReader::new(open_input(path)?);
+        let live = path.to_str().and_then(|p| p.strip_prefix("tcp://"));
+        let mut reader = match live {
+            Some(address) => BufReader::new(connect(path, address, options.listen)?),
+            None => BufReader::new(open_input(path)?),
+        };
+        let head = reader
+            .fill_buf()
+            .map_err(|e| InputError::new(path, None, None, Problem::Io, e.to_string()))?;
+        if let Some(format) = AdsbFormat::sniff(head) {
+            let (raw, report) = read_adsb(
+                format,
+                reader,
+                path,
+                options.bad_rows,
+                &options.adsb,
+                live.is_some(),
+            )?;
+            set.files.push((path.clone(), report));
+            per_file.push(FileTracks::Geodetic(raw));
+            continue;
+        }
         let mut first = String::new();
         reader
             .read_line(&mut first)
@@ -104,7 +183,7 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
             per_file.push(FileTracks::Local(tracks));
         }
     }
-    let geodetic: Vec<&Vec<RawTrack>> = per_file
+    let geodetic: Vec<&Vec<GeodeticTrack>> = per_file
         .iter()
         .filter_map(|f| match f {
             FileTracks::Geodetic(raw) => Some(raw),
@@ -198,7 +277,7 @@ fn read_geodetic(
     reader: impl Read,
     path: &Path,
     bad_rows: BadRows,
-) -> Result<(Vec<RawTrack>, ReadReport), InputError> {
+) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
     let (mut csv, headers) = open_csv(reader, path)?;
     let col = |name: &str| column(&headers, name, path, "track_id,t,lat,lon[,alt_m]");
     let (c_id, c_t, c_lat, c_lon) = (col("track_id")?, col("t")?, col("lat")?, col("lon")?);
@@ -206,7 +285,7 @@ fn read_geodetic(
     let extra: Vec<usize> = (0..headers.len())
         .filter(|i| ![Some(c_id), Some(c_t), Some(c_lat), Some(c_lon), c_alt].contains(&Some(*i)))
         .collect();
-    let mut tracks: Vec<RawTrack> = Vec::new();
+    let mut tracks: Vec<GeodeticTrack> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut report = ReadReport::default();
     for_each_row(
@@ -254,7 +333,7 @@ fn read_geodetic(
                 }
             }
             let i = *index.entry(id.to_string()).or_insert_with(|| {
-                tracks.push(RawTrack {
+                tracks.push(GeodeticTrack {
                     id: id.to_string(),
                     rows: Vec::new(),
                     attributes: extra
@@ -269,7 +348,7 @@ fn read_geodetic(
                 });
                 tracks.len() - 1
             });
-            tracks[i].rows.push(RawRow { t, position });
+            tracks[i].rows.push(GeodeticRow { t, position });
             Ok(())
         },
     )?;

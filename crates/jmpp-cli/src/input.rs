@@ -1,0 +1,159 @@
+//! The input side shared by `jmpp track` and `jmpp profile`: which files (or live sources) to
+//! read, in which frame, and how to clean them; every row read is counted.
+
+use crate::track::parse_origin;
+use clap::Args;
+use jmpp_core::geodesy::Geodetic;
+use jmpp_core::track_cleaning::{clean_track, CleaningReport, CleaningSettings, RepeatedPositions};
+use jmpp_io::adsb::AdsbOptions;
+use jmpp_io::observations::{BadRows, ReadReport, Track};
+use jmpp_io::tracks::{read_tracks, ReadOptions};
+use std::path::PathBuf;
+
+/// Input files and how to read and clean them.
+#[derive(Args, Debug, Clone)]
+pub struct InputArgs {
+    /// Observation files: local `track_id,t,x,y,z` (empty x,y,z where missing, empty z for
+    /// 2D), geodetic `track_id,t,lat,lon[,alt_m],...` (WGS-84; empty alt_m for 2D), or ADS-B
+    /// (SBS-1 text, Beast binary, AVR hex; told apart by their first bytes), plain or gzip, or
+    /// a live source `tcp://HOST:PORT` (dump1090/readsb: Beast 30005, AVR 30002, SBS-1 30003).
+    /// Several inputs share one ENU frame.
+    pub files: Vec<PathBuf>,
+    /// ENU origin `LAT,LON[,ALT]` for geodetic input (default: the data's centroid, height 0).
+    #[arg(long, value_parser = parse_origin)]
+    pub origin: Option<Geodetic>,
+    /// ADS-B: receiver position `LAT,LON` for local CPR decoding (single frames, surface
+    /// positions).
+    #[arg(long, value_parser = parse_origin)]
+    pub reference: Option<Geodetic>,
+    /// ADS-B: time of the first Beast/AVR frame, Unix seconds or `YYYY-MM-DDTHH:MM:SSZ`
+    /// (receiver counters have no epoch; default: the wall clock for live sources, 0 for files).
+    #[arg(long, value_parser = jmpp_io::parse_start_time)]
+    pub start_time: Option<f64>,
+    /// Live sources: stop listening after this many seconds (default: until the peer closes).
+    #[arg(long)]
+    pub listen: Option<f64>,
+    /// Split a track where consecutive rows are more than this many seconds apart.
+    #[arg(long, default_value_t = 600.0)]
+    pub max_gap: f64,
+    /// Keep rows that repeat the previous fix's position as fixes (default: filter them as
+    /// missing observations: a stale position is not a new fix).
+    #[arg(long)]
+    pub keep_repeated: bool,
+    /// Skip bad rows (counted and reported) instead of stopping at the first.
+    #[arg(long)]
+    pub skip_bad: bool,
+}
+
+/// Cleaned tracks with what reading and cleaning did.
+pub struct CleanInput {
+    /// Tracks after cleaning; a track split at gaps gives pieces `id`, `id#1`, ….
+    pub tracks: Vec<Track>,
+    /// Per file, its read report.
+    pub files: Vec<(PathBuf, ReadReport)>,
+    /// All files' counts together.
+    pub report: ReadReport,
+    /// What cleaning did.
+    pub cleaning: CleaningReport,
+    /// ENU origin, when any input was geodetic.
+    pub origin: Option<Geodetic>,
+}
+
+impl InputArgs {
+    /// Read every input, report skipped rows on stderr, and clean every track.
+    pub fn read_clean(&self) -> anyhow::Result<CleanInput> {
+        anyhow::ensure!(!self.files.is_empty(), "no input files given");
+        anyhow::ensure!(
+            self.max_gap > 0.0,
+            "--max-gap must be positive, got {}",
+            self.max_gap
+        );
+        let set = read_tracks(
+            &self.files,
+            &ReadOptions {
+                bad_rows: BadRows::skip_if(self.skip_bad),
+                origin: self.origin,
+                adsb: AdsbOptions {
+                    reference: self.reference.map(|g| (g.lat, g.lon)),
+                    start_time: self.start_time,
+                },
+                listen: self.listen,
+            },
+        )?;
+        let mut report = ReadReport::default();
+        for (path, r) in &set.files {
+            if self.skip_bad || r.skipped_total() > 0 {
+                eprintln!("{}: {}", path.display(), r.summary());
+            }
+            report.add(r);
+        }
+        let settings = CleaningSettings {
+            max_gap: self.max_gap,
+            repeated: if self.keep_repeated {
+                RepeatedPositions::Keep
+            } else {
+                RepeatedPositions::Missing
+            },
+        };
+        let mut cleaning = CleaningReport::default();
+        let mut tracks = Vec::new();
+        for t in set.tracks {
+            let (pieces, r) = clean_track(&t.rows, &settings);
+            cleaning.add(&r);
+            for (k, rows) in pieces.into_iter().enumerate() {
+                tracks.push(Track {
+                    id: if k == 0 {
+                        t.id.clone()
+                    } else {
+                        format!("{}#{k}", t.id)
+                    },
+                    rows,
+                    attributes: t.attributes.clone(),
+                });
+            }
+        }
+        Ok(CleanInput {
+            tracks,
+            files: set.files,
+            report,
+            cleaning,
+            origin: set.origin,
+        })
+    }
+}
+
+impl CleanInput {
+    /// Skipped rows per reason, for JSON.
+    pub fn skipped_json(&self) -> serde_json::Map<String, serde_json::Value> {
+        self.report
+            .skipped
+            .iter()
+            .map(|(p, n)| (p.name().to_string(), (*n).into()))
+            .collect()
+    }
+
+    /// Per file: its name, rows read and used, and skipped rows per reason, for JSON.
+    pub fn files_json(&self) -> Vec<serde_json::Value> {
+        self.files
+            .iter()
+            .map(|(path, r)| {
+                let skipped: serde_json::Map<String, serde_json::Value> = r
+                    .skipped
+                    .iter()
+                    .map(|(p, n)| (p.name().to_string(), (*n).into()))
+                    .collect();
+                serde_json::json!({"file": path, "rows": r.rows, "used": r.used, "skipped": skipped})
+            })
+            .collect()
+    }
+
+    /// The cleaning counts, for JSON.
+    pub fn cleaning_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "exact_duplicates": self.cleaning.exact_duplicates,
+            "duplicate_times": self.cleaning.duplicate_times,
+            "repeated_positions": self.cleaning.repeated_positions,
+            "gap_splits": self.cleaning.gap_splits,
+        })
+    }
+}

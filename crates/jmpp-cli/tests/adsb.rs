@@ -1,0 +1,109 @@
+//! ADS-B input end to end: AVR and SBS-1 files, and Beast from a live TCP source, through
+//! `jmpp track`, every line or frame counted.
+
+mod common;
+use common::{data, jmpp, stdout_json};
+use std::io::Write;
+
+fn hex(s: &str) -> Vec<u8> {
+    (0..s.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
+        .collect()
+}
+
+/// Sun's worked example as `@`-timestamped AVR lines: one position resolved from the pair,
+/// the identification and a parity-broken copy, a Mode A/C reply; times from --start-time.
+#[test]
+fn avr_file_with_start_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = data("adsb/riddle.avr");
+    let out = jmpp(
+        &[
+            "track",
+            path.to_str().unwrap(),
+            "--start-time",
+            "2016-03-14T23:00:00Z",
+            "--origin",
+            "52.25,3.92",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    );
+    let v = stdout_json(&out);
+    assert_eq!(v["rows"], 5);
+    assert_eq!(v["rows_used"], 1);
+    assert_eq!(v["rows_skipped"]["position_unresolved"], 1);
+    assert_eq!(v["rows_skipped"]["not_position"], 2);
+    assert_eq!(v["rows_skipped"]["undecodable"], 1);
+    assert_eq!(v["tracks"], 1);
+    let states = std::fs::read_to_string(dir.path().join("states.csv")).unwrap();
+    let row: Vec<&str> = states.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(row[0], "40621d");
+    // 2016-03-14T23:00:00Z = 1457996400; the resolved (even) frame is 2 s later.
+    assert_eq!(row[1].parse::<f64>().unwrap(), 1_457_996_402.0);
+}
+
+#[test]
+fn sbs_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = data("adsb/two_aircraft.sbs");
+    let out = jmpp(
+        &["track", path.to_str().unwrap(), "--format", "json"],
+        dir.path(),
+    );
+    let v = stdout_json(&out);
+    assert_eq!(v["rows"], 7);
+    assert_eq!(v["rows_used"], 4);
+    assert_eq!(v["rows_skipped"]["not_position"], 3);
+    assert_eq!(v["tracks"], 2);
+}
+
+/// A Beast feed served on a loopback port, as readsb serves port 30005, read with
+/// `tcp://HOST:PORT` until the peer closes.
+#[test]
+fn beast_from_a_live_tcp_source() {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap();
+    let server = std::thread::spawn(move || {
+        let (mut socket, _) = listener.accept().unwrap();
+        let t0 = 1u64 << 40;
+        let mut data =
+            jmpp_io::adsb::beast::encode_frame(t0, 0x30, &hex("8D40621D58C386435CC412692AD6"));
+        data.extend(jmpp_io::adsb::beast::encode_frame(
+            t0 + 24_000_000,
+            0x30,
+            &hex("8D40621D58C382D690C8AC2863A7"),
+        ));
+        socket.write_all(&data).unwrap();
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let source = format!("tcp://{address}");
+    let out = jmpp(
+        &[
+            "track",
+            &source,
+            "--listen",
+            "30",
+            "--start-time",
+            "1457996400",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    );
+    server.join().unwrap();
+    let v = stdout_json(&out);
+    assert_eq!(v["rows"], 2);
+    assert_eq!(v["rows_used"], 1);
+    let states = std::fs::read_to_string(dir.path().join("states.csv")).unwrap();
+    assert!(
+        states
+            .lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("40621d,1457996402"),
+        "{states}"
+    );
+}

@@ -1,0 +1,255 @@
+//! Aircraft positions from ADS-B receivers, one track per ICAO 24-bit address:
+//!
+//! * **SBS-1 BaseStation** text (port 30003 of dump1090 and readsb): plain CSV, no decoder
+//!   needed ([`sbs`]); always built.
+//! * **Beast binary** (port 30005) and **AVR raw hex** (`*8D…;` and the timestamped `@…;`,
+//!   port 30002): Mode S frames decoded with the `rs1090` crate, CPR positions resolved from
+//!   even/odd pairs (global) or against the aircraft's last position or a receiver
+//!   `reference` (local) ([`mode_s`], [`beast`], [`avr`]); behind the `adsb` cargo feature.
+//!
+//! **Altitude** is what the aircraft reports: barometric (pressure altitude, standard
+//! atmosphere: ADS-B type codes 9–18 and SBS-1) or GNSS height (type codes 20–22), feet
+//! converted to metres. Each track says which in its `altitude` attribute (`barometric`,
+//! `gnss`, `mixed` or `none`); jmpp uses either as the up coordinate without converting
+//! pressure altitude to geometric height (the difference is a slowly varying offset of up to a
+//! few hundred metres, which the filter sees as a bias, not as motion). Surface positions have
+//! no altitude and become horizontal-only rows.
+//!
+//! **Time.** SBS-1 lines carry a UTC date and time (taken as UTC). Beast frames and `@` AVR
+//! lines carry a 12 MHz receiver counter with an arbitrary zero: times are
+//! `start_time + (ticks − first ticks) / 12 MHz`, with `start_time` given (`--start-time`), or
+//! the wall clock at the first frame of a live stream, or 0 (relative seconds) for a file. Plain
+//! `*…;` AVR lines carry no time: on a live stream they are stamped on receipt; in a file they
+//! are bad frames.
+//!
+//! Every line or frame is counted in the [`ReadReport`]: used (a position), or skipped as
+//! `bad_frame`, `undecodable`, `not_position`, `position_unresolved` or
+//! `time_not_increasing`. Only `bad_frame` is a bad row (an error unless bad rows are
+//! skipped); the others are what a receiver normally hears.
+
+#[cfg(feature = "adsb")]
+pub mod avr;
+#[cfg(feature = "adsb")]
+pub mod beast;
+#[cfg(feature = "adsb")]
+pub mod mode_s;
+pub mod sbs;
+
+use crate::error::{InputError, Problem};
+use crate::observations::{BadRows, ReadReport};
+use crate::tracks::{GeodeticRow, GeodeticTrack};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Feet to metres.
+pub(crate) const FOOT: f64 = 0.3048;
+
+/// Options of the ADS-B readers.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AdsbOptions {
+    /// Receiver position (latitude, longitude in degrees) for local CPR decoding of airborne
+    /// positions without a partner, and of surface positions (within 180 NM and 45 NM).
+    pub reference: Option<(f64, f64)>,
+    /// Unix time of the first frame, for receiver-counter timestamps.
+    pub start_time: Option<f64>,
+}
+
+/// Where the altitude of a position came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(not(feature = "adsb"), allow(dead_code))] // GNSS heights come from Mode S only
+pub(crate) enum AltitudeSource {
+    Barometric,
+    Gnss,
+}
+
+/// One position of one aircraft.
+pub(crate) struct AircraftFix {
+    pub(crate) icao24: u32,
+    pub(crate) t: f64,
+    pub(crate) lat: f64,
+    pub(crate) lon: f64,
+    /// Altitude in metres and its source; `None` on the surface or when not reported.
+    pub(crate) altitude: Option<(f64, AltitudeSource)>,
+}
+
+struct Aircraft {
+    track: GeodeticTrack,
+    callsign: Option<String>,
+    barometric: usize,
+    gnss: usize,
+}
+
+/// Tracks being built from positions per ICAO address, in order of first appearance.
+#[derive(Default)]
+pub(crate) struct AircraftTracks {
+    aircraft: Vec<Aircraft>,
+    index: HashMap<u32, usize>,
+}
+
+impl AircraftTracks {
+    fn entry(&mut self, icao24: u32) -> &mut Aircraft {
+        let i = *self.index.entry(icao24).or_insert_with(|| {
+            self.aircraft.push(Aircraft {
+                track: GeodeticTrack {
+                    id: format!("{icao24:06x}"),
+                    rows: Vec::new(),
+                    attributes: Vec::new(),
+                },
+                callsign: None,
+                barometric: 0,
+                gnss: 0,
+            });
+            self.aircraft.len() - 1
+        });
+        &mut self.aircraft[i]
+    }
+
+    /// Note an aircraft's callsign (the first one heard is kept).
+    pub(crate) fn callsign(&mut self, icao24: u32, callsign: &str) {
+        let a = self.entry(icao24);
+        let c = callsign.trim().trim_end_matches('_').trim();
+        if a.callsign.is_none() && !c.is_empty() {
+            a.callsign = Some(c.to_string());
+        }
+    }
+
+    /// Add a position; a time before the aircraft's last one is counted, not used.
+    pub(crate) fn add(&mut self, fix: AircraftFix, report: &mut ReadReport) {
+        let a = self.entry(fix.icao24);
+        if a.track.rows.last().is_some_and(|r| fix.t < r.t) {
+            *report
+                .skipped
+                .entry(Problem::TimeNotIncreasing)
+                .or_default() += 1;
+            return;
+        }
+        match fix.altitude {
+            Some((_, AltitudeSource::Barometric)) => a.barometric += 1,
+            Some((_, AltitudeSource::Gnss)) => a.gnss += 1,
+            None => {}
+        }
+        a.track.rows.push(GeodeticRow {
+            t: fix.t,
+            position: Some((fix.lat, fix.lon, fix.altitude.map(|(h, _)| h))),
+        });
+        report.used += 1;
+    }
+
+    /// The tracks that have positions, with attributes `icao24`, `callsign`, `altitude`.
+    pub(crate) fn finish(self) -> Vec<GeodeticTrack> {
+        self.aircraft
+            .into_iter()
+            .filter(|a| !a.track.rows.is_empty())
+            .map(|mut a| {
+                let altitude = match (a.barometric > 0, a.gnss > 0) {
+                    (true, true) => "mixed",
+                    (true, false) => "barometric",
+                    (false, true) => "gnss",
+                    (false, false) => "none",
+                };
+                a.track.attributes = vec![
+                    ("icao24".into(), a.track.id.clone()),
+                    ("callsign".into(), a.callsign.unwrap_or_default()),
+                    ("altitude".into(), altitude.into()),
+                ];
+                a.track
+            })
+            .collect()
+    }
+}
+
+/// Count a skipped line or frame; a [`Problem::BadFrame`] under [`BadRows::Fail`] is an error.
+pub(crate) fn skip(
+    report: &mut ReadReport,
+    problem: Problem,
+    bad_rows: BadRows,
+    path: &Path,
+    line: Option<u64>,
+    message: impl FnOnce() -> String,
+) -> Result<(), InputError> {
+    if problem == Problem::BadFrame && bad_rows == BadRows::Fail {
+        return Err(InputError::new(path, line, None, problem, message()));
+    }
+    *report.skipped.entry(problem).or_default() += 1;
+    Ok(())
+}
+
+/// The ADS-B input formats, told apart by their first bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdsbFormat {
+    /// Beast binary frames (`0x1a` escapes).
+    Beast,
+    /// AVR raw hex lines (`*…;` or `@…;`).
+    Avr,
+    /// SBS-1 BaseStation text (`MSG,…`).
+    Sbs,
+}
+
+impl AdsbFormat {
+    /// The format whose data starts with `head`, if any.
+    pub fn sniff(head: &[u8]) -> Option<AdsbFormat> {
+        let text = head.trim_ascii_start();
+        match text.first() {
+            Some(0x1a) if head.first() == Some(&0x1a) => Some(AdsbFormat::Beast),
+            Some(b'*') | Some(b'@') => Some(AdsbFormat::Avr),
+            _ if ["MSG,", "SEL,", "ID,", "AIR,", "STA,", "CLK,"]
+                .iter()
+                .any(|p| text.starts_with(p.as_bytes())) =>
+            {
+                Some(AdsbFormat::Sbs)
+            }
+            _ => None,
+        }
+    }
+
+    /// Its name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            AdsbFormat::Beast => "beast",
+            AdsbFormat::Avr => "avr",
+            AdsbFormat::Sbs => "sbs",
+        }
+    }
+}
+
+/// Read ADS-B data of `format` from `reader` into geodetic tracks. `live`: the data is a
+/// stream arriving now (stamp untimed frames on receipt).
+pub(crate) fn read_adsb(
+    format: AdsbFormat,
+    reader: impl std::io::BufRead,
+    path: &Path,
+    bad_rows: BadRows,
+    options: &AdsbOptions,
+    live: bool,
+) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
+    match format {
+        AdsbFormat::Sbs => sbs::read_sbs(reader, path, bad_rows),
+        #[cfg(feature = "adsb")]
+        AdsbFormat::Beast => beast::read_beast(reader, path, bad_rows, options, live),
+        #[cfg(feature = "adsb")]
+        AdsbFormat::Avr => avr::read_avr(reader, path, bad_rows, options, live),
+        #[cfg(not(feature = "adsb"))]
+        other => {
+            let _ = (options, live);
+            Err(InputError::new(
+                path,
+                None,
+                None,
+                Problem::BadFrame,
+                format!(
+                    "{} input needs the Mode S decoder: build with the `adsb` feature",
+                    other.name()
+                ),
+            ))
+        }
+    }
+}
+
+/// Wall-clock Unix seconds.
+#[cfg(feature = "adsb")]
+pub(crate) fn wall_clock() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
