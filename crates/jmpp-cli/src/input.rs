@@ -49,6 +49,8 @@ pub struct InputArgs {
 pub struct CleanInput {
     /// Tracks after cleaning; a track split at gaps gives pieces `id`, `id#1`, ….
     pub tracks: Vec<Track>,
+    /// The file each track came from (index into `files`).
+    pub track_file: Vec<usize>,
     /// Per file, its read report.
     pub files: Vec<(PathBuf, ReadReport)>,
     /// All files' counts together.
@@ -97,7 +99,8 @@ impl InputArgs {
         };
         let mut cleaning = CleaningReport::default();
         let mut tracks = Vec::new();
-        for t in set.tracks {
+        let mut track_file = Vec::new();
+        for (t, file) in set.tracks.into_iter().zip(set.track_file) {
             let (pieces, r) = clean_track(&t.rows, &settings);
             cleaning.add(&r);
             for (k, rows) in pieces.into_iter().enumerate() {
@@ -110,10 +113,12 @@ impl InputArgs {
                     rows,
                     attributes: t.attributes.clone(),
                 });
+                track_file.push(file);
             }
         }
         Ok(CleanInput {
             tracks,
+            track_file,
             files: set.files,
             report,
             cleaning,

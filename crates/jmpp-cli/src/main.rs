@@ -5,6 +5,7 @@
 
 mod bench;
 mod demo;
+mod discover;
 mod input;
 mod model_args;
 mod profile;

@@ -1,6 +1,7 @@
 //! `jmpp profile`: Steps 1–3 on observation files: per track the motion profile Θ̂, the class
 //! posterior and the most probable class under a class library.
 
+use crate::input::InputArgs;
 use crate::model_args::ModelArgs;
 use crate::report::{create_file, print_json, Format};
 use crate::reproduce::classes::{
@@ -15,16 +16,42 @@ use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::profiling::evidence_for_tracks;
 use jmpp_core::simulation::{ClassSpec, Dimensions, Scenario};
 use jmpp_io::library::read_library;
-use jmpp_io::observations::{read_observations, BadRows, Track};
+use jmpp_io::observations::Track;
 use std::io::Write;
 use std::path::PathBuf;
 
 /// Arguments of `jmpp profile`.
 #[derive(Args, Debug)]
 pub struct ProfileArgs {
-    /// Observations CSV files (`track_id,t,x,y,z`).
-    #[arg(required_unless_present = "print_classes")]
-    pub files: Vec<PathBuf>,
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Discover classes from the data (no labels): rate-invariant profiles clustered with the
+    /// BIC criterion, each class's Ψ fitted to its members.
+    #[arg(long)]
+    pub discover: bool,
+    /// With --discover: a column (e.g. `label`) of known classes to score the discovered ones
+    /// against (members per class, purity, adjusted Rand index); never used to learn.
+    #[arg(long, requires = "discover")]
+    pub truth_column: Option<String>,
+    /// With --discover: tracks with at least this many rows are scored against the truth column.
+    #[arg(long, default_value_t = 100)]
+    pub min_points: usize,
+    /// With --discover: tracks with fewer acceleration samples are not profiled (counted).
+    #[arg(long, default_value_t = 10)]
+    pub min_samples: usize,
+    /// With --discover: the largest number of classes searched.
+    #[arg(long, default_value_t = 8)]
+    pub max_classes: usize,
+    /// With --discover: write the learned classes as a class library JSON (load it with
+    /// --classes to classify new data).
+    #[arg(long, requires = "discover")]
+    pub save_classes: Option<PathBuf>,
+    /// With --discover: SVG of the tracks on the ENU map coloured by class.
+    #[arg(long, requires = "discover")]
+    pub map: Option<PathBuf>,
+    /// With --discover: SVG of the profile features coloured by class.
+    #[arg(long, requires = "discover")]
+    pub scatter: Option<PathBuf>,
     /// Class library: `paper` (Table 1) or a class library JSON file.
     #[arg(long, default_value = "paper")]
     pub classes: String,
@@ -41,9 +68,6 @@ pub struct ProfileArgs {
     /// for your own classes.
     #[arg(long)]
     pub print_classes: bool,
-    /// Skip bad rows (counted and reported) instead of stopping at the first.
-    #[arg(long)]
-    pub skip_bad: bool,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -62,17 +86,37 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         println!("{}", jmpp_io::library::library_to_json(&library));
         return Ok(());
     }
-    let bad = BadRows::skip_if(args.skip_bad);
-    let mut tracks: Vec<(String, Track)> = Vec::new();
-    for file in &args.files {
-        let (t, report) = read_observations(file, bad)?;
-        if args.skip_bad || report.skipped_total() > 0 {
-            eprintln!("{}: {}", file.display(), report.summary());
-        }
-        let name = file.display().to_string();
-        tracks.extend(t.into_iter().map(|t| (name.clone(), t)));
+    let input = args.input.read_clean()?;
+    anyhow::ensure!(!input.tracks.is_empty(), "no tracks in the input");
+    if args.discover {
+        let mut base = Scenario::paper();
+        base.measurement_noise = args.model.measurement_noise;
+        base.process_noise_position = args.model.process_noise_position;
+        base.process_noise_velocity = args.model.process_noise_velocity;
+        return crate::discover::run(
+            &input.tracks,
+            &model,
+            &base,
+            &crate::discover::DiscoverSettings {
+                truth_column: args.truth_column,
+                min_points: args.min_points,
+                min_samples: args.min_samples,
+                max_classes: args.max_classes,
+                seed: args.seed,
+                out: args.out,
+                save_classes: args.save_classes,
+                map: args.map,
+                scatter: args.scatter,
+                format: args.format,
+            },
+        );
     }
-    anyhow::ensure!(!tracks.is_empty(), "no tracks in the input");
+    let tracks: Vec<(String, Track)> = input
+        .tracks
+        .into_iter()
+        .zip(&input.track_file)
+        .map(|(t, &f)| (input.files[f].0.display().to_string(), t))
+        .collect();
 
     // Calibrate the estimation noise on pulse-free tracks like the data: its median step,
     // its dimensionality, the model's noises.

@@ -20,6 +20,7 @@
 use crate::filter::Gaussian;
 use crate::mobility::MotionProfile;
 use crate::model::LinearModel;
+use crate::reference_step::spaced_states;
 use crate::simulation::{simulate_track_with_profile, Scenario};
 use crate::tracking::estimate_track;
 use serde::{Deserialize, Serialize};
@@ -125,6 +126,19 @@ pub fn calibrate_noise(
     tracks: usize,
     seed: u64,
 ) -> EstimationNoise {
+    calibrate_noise_spaced(scenario, model, smooth, tracks, seed, 0.0)
+}
+
+/// [`calibrate_noise`] for accelerations taken between states at least `min_interval` apart
+/// ([`crate::reference_step::spaced_states`]), as rate-invariant profiles take them.
+pub fn calibrate_noise_spaced(
+    scenario: &Scenario,
+    model: &LinearModel,
+    smooth: bool,
+    tracks: usize,
+    seed: u64,
+    min_interval: f64,
+) -> EstimationNoise {
     let profile = MotionProfile::PULSE_FREE;
     let s = scenario;
     let burn_in = 10;
@@ -135,8 +149,8 @@ pub fn calibrate_noise(
         let Ok(e) = estimate_track(model, &t.rows, smooth) else {
             continue;
         };
-        let a = extract(&e.states, &times);
-        for k in burn_in..a.len() {
+        let a = extract(&spaced_states(&e.states, &times, min_interval), &times);
+        for k in burn_in.min(a.len())..a.len() {
             n += 1.0;
             ss += a.speed[k] * a.speed[k];
             let v = a.horizontal_speed[k];

@@ -101,10 +101,21 @@ pub fn fit_gamma(samples: &[f64]) -> (f64, f64) {
     (alpha, mean / alpha)
 }
 
+/// Smallest pulse variance a member contributes to the Gamma and Normal fits: a channel
+/// without pulses (σ² = 0, e.g. a ship's vertical channel) would otherwise give an infinite
+/// precision.
+pub const VARIANCE_FLOOR: f64 = 1e-6;
+
 /// Fit one channel's prior from its members' profiles.
 pub fn fit_channel_prior(members: &[ChannelProfile], gamma: GammaParameterisation) -> ChannelPrior {
     let beta = fit_beta(&members.iter().map(|p| p.rate).collect::<Vec<_>>());
-    let (shape, scale) = fit_gamma(&members.iter().map(|p| 1.0 / p.variance).collect::<Vec<_>>());
+    let variance = |p: &ChannelProfile| p.variance.max(VARIANCE_FLOOR);
+    let (shape, scale) = fit_gamma(
+        &members
+            .iter()
+            .map(|p| 1.0 / variance(p))
+            .collect::<Vec<_>>(),
+    );
     let second = match gamma {
         GammaParameterisation::ShapeScale => scale,
         GammaParameterisation::ShapeRate => 1.0 / scale,
@@ -113,7 +124,7 @@ pub fn fit_channel_prior(members: &[ChannelProfile], gamma: GammaParameterisatio
     let mean = members.iter().map(|p| p.mean).sum::<f64>() / n;
     let spread = members
         .iter()
-        .map(|p| (p.mean - mean).powi(2) / p.variance)
+        .map(|p| (p.mean - mean).powi(2) / variance(p))
         .sum::<f64>()
         / n;
     let shrinkage = if members.len() < MIN_MEMBERS || spread <= 1e-12 {

@@ -2,10 +2,13 @@
 //! the confusion matrix of a classifier against known labels.
 
 use crate::acceleration::{extract, EstimationNoise};
+use crate::classify::Channel;
 use crate::classify::{argmax, object_evidence, posterior, ClassScorer, ObjectEvidence};
+use crate::mobility::{ChannelProfile, MotionProfile};
 use crate::model::LinearModel;
 use crate::observation::Observation;
-use crate::profile_fit::FitOptions;
+use crate::profile_fit::{log_likelihood, ChannelFit, FitOptions};
+use crate::reference_step::{spaced_states, to_reference_step, PROFILE_SPACING, REFERENCE_STEP};
 use crate::tracking::{estimate_track, EstimationError};
 use rayon::prelude::*;
 
@@ -62,4 +65,93 @@ impl Confusion {
 /// The most probable class of each posterior.
 pub fn decisions(posteriors: &[Vec<f64>]) -> Vec<usize> {
     posteriors.iter().map(|p| argmax(p)).collect()
+}
+
+/// A recorded track's motion profile stated at the reference step
+/// ([`crate::reference_step`]): Steps 1–2 on states at least
+/// [`PROFILE_SPACING`](crate::reference_step::PROFILE_SPACING) apart, EM per channel, and the
+/// conversion of each fit to the reference step.
+#[derive(Clone, Debug)]
+pub struct TrackProfile {
+    /// Θ̂ at the reference step; a channel without a fit has no pulses.
+    pub profile: MotionProfile,
+    /// The EM fits at the track's own spacing (`None`: too few samples).
+    pub fits: [Option<ChannelFit>; 3],
+    /// Acceleration samples.
+    pub samples: usize,
+    /// Median time between the states used (s).
+    pub interval: f64,
+    /// Median estimated horizontal speed (m/s).
+    pub median_speed: f64,
+}
+
+/// Filter states left out at the start of a track (its velocity is the prior's until the
+/// filter has seen a few fixes).
+pub const START_UP_STATES: usize = 5;
+
+/// Least likelihood-ratio statistic `2(ln L̂ − ln L₀)` of a channel's spike-and-slab fit over
+/// noise alone for its pulses to count: χ²₃ at 0.99 (a conservative reading, λ = 0 being on
+/// the boundary). Below it the channel has no pulses (a slab that collapses onto the spike,
+/// `λ → 1, μ → 0, σ² → 0`, fits noise alone equally well and means nothing).
+pub const PULSE_EVIDENCE: f64 = 11.34;
+
+/// The median of `v` (0 when empty).
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Profile one recorded track; `noise` must be calibrated for its sampling and spacing
+/// ([`crate::acceleration::calibrate_noise_spaced`]).
+pub fn track_profile(
+    rows: &[Observation],
+    model: &LinearModel,
+    noise: &EstimationNoise,
+    options: &FitOptions,
+) -> Result<TrackProfile, EstimationError> {
+    let e = estimate_track(model, rows, false)?;
+    let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+    // Leave out the filter's start-up (its velocity is the prior's until a few fixes).
+    let settled = &e.states[START_UP_STATES.min(e.states.len())..];
+    let spaced = spaced_states(settled, &times, PROFILE_SPACING);
+    let series = extract(&spaced, &times);
+    let interval = median(series.dt.clone());
+    let median_speed = median(series.horizontal_speed.clone());
+    let samples = series.len();
+    let evidence = object_evidence(series, noise, options);
+    let channels = [Channel::Speed, Channel::Heading, Channel::Vertical];
+    let channel = |c: usize| {
+        evidence.fits[c]
+            .as_ref()
+            .filter(|f| {
+                let none = ChannelProfile {
+                    rate: 0.0,
+                    mean: 0.0,
+                    variance: 0.0,
+                };
+                let noise_only =
+                    log_likelihood(evidence.samples(channels[c]), &evidence.noise[c], &none);
+                2.0 * (f.log_likelihood - noise_only) >= PULSE_EVIDENCE
+            })
+            .map(|f| to_reference_step(f.profile, interval, REFERENCE_STEP))
+            .unwrap_or(ChannelProfile {
+                rate: 0.0,
+                mean: 0.0,
+                variance: 0.0,
+            })
+    };
+    Ok(TrackProfile {
+        profile: MotionProfile {
+            speed: channel(0),
+            heading: channel(1),
+            vertical: channel(2),
+        },
+        fits: evidence.fits,
+        samples,
+        interval,
+        median_speed,
+    })
 }

@@ -146,6 +146,9 @@ fn draw(
                     }
                 };
                 let style = s.style;
+                if s.name.is_empty() {
+                    continue;
+                }
                 anno.label(s.name.clone()).legend(move |(x, y)| {
                     let line = |a: i32, b: i32| {
                         PathElement::new(vec![(x + a, y), (x + b, y)], c.stroke_width(2))

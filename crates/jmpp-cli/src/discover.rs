@@ -1,0 +1,352 @@
+//! `jmpp profile --discover`: classes learned from the data with no labels. Every track gets
+//! a rate-invariant motion profile ([`jmpp_core::profiling::track_profile`]); the profiles are
+//! clustered with the default, scale-free criterion (BIC of a Gaussian mixture,
+//! [`jmpp_core::recognition::Criterion::Bic`]); each class's Ψ_c is fitted to its members;
+//! with a truth column the classes are scored against the labels (purity, adjusted Rand
+//! index over tracks with at least `--min-points` rows).
+
+use crate::report::{create_file, print_json, Format};
+use jmpp_core::acceleration::{calibrate_noise_spaced, EstimationNoise};
+use jmpp_core::classify::ClassLibrary;
+use jmpp_core::cluster_agreement::{adjusted_rand_index, purity};
+use jmpp_core::hyper_fit::fit_class_prior;
+use jmpp_core::mobility::GammaParameterisation;
+use jmpp_core::model::LinearModel;
+use jmpp_core::observation::ObservedAxes;
+use jmpp_core::profile_fit::FitOptions;
+use jmpp_core::profiling::{track_profile, TrackProfile};
+use jmpp_core::recognition::{choose_clusters, Criterion};
+use jmpp_core::reference_step::PROFILE_SPACING;
+use jmpp_core::simulation::{Dimensions, Scenario};
+use jmpp_io::observations::Track;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Settings of a discovery run.
+pub struct DiscoverSettings {
+    /// Column (track attribute) holding a known label, for scoring only.
+    pub truth_column: Option<String>,
+    /// Least rows of a track scored against the labels.
+    pub min_points: usize,
+    /// Least acceleration samples of a track to be profiled at all.
+    pub min_samples: usize,
+    /// Largest number of classes searched.
+    pub max_classes: usize,
+    /// Seed of calibration and clustering.
+    pub seed: u64,
+    /// Per-track CSV.
+    pub out: PathBuf,
+    /// Where to save the learned class library.
+    pub save_classes: Option<PathBuf>,
+    /// SVG of tracks on the ENU map coloured by class.
+    pub map: Option<PathBuf>,
+    /// SVG of the profile features coloured by class.
+    pub scatter: Option<PathBuf>,
+    /// Summary format.
+    pub format: Format,
+}
+
+/// Clustering features of a recorded track: `ln` of its median horizontal speed and `ln` of
+/// its heading-change intensity `λ(μ² + σ²)` (rad²/s² per second at the reference step).
+pub fn features(p: &TrackProfile) -> [f64; 2] {
+    let h = p.profile.heading;
+    [
+        (p.median_speed + 0.5).ln(),
+        (h.rate * (h.mean * h.mean + h.variance) + 1e-8).ln(),
+    ]
+}
+
+/// The sampling interval class of a track: its median row interval to two significant
+/// digits (tracks in one class share one noise calibration).
+fn interval_key(rows: &[jmpp_core::observation::Observation]) -> u64 {
+    let dt = crate::track::median_step(rows).max(1e-3);
+    let digits = 10f64.powf(dt.log10().floor() - 1.0);
+    ((dt / digits).round() * digits * 1e3).round() as u64
+}
+
+fn planar(t: &Track) -> bool {
+    t.rows
+        .iter()
+        .filter_map(|r| r.measurement)
+        .all(|m| m.axes == ObservedAxes::Horizontal)
+}
+
+/// Run discovery on cleaned tracks.
+pub fn run(
+    tracks: &[Track],
+    model: &LinearModel,
+    base: &Scenario,
+    settings: &DiscoverSettings,
+) -> anyhow::Result<()> {
+    // One noise calibration per (sampling interval, dimensionality).
+    let mut keys: Vec<(u64, bool)> = tracks
+        .iter()
+        .map(|t| (interval_key(&t.rows), planar(t)))
+        .collect();
+    let mut calibrations: BTreeMap<(u64, bool), EstimationNoise> = BTreeMap::new();
+    let mut distinct = keys.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    let noises: Vec<EstimationNoise> = distinct
+        .par_iter()
+        .map(|&(key, flat)| {
+            let mut s = base.clone();
+            s.dt = key as f64 / 1e3;
+            s.steps = ((1800.0 / s.dt).ceil() as usize).clamp(120, 9000);
+            s.dimensions = if flat {
+                Dimensions::Planar
+            } else {
+                Dimensions::Spatial
+            };
+            calibrate_noise_spaced(&s, model, false, 20, settings.seed, PROFILE_SPACING)
+        })
+        .collect();
+    calibrations.extend(distinct.iter().copied().zip(noises));
+    let options = FitOptions::default();
+    let profiles: Vec<Option<TrackProfile>> = tracks
+        .par_iter()
+        .zip(&keys)
+        .map(|(t, k)| {
+            track_profile(&t.rows, model, &calibrations[k], &options)
+                .ok()
+                .filter(|p| p.samples >= settings.min_samples)
+        })
+        .collect();
+    keys.clear();
+    let used: Vec<usize> = (0..tracks.len())
+        .filter(|&i| profiles[i].is_some())
+        .collect();
+    anyhow::ensure!(
+        used.len() >= 2,
+        "only {} tracks have at least {} acceleration samples; nothing to discover",
+        used.len(),
+        settings.min_samples
+    );
+    let points: Vec<[f64; 2]> = used
+        .iter()
+        .map(|&i| features(profiles[i].as_ref().unwrap()))
+        .collect();
+    let clustering = choose_clusters(
+        &points,
+        1..=settings.max_classes,
+        Criterion::Bic,
+        settings.seed,
+    );
+    let classes = clustering.centres.len();
+    let class_of: BTreeMap<usize, usize> = used
+        .iter()
+        .copied()
+        .zip(clustering.assignment.iter().copied())
+        .collect();
+
+    // Ψ_c of every class from its members' profiles.
+    let library = ClassLibrary {
+        names: (1..=classes).map(|c| format!("discovered {c}")).collect(),
+        priors: (0..classes)
+            .map(|c| {
+                let members: Vec<_> = used
+                    .iter()
+                    .filter(|i| class_of[i] == c)
+                    .map(|&i| profiles[i].as_ref().unwrap().profile)
+                    .collect();
+                fit_class_prior(&members, GammaParameterisation::ShapeScale)
+            })
+            .collect(),
+        gamma: GammaParameterisation::ShapeScale,
+    };
+    if let Some(path) = &settings.save_classes {
+        let mut f = create_file(path)?;
+        writeln!(f, "{}", jmpp_io::library::library_to_json(&library))?;
+    }
+
+    let label = |t: &Track| -> Option<String> {
+        let col = settings.truth_column.as_ref()?;
+        t.attributes
+            .iter()
+            .find(|(k, _)| k == col)
+            .map(|(_, v)| v.clone())
+    };
+    if let Some(col) = &settings.truth_column {
+        anyhow::ensure!(
+            tracks.iter().any(|t| label(t).is_some()),
+            "no track has a '{col}' column"
+        );
+    }
+    // Per class: members by label.
+    let mut members: Vec<BTreeMap<String, usize>> = vec![BTreeMap::new(); classes];
+    let mut sizes = vec![0usize; classes];
+    for (&i, &c) in &class_of {
+        sizes[c] += 1;
+        if let Some(l) = label(&tracks[i]) {
+            *members[c].entry(l).or_default() += 1;
+        }
+    }
+    // Scores over tracks with enough rows.
+    let scored: Vec<usize> = class_of
+        .keys()
+        .copied()
+        .filter(|&i| tracks[i].rows.len() >= settings.min_points && label(&tracks[i]).is_some())
+        .collect();
+    let scored_labels: Vec<String> = scored.iter().map(|&i| label(&tracks[i]).unwrap()).collect();
+    let scored_refs: Vec<&str> = scored_labels.iter().map(String::as_str).collect();
+    let scored_classes: Vec<usize> = scored.iter().map(|i| class_of[i]).collect();
+    let (pur, ari) = if settings.truth_column.is_some() {
+        (
+            purity(&scored_classes, &scored_refs),
+            adjusted_rand_index(&scored_classes, &scored_refs),
+        )
+    } else {
+        (None, None)
+    };
+
+    let mut out = create_file(&settings.out)?;
+    write!(out, "track_id,rows,samples,interval_s,median_speed,class")?;
+    if let Some(c) = &settings.truth_column {
+        write!(out, ",{c}")?;
+    }
+    for ch in ["speed", "heading", "vertical"] {
+        write!(out, ",{ch}_rate,{ch}_mean,{ch}_variance")?;
+    }
+    writeln!(out)?;
+    let mut json_tracks = Vec::new();
+    for (i, t) in tracks.iter().enumerate() {
+        let Some(p) = &profiles[i] else { continue };
+        let c = class_of[&i];
+        write!(
+            out,
+            "{},{},{},{:?},{:?},{}",
+            t.id,
+            t.rows.len(),
+            p.samples,
+            p.interval,
+            p.median_speed,
+            library.names[c]
+        )?;
+        if settings.truth_column.is_some() {
+            write!(out, ",{}", label(t).unwrap_or_default())?;
+        }
+        for ch in [p.profile.speed, p.profile.heading, p.profile.vertical] {
+            write!(out, ",{:?},{:?},{:?}", ch.rate, ch.mean, ch.variance)?;
+        }
+        writeln!(out)?;
+        json_tracks.push(serde_json::json!({
+            "track_id": t.id, "rows": t.rows.len(), "samples": p.samples,
+            "interval_s": p.interval, "median_speed": p.median_speed,
+            "class": c + 1, "label": label(t), "profile": p.profile,
+        }));
+    }
+    out.flush()?;
+
+    if let Some(path) = &settings.map {
+        let mut series = Vec::new();
+        let mut named = vec![false; classes];
+        for (&i, &c) in &class_of {
+            let points: Vec<(f64, f64)> = tracks[i]
+                .rows
+                .iter()
+                .filter_map(|r| {
+                    r.measurement
+                        .map(|m| (m.position.x / 1e3, m.position.y / 1e3))
+                })
+                .collect();
+            series.push(jmpp_plot::Series {
+                name: if named[c] {
+                    String::new()
+                } else {
+                    library.names[c].clone()
+                },
+                points,
+                style: jmpp_plot::Style::Line,
+                colour: c,
+            });
+            named[c] = true;
+        }
+        jmpp_plot::line_chart(
+            path,
+            &jmpp_plot::Chart {
+                title: "tracks by discovered class",
+                x_label: "east (km)",
+                y_label: "north (km)",
+                log_y: false,
+                equal_aspect: true,
+                legend_outside: true,
+            },
+            &series,
+        )?;
+    }
+    if let Some(path) = &settings.scatter {
+        let series: Vec<jmpp_plot::Series> = (0..classes)
+            .map(|c| jmpp_plot::Series {
+                name: library.names[c].clone(),
+                points: points
+                    .iter()
+                    .zip(&clustering.assignment)
+                    .filter(|(_, &a)| a == c)
+                    .map(|(p, _)| (p[0], p[1]))
+                    .collect(),
+                style: jmpp_plot::Style::Points,
+                colour: c,
+            })
+            .collect();
+        jmpp_plot::line_chart(
+            path,
+            &jmpp_plot::Chart {
+                title: "motion profiles by discovered class",
+                x_label: "ln(median speed + 0.5 m/s)",
+                y_label: "ln(heading-change intensity λ(μ²+σ²))",
+                log_y: false,
+                equal_aspect: false,
+                legend_outside: true,
+            },
+            &series,
+        )?;
+    }
+
+    let skipped = tracks.len() - used.len();
+    match settings.format {
+        Format::Json => print_json(&serde_json::json!({
+            "tracks": json_tracks,
+            "tracks_too_short": skipped,
+            "classes": (0..classes).map(|c| serde_json::json!({
+                "id": c + 1, "name": library.names[c], "size": sizes[c],
+                "members": members[c], "centre": clustering.centres[c],
+            })).collect::<Vec<_>>(),
+            "features": ["ln(median_speed + 0.5)", "ln(heading rate * (mean^2 + variance) + 1e-8)"],
+            "criterion": "bic",
+            "scored_tracks": scored.len(),
+            "min_points": settings.min_points,
+            "purity": pur,
+            "ari": ari,
+        })),
+        Format::Table => {
+            println!(
+                "{} tracks profiled ({} too short, under {} samples); {} classes discovered (BIC):",
+                used.len(),
+                skipped,
+                settings.min_samples,
+                classes
+            );
+            for c in 0..classes {
+                let m: Vec<String> = members[c].iter().map(|(l, n)| format!("{l} {n}")).collect();
+                println!(
+                    "  {:<14} {:>4} tracks  {}",
+                    library.names[c],
+                    sizes[c],
+                    m.join(", ")
+                );
+            }
+            if let (Some(p), Some(col)) = (pur, &settings.truth_column) {
+                println!(
+                    "against '{col}' over {} tracks with >= {} rows: purity {p:.3}, ARI {}",
+                    scored.len(),
+                    settings.min_points,
+                    ari.map_or("n/a".into(), |a| format!("{a:.3}"))
+                );
+            }
+            println!("per-track profiles: {}", settings.out.display());
+        }
+    }
+    Ok(())
+}
