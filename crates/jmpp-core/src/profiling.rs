@@ -69,7 +69,7 @@ pub fn decisions(posteriors: &[Vec<f64>]) -> Vec<usize> {
 
 /// A recorded track's motion profile stated at the reference step
 /// ([`crate::reference_step`]): Steps 1–2 on states at least
-/// [`PROFILE_SPACING`](crate::reference_step::PROFILE_SPACING) apart, EM per channel, and the
+/// [`PROFILE_SPACING`] apart, EM per channel, and the
 /// conversion of each fit to the reference step.
 #[derive(Clone, Debug)]
 pub struct TrackProfile {
