@@ -103,7 +103,8 @@ pub fn run(
             calibrate_noise_spaced(&s, model, false, 20, settings.seed, PROFILE_SPACING)
         })
         .collect();
-    calibrations.extend(distinct.iter().copied().zip(noises));
+    let calibrations: BTreeMap<(u64, bool), EstimationNoise> =
+        distinct.iter().copied().zip(noises).collect();
     let options = FitOptions::default();
     let profiles: Vec<Option<TrackProfile>> = tracks
         .par_iter()
@@ -114,7 +115,6 @@ pub fn run(
                 .filter(|p| p.samples >= settings.min_samples)
         })
         .collect();
-    keys.clear();
     let used: Vec<usize> = (0..tracks.len())
         .filter(|&i| profiles[i].is_some())
         .collect();
