@@ -81,11 +81,10 @@ pub fn run(
     settings: &DiscoverSettings,
 ) -> anyhow::Result<()> {
     // One noise calibration per (sampling interval, dimensionality).
-    let mut keys: Vec<(u64, bool)> = tracks
+    let keys: Vec<(u64, bool)> = tracks
         .iter()
         .map(|t| (interval_key(&t.rows), planar(t)))
         .collect();
-    let mut calibrations: BTreeMap<(u64, bool), EstimationNoise> = BTreeMap::new();
     let mut distinct = keys.clone();
     distinct.sort_unstable();
     distinct.dedup();
