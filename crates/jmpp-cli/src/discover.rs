@@ -12,7 +12,6 @@ use jmpp_core::cluster_agreement::{adjusted_rand_index, purity};
 use jmpp_core::hyper_fit::fit_class_prior;
 use jmpp_core::mobility::GammaParameterisation;
 use jmpp_core::model::LinearModel;
-use jmpp_core::observation::ObservedAxes;
 use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::profiling::{track_profile, TrackProfile};
 use jmpp_core::recognition::{choose_clusters, Criterion};
@@ -66,13 +65,6 @@ fn interval_key(rows: &[jmpp_core::observation::Observation]) -> u64 {
     ((dt / digits).round() * digits * 1e3).round() as u64
 }
 
-fn planar(t: &Track) -> bool {
-    t.rows
-        .iter()
-        .filter_map(|r| r.measurement)
-        .all(|m| m.axes == ObservedAxes::Horizontal)
-}
-
 /// Run discovery on cleaned tracks.
 pub fn run(
     tracks: &[Track],
@@ -83,7 +75,7 @@ pub fn run(
     // One noise calibration per (sampling interval, dimensionality).
     let keys: Vec<(u64, bool)> = tracks
         .iter()
-        .map(|t| (interval_key(&t.rows), planar(t)))
+        .map(|t| (interval_key(&t.rows), t.is_horizontal_only()))
         .collect();
     let mut distinct = keys.clone();
     distinct.sort_unstable();

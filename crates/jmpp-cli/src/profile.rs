@@ -11,7 +11,6 @@ use crate::reproduce::classes::{
 use crate::track::median_step;
 use clap::Args;
 use jmpp_core::classify::{argmax, posterior, Channel, ClassLibrary};
-use jmpp_core::observation::ObservedAxes;
 use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::profiling::evidence_for_tracks;
 use jmpp_core::simulation::{ClassSpec, Dimensions, Scenario};
@@ -88,11 +87,12 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     }
     let input = args.input.read_clean()?;
     anyhow::ensure!(!input.tracks.is_empty(), "no tracks in the input");
+    // The paper's scenario with the data's noises: the template of every noise calibration.
+    let mut base = Scenario::paper();
+    base.measurement_noise = args.model.measurement_noise;
+    base.process_noise_position = args.model.process_noise_position;
+    base.process_noise_velocity = args.model.process_noise_velocity;
     if args.discover {
-        let mut base = Scenario::paper();
-        base.measurement_noise = args.model.measurement_noise;
-        base.process_noise_position = args.model.process_noise_position;
-        base.process_noise_velocity = args.model.process_noise_velocity;
         return crate::discover::run(
             &input.tracks,
             &model,
@@ -122,22 +122,14 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     // its dimensionality, the model's noises.
     let mut steps: Vec<f64> = tracks.iter().map(|(_, t)| median_step(&t.rows)).collect();
     steps.sort_by(f64::total_cmp);
-    let planar = tracks.iter().all(|(_, t)| {
-        t.rows
-            .iter()
-            .filter_map(|r| r.measurement)
-            .all(|m| m.axes == ObservedAxes::Horizontal)
-    });
-    let mut scenario = Scenario::paper();
+    let planar = tracks.iter().all(|(_, t)| t.is_horizontal_only());
+    let mut scenario = base;
     scenario.dt = steps[steps.len() / 2];
     scenario.dimensions = if planar {
         Dimensions::Planar
     } else {
         Dimensions::Spatial
     };
-    scenario.measurement_noise = args.model.measurement_noise;
-    scenario.process_noise_position = args.model.process_noise_position;
-    scenario.process_noise_velocity = args.model.process_noise_velocity;
     scenario.gamma = library.gamma;
     scenario.classes = library
         .names

@@ -6,10 +6,7 @@ use common::{data, jmpp, stdout_json};
 use std::io::Write;
 
 fn hex(s: &str) -> Vec<u8> {
-    (0..s.len())
-        .step_by(2)
-        .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
-        .collect()
+    jmpp_io::adsb::frame_from_hex(s).unwrap()
 }
 
 /// Sun's worked example as `@`-timestamped AVR lines: one position resolved from the pair,

@@ -20,7 +20,7 @@
 //!   is the identity.
 //!
 //! On 1 s data this recovers the simulated profile (heading: rate 0.055 and mean 0.290 for a
-//! true 0.05 and 0.3, over 12 tracks; the unspaced per-step fit gives 0.108 and 0.144).
+//! true 0.05 and 0.3, over 12 tracks: the ignored test below prints it).
 //!
 //! This is our choice where the paper, which samples every 1 s, is silent. Its limits: the
 //! slab of the sum of several pulses is not exactly normal; irregular intervals are converted

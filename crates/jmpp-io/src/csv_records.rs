@@ -91,10 +91,7 @@ pub(crate) fn for_each_row<R: std::io::Read>(
         };
         match result {
             Ok(()) => report.used += 1,
-            Err(e) => match bad_rows {
-                BadRows::Fail => return Err(e),
-                BadRows::Skip => *report.skipped.entry(e.problem).or_default() += 1,
-            },
+            Err(e) => bad_rows.reject(report, e)?,
         }
     }
 }

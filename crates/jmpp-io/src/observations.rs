@@ -5,7 +5,7 @@
 
 use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
-use jmpp_core::observation::{Measurement, Observation};
+use jmpp_core::observation::{Measurement, Observation, ObservedAxes};
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::Path;
@@ -19,6 +19,16 @@ pub struct Track {
     pub rows: Vec<Observation>,
     /// Extra columns (beyond the position columns) of the track's first row, e.g. a label.
     pub attributes: Vec<(String, String)>,
+}
+
+impl Track {
+    /// Whether every measured row is horizontal-only (no height: a 2D track, e.g. AIS).
+    pub fn is_horizontal_only(&self) -> bool {
+        self.rows
+            .iter()
+            .filter_map(|r| r.measurement)
+            .all(|m| m.axes == ObservedAxes::Horizontal)
+    }
 }
 
 /// What to do with a bad row.
@@ -40,6 +50,17 @@ impl BadRows {
             BadRows::Fail
         }
     }
+
+    /// A bad row: the error itself under [`BadRows::Fail`], else counted under its problem.
+    pub fn reject(self, report: &mut ReadReport, error: InputError) -> Result<(), InputError> {
+        match self {
+            BadRows::Fail => Err(error),
+            BadRows::Skip => {
+                report.count(error.problem);
+                Ok(())
+            }
+        }
+    }
 }
 
 /// How many rows were read, used and skipped (by kind).
@@ -54,6 +75,11 @@ pub struct ReadReport {
 }
 
 impl ReadReport {
+    /// Count one row skipped for `problem`.
+    pub fn count(&mut self, problem: Problem) {
+        *self.skipped.entry(problem).or_default() += 1;
+    }
+
     /// Add another file's counts.
     pub fn add(&mut self, other: &ReadReport) {
         self.rows += other.rows;

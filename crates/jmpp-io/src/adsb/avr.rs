@@ -4,8 +4,8 @@
 //! `not_position`). An untimed line is stamped on receipt on a live stream; in a file it is a
 //! `bad_frame`, since its time is unknown.
 
-use super::mode_s::{CounterClock, ModeSDecoder};
-use super::{skip, wall_clock, AdsbOptions};
+use super::mode_s::ModeSDecoder;
+use super::{decode_hex, AdsbOptions, FrameClock};
 use crate::error::{InputError, Problem};
 use crate::observations::{BadRows, ReadReport};
 use crate::tracks::GeodeticTrack;
@@ -18,11 +18,10 @@ fn parse_line(text: &str, frame: &mut Vec<u8>) -> Result<Option<u64>, String> {
         .strip_suffix(';')
         .ok_or_else(|| format!("'{text}' does not end with ';'"))?;
     let (ticks, hex) = if let Some(rest) = body.strip_prefix('@') {
-        if rest.len() < 12 {
-            return Err(format!("'{text}': '@' needs 12 hex digits of timestamp"));
-        }
-        let ticks = u64::from_str_radix(&rest[..12], 16)
-            .map_err(|_| format!("'{}' is not a hex timestamp", &rest[..12]))?;
+        let ticks = rest
+            .get(..12)
+            .and_then(|stamp| u64::from_str_radix(stamp, 16).ok())
+            .ok_or_else(|| format!("'{text}': '@' needs 12 hex digits of timestamp"))?;
         (Some(ticks), &rest[12..])
     } else if let Some(rest) = body.strip_prefix('*') {
         (None, rest)
@@ -35,14 +34,7 @@ fn parse_line(text: &str, frame: &mut Vec<u8>) -> Result<Option<u64>, String> {
             hex.len()
         ));
     }
-    frame.clear();
-    for i in (0..hex.len()).step_by(2) {
-        let b = hex
-            .get(i..i + 2)
-            .and_then(|h| u8::from_str_radix(h, 16).ok())
-            .ok_or_else(|| format!("'{hex}' is not hex"))?;
-        frame.push(b);
-    }
+    decode_hex(hex, frame)?;
     Ok(ticks)
 }
 
@@ -55,7 +47,7 @@ pub(crate) fn read_avr(
     live: bool,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
     let mut decoder = ModeSDecoder::new(options.reference);
-    let mut clock: Option<CounterClock> = None;
+    let mut clock = FrameClock::new(options.start_time, live);
     let mut frame = Vec::with_capacity(14);
     for (i, line) in reader.lines().enumerate() {
         let line_no = i as u64 + 1;
@@ -66,54 +58,26 @@ pub(crate) fn read_avr(
             continue;
         }
         decoder.report.rows += 1;
+        let bad = |message: String| {
+            InputError::new(path, Some(line_no), None, Problem::BadFrame, message)
+        };
         let ticks = match parse_line(text, &mut frame) {
             Ok(t) => t,
             Err(message) => {
-                skip(
-                    &mut decoder.report,
-                    Problem::BadFrame,
-                    bad_rows,
-                    path,
-                    Some(line_no),
-                    || message,
-                )?;
+                bad_rows.reject(&mut decoder.report, bad(message))?;
                 continue;
             }
         };
-        let t = match ticks {
-            Some(ticks) => clock
-                .get_or_insert_with(|| {
-                    CounterClock::new(options.start_time.unwrap_or(if live {
-                        wall_clock()
-                    } else {
-                        0.0
-                    }))
-                })
-                .time(ticks),
-            None if live => wall_clock(),
-            None => {
-                skip(
-                    &mut decoder.report,
-                    Problem::BadFrame,
-                    bad_rows,
-                    path,
-                    Some(line_no),
-                    || {
-                        format!(
-                            "'{text}' has no timestamp: a file needs the '@' form \
-                         (receiver timestamps); untimed lines are only read from a live stream"
-                        )
-                    },
-                )?;
-                continue;
-            }
+        let Some(t) = clock.time(ticks) else {
+            let message = format!(
+                "'{text}' has no timestamp: a file needs the '@' form (receiver timestamps); \
+                 untimed lines are only read from a live stream"
+            );
+            bad_rows.reject(&mut decoder.report, bad(message))?;
+            continue;
         };
         if frame.len() == 2 {
-            *decoder
-                .report
-                .skipped
-                .entry(Problem::NotPosition)
-                .or_default() += 1;
+            decoder.report.count(Problem::NotPosition);
             continue;
         }
         decoder.frame(t, &frame);
@@ -124,6 +88,14 @@ pub(crate) fn read_avr(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A multi-byte character where the timestamp should be is a bad frame, not a panic.
+    #[test]
+    fn non_ascii_timestamp_is_a_bad_frame() {
+        let mut frame = Vec::new();
+        assert!(parse_line("@00000000000é8D40621D58C382D690C8AC2863A7;", &mut frame).is_err());
+        assert!(parse_line("*8D40621D58C382D690C8AC2863Aé;", &mut frame).is_err());
+    }
 
     #[test]
     fn timestamped_lines_decode_and_untimed_lines_in_files_are_bad() {

@@ -5,8 +5,8 @@
 //! `not_position`; a frame cut short by a lone `0x1a`, or an unknown type, is a `bad_frame`
 //! and reading resynchronises at that escape.
 
-use super::mode_s::{CounterClock, ModeSDecoder};
-use super::{skip, wall_clock, AdsbOptions};
+use super::mode_s::ModeSDecoder;
+use super::{AdsbOptions, FrameClock};
 use crate::error::{InputError, Problem};
 use crate::observations::{BadRows, ReadReport};
 use crate::tracks::GeodeticTrack;
@@ -73,12 +73,21 @@ pub(crate) fn read_beast(
     live: bool,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
     let io = |e: std::io::Error| InputError::new(path, None, None, Problem::Io, e.to_string());
+    let bad = |offset: u64, what: &str| {
+        InputError::new(
+            path,
+            None,
+            None,
+            Problem::BadFrame,
+            format!("byte {offset}: {what}"),
+        )
+    };
     let mut bytes = Bytes {
         inner: reader,
         offset: 0,
     };
     let mut decoder = ModeSDecoder::new(options.reference);
-    let mut clock: Option<CounterClock> = None;
+    let mut clock = FrameClock::new(options.start_time, live);
     let mut payload = Vec::with_capacity(21);
     // The byte after a frame that ended early at a lone escape: the next frame's type.
     let mut pending_type: Option<u8> = None;
@@ -86,27 +95,15 @@ pub(crate) fn read_beast(
         let kind = match pending_type.take() {
             Some(k) => k,
             None => {
-                // Find the next escape followed by a type byte.
                 let Some(b) = bytes.next().map_err(io)? else {
                     break;
                 };
                 if b != ESCAPE {
+                    // Bytes outside a frame: one bad frame, up to the next escape.
                     decoder.report.rows += 1;
-                    skip(
-                        &mut decoder.report,
-                        Problem::BadFrame,
-                        bad_rows,
-                        path,
-                        None,
-                        || format!("byte {}: 0x{b:02x} outside a Beast frame", bytes.offset),
-                    )?;
-                    // Skip to the next escape.
-                    loop {
-                        match bytes.next().map_err(io)? {
-                            Some(ESCAPE) | None => break,
-                            Some(_) => {}
-                        }
-                    }
+                    let error = bad(bytes.offset, &format!("0x{b:02x} outside a Beast frame"));
+                    bad_rows.reject(&mut decoder.report, error)?;
+                    while !matches!(bytes.next().map_err(io)?, Some(ESCAPE) | None) {}
                 }
                 match bytes.next().map_err(io)? {
                     Some(k) => k,
@@ -116,76 +113,44 @@ pub(crate) fn read_beast(
         };
         decoder.report.rows += 1;
         let Some(len) = payload_len(kind) else {
-            skip(
-                &mut decoder.report,
-                Problem::BadFrame,
-                bad_rows,
-                path,
-                None,
-                || {
-                    format!(
-                        "byte {}: unknown Beast frame type 0x{kind:02x}",
-                        bytes.offset
-                    )
-                },
-            )?;
+            let error = bad(
+                bytes.offset,
+                &format!("unknown Beast frame type 0x{kind:02x}"),
+            );
+            bad_rows.reject(&mut decoder.report, error)?;
             continue;
         };
         payload.clear();
-        let mut cut = false;
         while payload.len() < len {
-            let Some(b) = bytes.next().map_err(io)? else {
-                cut = true;
-                break;
-            };
-            if b == ESCAPE {
-                match bytes.next().map_err(io)? {
+            match bytes.next().map_err(io)? {
+                Some(ESCAPE) => match bytes.next().map_err(io)? {
                     Some(ESCAPE) => payload.push(ESCAPE),
                     other => {
                         pending_type = other;
-                        cut = true;
                         break;
                     }
-                }
-            } else {
-                payload.push(b);
+                },
+                Some(b) => payload.push(b),
+                None => break,
             }
         }
-        if cut {
-            skip(
+        if payload.len() < len {
+            bad_rows.reject(
                 &mut decoder.report,
-                Problem::BadFrame,
-                bad_rows,
-                path,
-                None,
-                || format!("byte {}: Beast frame cut short", bytes.offset),
+                bad(bytes.offset, "Beast frame cut short"),
             )?;
             continue;
         }
         if kind == b'1' || kind == b'4' {
-            *decoder
-                .report
-                .skipped
-                .entry(Problem::NotPosition)
-                .or_default() += 1;
+            decoder.report.count(Problem::NotPosition);
             continue;
         }
         let ticks = payload[..6]
             .iter()
             .fold(0u64, |acc, &b| (acc << 8) | u64::from(b));
-        let t = if ticks == 0 && live {
-            wall_clock()
-        } else {
-            clock
-                .get_or_insert_with(|| {
-                    CounterClock::new(options.start_time.unwrap_or(if live {
-                        wall_clock()
-                    } else {
-                        0.0
-                    }))
-                })
-                .time(ticks)
-        };
+        // A live feed without timestamps (all zero) is stamped on receipt.
+        let stamp = (ticks != 0 || !live).then_some(ticks);
+        let t = clock.time(stamp).expect("stamped, or live");
         decoder.frame(t, &payload[7..]);
     }
     Ok(decoder.finish())
@@ -196,10 +161,7 @@ mod tests {
     use super::*;
 
     fn hex(s: &str) -> Vec<u8> {
-        (0..s.len())
-            .step_by(2)
-            .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
-            .collect()
+        crate::adsb::frame_from_hex(s).unwrap()
     }
 
     /// The book's pair as Beast records 2 s apart (24 M ticks; one stamp contains 0x1a, so

@@ -158,20 +158,68 @@ impl AircraftTracks {
     }
 }
 
-/// Count a skipped line or frame; a [`Problem::BadFrame`] under [`BadRows::Fail`] is an error.
-pub(crate) fn skip(
-    report: &mut ReadReport,
-    problem: Problem,
-    bad_rows: BadRows,
-    path: &Path,
-    line: Option<u64>,
-    message: impl FnOnce() -> String,
-) -> Result<(), InputError> {
-    if problem == Problem::BadFrame && bad_rows == BadRows::Fail {
-        return Err(InputError::new(path, line, None, problem, message()));
+/// Decode hex digits into `out` (cleared first), as AVR lines and test frames write them.
+pub fn decode_hex(hex: &str, out: &mut Vec<u8>) -> Result<(), String> {
+    out.clear();
+    if !hex.len().is_multiple_of(2) {
+        return Err(format!("'{hex}' has an odd number of hex digits"));
     }
-    *report.skipped.entry(problem).or_default() += 1;
+    for i in (0..hex.len()).step_by(2) {
+        let b = hex
+            .get(i..i + 2)
+            .and_then(|h| u8::from_str_radix(h, 16).ok())
+            .ok_or_else(|| format!("'{hex}' is not hex"))?;
+        out.push(b);
+    }
     Ok(())
+}
+
+/// Hex digits as bytes (allocating [`decode_hex`]).
+pub fn frame_from_hex(hex: &str) -> Result<Vec<u8>, String> {
+    let mut out = Vec::with_capacity(hex.len() / 2);
+    decode_hex(hex, &mut out)?;
+    Ok(out)
+}
+
+/// Receiver-counter timestamps (Beast, `@` AVR) and untimed frames to Unix seconds.
+#[cfg(feature = "adsb")]
+pub(crate) struct FrameClock {
+    start: Option<f64>,
+    live: bool,
+    /// The first stamped frame's ticks and the Unix time given to them.
+    first: Option<(u64, f64)>,
+}
+
+/// Receiver-counter ticks per second (Beast and `@` AVR timestamps).
+pub const TICKS_PER_SECOND: f64 = 12e6;
+
+#[cfg(feature = "adsb")]
+impl FrameClock {
+    /// `start`: Unix time of the first stamped frame (default: the wall clock when `live`,
+    /// else 0); `live`: frames arrive now.
+    pub(crate) fn new(start: Option<f64>, live: bool) -> Self {
+        FrameClock {
+            start,
+            live,
+            first: None,
+        }
+    }
+
+    /// The time of a frame stamped `ticks` (`start + (ticks − first ticks) / 12 MHz`), or of an
+    /// untimed frame (`None`: the wall clock when live, else unknown).
+    pub(crate) fn time(&mut self, ticks: Option<u64>) -> Option<f64> {
+        let Some(ticks) = ticks else {
+            return self.live.then(wall_clock);
+        };
+        let (start, live) = (self.start, self.live);
+        let (first_ticks, first_time) = *self.first.get_or_insert_with(|| {
+            (
+                ticks,
+                start.unwrap_or_else(|| if live { wall_clock() } else { 0.0 }),
+            )
+        });
+        Some(first_time + (ticks as f64 - first_ticks as f64) / TICKS_PER_SECOND)
+    }
 }
 
 /// The ADS-B input formats, told apart by their first bytes.
@@ -188,9 +236,11 @@ pub enum AdsbFormat {
 impl AdsbFormat {
     /// The format whose data starts with `head`, if any.
     pub fn sniff(head: &[u8]) -> Option<AdsbFormat> {
+        if head.first() == Some(&0x1a) {
+            return Some(AdsbFormat::Beast);
+        }
         let text = head.trim_ascii_start();
         match text.first() {
-            Some(0x1a) if head.first() == Some(&0x1a) => Some(AdsbFormat::Beast),
             Some(b'*') | Some(b'@') => Some(AdsbFormat::Avr),
             _ if ["MSG,", "SEL,", "ID,", "AIR,", "STA,", "CLK,"]
                 .iter()

@@ -18,9 +18,6 @@ use rs1090::decode::cpr::{
 use rs1090::decode::{adsb::ME, Message, DF, ICAO};
 use std::collections::BTreeMap;
 
-/// Receiver-counter ticks per second (Beast and `@` AVR timestamps).
-pub const TICKS_PER_SECOND: f64 = 12e6;
-
 /// Decodes frames in time order into tracks, counting each.
 pub(crate) struct ModeSDecoder {
     aircraft: BTreeMap<ICAO, AircraftState>,
@@ -49,14 +46,14 @@ impl ModeSDecoder {
     /// One frame (7 or 14 bytes) received at Unix time `t`.
     pub(crate) fn frame(&mut self, t: f64, bytes: &[u8]) {
         let Ok(mut message) = Message::try_from(bytes) else {
-            *self.report.skipped.entry(Problem::Undecodable).or_default() += 1;
+            self.report.count(Problem::Undecodable);
             return;
         };
         let (me, icao) = match &mut message.df {
             DF::ExtendedSquitterADSB(adsb) => (&mut adsb.message, adsb.icao24),
             DF::ExtendedSquitterTisB { cf, .. } => (&mut cf.me, cf.aa),
             _ => {
-                *self.report.skipped.entry(Problem::NotPosition).or_default() += 1;
+                self.report.count(Problem::NotPosition);
                 return;
             }
         };
@@ -108,7 +105,7 @@ impl ModeSDecoder {
                 } else {
                     Problem::NotPosition
                 };
-                *self.report.skipped.entry(problem).or_default() += 1;
+                self.report.count(problem);
             }
         }
     }
@@ -119,34 +116,12 @@ impl ModeSDecoder {
     }
 }
 
-/// Receiver-counter timestamps to Unix seconds: `start + (ticks − first ticks) / 12 MHz`.
-pub(crate) struct CounterClock {
-    start: f64,
-    first: Option<u64>,
-}
-
-impl CounterClock {
-    /// `start`: Unix time of the first frame.
-    pub(crate) fn new(start: f64) -> Self {
-        CounterClock { start, first: None }
-    }
-
-    /// The time of a frame stamped `ticks`.
-    pub(crate) fn time(&mut self, ticks: u64) -> f64 {
-        let first = *self.first.get_or_insert(ticks);
-        self.start + (ticks as f64 - first as f64) / TICKS_PER_SECOND
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn hex(s: &str) -> Vec<u8> {
-        (0..s.len())
-            .step_by(2)
-            .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
-            .collect()
+        crate::adsb::frame_from_hex(s).unwrap()
     }
 
     /// The worked example of Sun, *The 1090 MHz Riddle* (2nd ed., ch. "Airborne position"):

@@ -9,7 +9,7 @@
 //! (`SEL`, `ID`, `AIR`, `STA`, `CLK`, other `MSG` types, positions without coordinates) are
 //! counted as `not_position`.
 
-use super::{skip, AircraftFix, AircraftTracks, AltitudeSource, FOOT};
+use super::{AircraftFix, AircraftTracks, AltitudeSource, FOOT};
 use crate::error::{InputError, Problem};
 use crate::observations::{BadRows, ReadReport};
 use crate::tracks::GeodeticTrack;
@@ -101,38 +101,15 @@ pub(crate) fn read_sbs(
         report.rows += 1;
         match parse_line(&text) {
             Ok(Line::Position(fix)) => tracks.add(fix, &mut report),
-            Ok(Line::Callsign(icao, c)) => {
-                tracks.callsign(icao, &c);
-                skip(
-                    &mut report,
-                    Problem::NotPosition,
-                    bad_rows,
-                    path,
-                    None,
-                    String::new,
-                )?;
-            }
-            Ok(Line::Other) => {
-                skip(
-                    &mut report,
-                    Problem::NotPosition,
-                    bad_rows,
-                    path,
-                    None,
-                    String::new,
-                )?;
+            Ok(other) => {
+                if let Line::Callsign(icao, c) = other {
+                    tracks.callsign(icao, &c);
+                }
+                report.count(Problem::NotPosition);
             }
             Err((field, message)) => {
-                if bad_rows == BadRows::Fail {
-                    return Err(InputError::new(
-                        path,
-                        Some(line_no),
-                        field,
-                        Problem::BadFrame,
-                        message,
-                    ));
-                }
-                *report.skipped.entry(Problem::BadFrame).or_default() += 1;
+                let error = InputError::new(path, Some(line_no), field, Problem::BadFrame, message);
+                bad_rows.reject(&mut report, error)?;
             }
         }
     }
