@@ -213,6 +213,65 @@ pub fn predict_mixture(
     }
 }
 
+/// Class estimation by a bank of class-aware filters: `ln p(z | c) = ln (1/M) Σₘ p(z | Θₘ)`
+/// over `M` profiles `Θₘ` drawn from each class, each `p(z | Θₘ)` the innovation likelihood of
+/// a [`ProfileAwareKalman`] with that profile's input moments
+/// ([`crate::tracking::track_log_likelihood`]). This is the multiple-model adaptive estimator
+/// (Magill 1965; Bar-Shalom, Li & Kirubarajan 2001, sec. 11.6) with the class's profiles as the
+/// models: it scores the measurements themselves, so missing rows widen the predicted
+/// innovations instead of smearing the acceleration series that [`crate::classify`] works on,
+/// and it is valid at any observation rate. A departure: each filter's time update is the
+/// moment-matched Gaussian of the class-aware filter, not the exact spike-and-slab step; for
+/// near-random turns (Table 1's class 3) that Gaussian is far from the ring-shaped truth and
+/// the bank alone confuses the agile classes, so Fig. 8 feeds its log-likelihood ratios to a
+/// discriminant trained at the data's rate rather than taking its argmax.
+#[derive(Clone, Debug)]
+pub struct FilterBank {
+    model: LinearModel,
+    dt: f64,
+    /// `draws[class]`: input moments of the profiles drawn from that class.
+    draws: Vec<Vec<InputMoments>>,
+}
+
+impl FilterBank {
+    /// A bank over `draws[class]` (see [`InputMoments::of_profile`]) for steps of `dt`.
+    pub fn new(model: &LinearModel, draws: Vec<Vec<InputMoments>>, dt: f64) -> Self {
+        FilterBank {
+            model: *model,
+            dt,
+            draws,
+        }
+    }
+
+    /// Number of classes.
+    pub fn classes(&self) -> usize {
+        self.draws.len()
+    }
+
+    /// `ln p(rows | c)` for every class (up to a constant common to all classes).
+    pub fn log_likelihoods(&self, rows: &[crate::observation::Observation]) -> Vec<f64> {
+        let r = self.model.measurement.matrix();
+        self.draws
+            .iter()
+            .map(|draws| {
+                let lls: Vec<f64> = draws
+                    .iter()
+                    .map(|m| {
+                        let f = ProfileAwareKalman::new(&self.model, *m, self.dt);
+                        crate::tracking::track_log_likelihood(&f, rows, &r)
+                    })
+                    .collect();
+                let max = lls.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                if !max.is_finite() {
+                    return max;
+                }
+                let sum: f64 = lls.iter().map(|l| (l - max).exp()).sum();
+                max + (sum / draws.len() as f64).ln()
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -291,6 +350,52 @@ mod tests {
             "{} vs {vx}",
             g.cov[(3, 3)]
         );
+    }
+
+    /// The filter bank tells the quiet class 1 (λ ≈ 0.04, σ ≈ 0.1 rad) from the agile class 3
+    /// (λ ≈ 0.96, σ ≈ 2.2 rad) from the measurements alone, with every row and with four rows
+    /// in five missing: a quiet object is never scored agile nor the reverse (no error is
+    /// expected at all; two of 40 are allowed). Between the agile classes 2 and 3 it is weak on
+    /// its own (here 9 of 20 class 3 objects score highest under class 2): the moment-matched
+    /// Gaussian of a near-random turn is far from the true, ring-shaped step, which is why
+    /// Fig. 8 uses its likelihoods as features of a trained discriminant.
+    #[test]
+    fn filter_bank_separates_quiet_from_agile() {
+        use crate::simulation::{simulate, Scenario};
+        let mut s = Scenario::paper();
+        s.steps = 120;
+        for (c, class) in s.classes.iter_mut().enumerate() {
+            class.objects = if c == 1 { 1 } else { 20 };
+        }
+        let model = LinearModel::paper(10.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let draws: Vec<Vec<InputMoments>> = table1_classes()
+            .iter()
+            .map(|p| {
+                (0..16)
+                    .map(|_| {
+                        InputMoments::of_profile(
+                            &p.sample(GammaParameterisation::ShapeScale, &mut rng),
+                            1.0,
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        let bank = FilterBank::new(&model, draws, 1.0);
+        for rate in [1.0, 0.2] {
+            s.observation_rate = rate;
+            let tracks = simulate(&s, 3).unwrap();
+            let right = tracks
+                .iter()
+                .filter(|t| t.class != 1)
+                .filter(|t| {
+                    let quiet = crate::classify::argmax(&bank.log_likelihoods(&t.rows)) == 0;
+                    quiet == (t.class == 0)
+                })
+                .count();
+            assert!(right >= 38, "{right} of 40 at r = {rate}");
+        }
     }
 
     /// A mixture of identical profiles is the single moment-matched prediction; a mixture of

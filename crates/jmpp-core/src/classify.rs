@@ -323,36 +323,30 @@ pub fn profile_features(object: &ObjectEvidence, channels: &[Channel]) -> Option
     Some(f)
 }
 
-/// Quadratic discriminant analysis on [`profile_features`].
+/// Gaussian class-conditional densities of feature vectors (the model of quadratic
+/// discriminant analysis; Hastie, Tibshirani & Friedman 2009, sec. 4.3).
 #[derive(Clone, Debug)]
-pub struct Qda {
-    /// Channels used.
-    pub channels: Vec<Channel>,
+pub struct GaussianDiscriminant {
     means: Vec<DVector<f64>>,
     /// Inverse covariances and `ln det` per class.
     precisions: Vec<(DMatrix<f64>, f64)>,
 }
 
-impl Qda {
-    /// Fit class means and covariances on labelled training objects (`labels[i]` in `0..C`).
-    /// Covariances are shrunk by 1% towards their diagonal, which keeps them invertible with
-    /// ~100 objects per class and 9 features.
-    pub fn train(
-        objects: &[ObjectEvidence],
-        labels: &[usize],
-        classes: usize,
-        channels: Vec<Channel>,
-    ) -> Self {
+impl GaussianDiscriminant {
+    /// Fit class means and covariances on labelled feature vectors (`labels[i]` in `0..C`, all
+    /// vectors of one length). Covariances are shrunk by 1% towards their diagonal, which keeps
+    /// them invertible with ~100 objects per class and 9 features.
+    pub fn fit(features: &[Vec<f64>], labels: &[usize], classes: usize) -> Self {
+        let d = features.first().map_or(0, Vec::len);
         let mut means = Vec::new();
         let mut precisions = Vec::new();
         for c in 0..classes {
-            let feats: Vec<DVector<f64>> = objects
+            let feats: Vec<DVector<f64>> = features
                 .iter()
                 .zip(labels)
                 .filter(|(_, &l)| l == c)
-                .filter_map(|(o, _)| profile_features(o, &channels).map(DVector::from_vec))
+                .map(|(f, _)| DVector::from_column_slice(f))
                 .collect();
-            let d = 3 * channels.len();
             let n = feats.len().max(1) as f64;
             let mean = feats.iter().fold(DVector::zeros(d), |acc, f| acc + f) / n;
             let mut cov = feats.iter().fold(DMatrix::zeros(d, d), |acc, f| {
@@ -368,20 +362,12 @@ impl Qda {
             precisions.push((chol.inverse(), ln_det));
             means.push(mean);
         }
-        Qda {
-            channels,
-            means,
-            precisions,
-        }
+        GaussianDiscriminant { means, precisions }
     }
-}
 
-impl ClassScorer for Qda {
-    fn log_likelihoods(&self, object: &ObjectEvidence) -> Vec<f64> {
-        let Some(f) = profile_features(object, &self.channels) else {
-            return vec![0.0; self.means.len()];
-        };
-        let f = DVector::from_vec(f);
+    /// `ln p(f | c)` for every class, less `d/2 · ln 2π`.
+    pub fn log_likelihoods(&self, f: &[f64]) -> Vec<f64> {
+        let f = DVector::from_column_slice(f);
         self.means
             .iter()
             .zip(&self.precisions)
@@ -390,6 +376,44 @@ impl ClassScorer for Qda {
                 -0.5 * (ln_det + (e.transpose() * p * &e)[(0, 0)])
             })
             .collect()
+    }
+}
+
+/// Quadratic discriminant analysis on [`profile_features`].
+#[derive(Clone, Debug)]
+pub struct Qda {
+    /// Channels used.
+    pub channels: Vec<Channel>,
+    model: GaussianDiscriminant,
+}
+
+impl Qda {
+    /// Fit on labelled training objects (`labels[i]` in `0..C`); objects without a fit on
+    /// every channel are left out.
+    pub fn train(
+        objects: &[ObjectEvidence],
+        labels: &[usize],
+        classes: usize,
+        channels: Vec<Channel>,
+    ) -> Self {
+        let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = objects
+            .iter()
+            .zip(labels)
+            .filter_map(|(o, &l)| profile_features(o, &channels).map(|f| (f, l)))
+            .unzip();
+        Qda {
+            model: GaussianDiscriminant::fit(&features, &labels, classes),
+            channels,
+        }
+    }
+}
+
+impl ClassScorer for Qda {
+    fn log_likelihoods(&self, object: &ObjectEvidence) -> Vec<f64> {
+        match profile_features(object, &self.channels) {
+            Some(f) => self.model.log_likelihoods(&f),
+            None => vec![0.0; self.model.means.len()],
+        }
     }
 }
 

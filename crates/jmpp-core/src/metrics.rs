@@ -89,11 +89,8 @@ impl PredictionScore {
     pub fn add(&mut self, e: [f64; 3], p: &nalgebra::Matrix3<f64>) {
         self.rmse
             .add_squared(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-        let e = nalgebra::Vector3::from(e);
-        if let Some(ch) = p.cholesky() {
-            if ch.solve(&e).dot(&e) <= CHI2_3_95 {
-                self.inside += 1;
-            }
+        if crate::evaluation::mahalanobis_squared(e, p) <= CHI2_3_95 {
+            self.inside += 1;
         }
     }
 

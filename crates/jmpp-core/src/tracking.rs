@@ -42,6 +42,50 @@ pub fn filter_track<F: Filter>(filter: &F, rows: &[Observation]) -> Vec<(usize, 
     out
 }
 
+/// `ln p(z₂, …, z_T | z₁)`: the log-likelihood of a track's measurements under `filter`, the
+/// sum of `ln N(νₖ; 0, Sₖ)` over the innovations `νₖ = zₖ − H x̂ₖ⁻` with `Sₖ = H Pₖ⁻ Hᵀ + R`
+/// (the prediction-error decomposition; Harvey 1989, sec. 3.4). Horizontal-only rows count
+/// their two axes. The first measurement initiates the track and is not scored. `r` is the
+/// measurement covariance. Allocation-free.
+pub fn track_log_likelihood<F: Filter>(
+    filter: &F,
+    rows: &[Observation],
+    r: &nalgebra::Matrix3<f64>,
+) -> f64 {
+    let Some(first) = rows.iter().position(|r| r.measurement.is_some()) else {
+        return 0.0;
+    };
+    let ln_2pi = (2.0 * std::f64::consts::PI).ln();
+    let mut state = filter.initiate(rows[first].measurement.as_ref().expect("measured row"));
+    let mut t_prev = rows[first].t;
+    let mut total = 0.0;
+    for row in &rows[first + 1..] {
+        filter.predict(&mut state, row.t - t_prev);
+        t_prev = row.t;
+        let Some(z) = &row.measurement else {
+            continue;
+        };
+        let g = filter.gaussian(&state);
+        let nu = z.position - g.mean.fixed_rows::<3>(0);
+        let s = g.cov.fixed_view::<3, 3>(0, 0) + r;
+        let term = if z.observed_axis_count() == 3 {
+            s.cholesky().map(|c| {
+                let ln_det = 2.0 * c.l().diagonal().iter().map(|x| x.ln()).sum::<f64>();
+                -0.5 * (nu.dot(&c.solve(&nu)) + ln_det + 3.0 * ln_2pi)
+            })
+        } else {
+            let nu2 = nu.fixed_rows::<2>(0).into_owned();
+            s.fixed_view::<2, 2>(0, 0).into_owned().cholesky().map(|c| {
+                let ln_det = 2.0 * c.l().diagonal().iter().map(|x| x.ln()).sum::<f64>();
+                -0.5 * (nu2.dot(&c.solve(&nu2)) + ln_det + 2.0 * ln_2pi)
+            })
+        };
+        total += term.unwrap_or(f64::NEG_INFINITY);
+        filter.update(&mut state, z);
+    }
+    total
+}
+
 /// The innovation gate of [`filter_track_gated`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gate {
@@ -323,6 +367,71 @@ mod tests {
         assert_eq!(rep.restarts, 1);
         assert_eq!(rep.rejected, 1 + 3);
         assert!((est[59].1.mean[0] - (50_000.0 + 590.0)).abs() < 10.0);
+    }
+
+    /// The prediction-error decomposition equals the joint Gaussian density of `(z₂, z₃)` given
+    /// the state the first measurement initiates, written out by hand.
+    #[test]
+    fn track_log_likelihood_is_the_joint_density() {
+        use crate::model::{measurement_matrix, transition};
+        use nalgebra::{DMatrix, DVector};
+        let m = model();
+        let f = DenseKalman::new(m);
+        let r = m.measurement.matrix();
+        let zs = [
+            Measurement::full(0.0, 0.0, 0.0),
+            Measurement::full(9.0, 1.0, -0.5),
+            Measurement::full(21.0, 1.5, 0.5),
+        ];
+        let rows: Vec<Observation> = zs
+            .iter()
+            .enumerate()
+            .map(|(k, z)| Observation {
+                t: k as f64,
+                measurement: Some(*z),
+            })
+            .collect();
+        let ll = track_log_likelihood(&f, &rows, &r);
+        let x1 = f.initiate(&zs[0]);
+        let (a, h) = (transition(1.0), measurement_matrix());
+        let q = m.process.matrix(1.0, m.input.folded_variance());
+        let a2 = a * a;
+        let v22 = h * (a * x1.cov * a.transpose() + q) * h.transpose() + r;
+        let v33 =
+            h * (a2 * x1.cov * a2.transpose() + a * q * a.transpose() + q) * h.transpose() + r;
+        let v32 = h * (a2 * x1.cov * a.transpose() + a * q) * h.transpose();
+        let mut cov = DMatrix::zeros(6, 6);
+        cov.view_mut((0, 0), (3, 3)).copy_from(&v22);
+        cov.view_mut((3, 3), (3, 3)).copy_from(&v33);
+        cov.view_mut((3, 0), (3, 3)).copy_from(&v32);
+        cov.view_mut((0, 3), (3, 3)).copy_from(&v32.transpose());
+        let mean2 = h * a * x1.mean;
+        let mean3 = h * a2 * x1.mean;
+        let e = DVector::from_iterator(
+            6,
+            (zs[1].position - mean2)
+                .iter()
+                .chain((zs[2].position - mean3).iter())
+                .copied(),
+        );
+        let ch = cov.cholesky().unwrap();
+        let ln_det = 2.0 * ch.l().diagonal().iter().map(|x| x.ln()).sum::<f64>();
+        let direct =
+            -0.5 * (e.dot(&ch.solve(&e)) + ln_det + 6.0 * (2.0 * std::f64::consts::PI).ln());
+        assert!(
+            (ll - direct).abs() < 1e-9 * direct.abs(),
+            "{ll} vs {direct}"
+        );
+        // A missing middle row: only z₃ is scored, against its two-step prediction.
+        let mut gap = rows.clone();
+        gap[1].measurement = None;
+        let e3 = zs[2].position - mean3;
+        let v = v33.cholesky().unwrap();
+        let ln_det3 = 2.0 * v.l().diagonal().iter().map(|x| x.ln()).sum::<f64>();
+        let direct3 =
+            -0.5 * (e3.dot(&v.solve(&e3)) + ln_det3 + 3.0 * (2.0 * std::f64::consts::PI).ln());
+        let ll3 = track_log_likelihood(&f, &gap, &r);
+        assert!((ll3 - direct3).abs() < 1e-9 * direct3.abs());
     }
 
     #[test]

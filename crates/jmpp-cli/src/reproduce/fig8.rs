@@ -4,23 +4,28 @@
 //! at a higher one), Step 1 on every track, and the position RMSE of the 1-, 5- and 10-step
 //! predictions made from every estimated row, per class.
 
-use super::classes::{calibration, MARGINAL_DRAWS};
+use super::classes::{calibration, channels, TRAINING_SEED_OFFSET};
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
-use jmpp_core::acceleration::extract;
-use jmpp_core::class_aware::{predict_mixture, InputMoments, ProfileAwareKalman};
+use jmpp_core::acceleration::{extract, EstimationNoise};
+use jmpp_core::class_aware::{predict_mixture, FilterBank, InputMoments, ProfileAwareKalman};
 use jmpp_core::classify::{
-    argmax, object_evidence, Channel, ClassLibrary, ClassScorer, MarginalLikelihood,
+    argmax, object_evidence, profile_features, Channel, ClassLibrary, GaussianDiscriminant,
+    ObjectEvidence,
 };
-use jmpp_core::evaluation::{prediction_errors, score_predictions};
+use jmpp_core::evaluation::{
+    for_each_prediction, mahalanobis_squared, prediction_errors, region_scale,
+};
+use jmpp_core::filter::Gaussian;
 use jmpp_core::metrics::PredictionScore;
 use jmpp_core::model::LinearModel;
 use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::simulation::{simulate, Scenario};
+use jmpp_core::simulation::{simulate, Scenario, SimulatedTrack};
 use jmpp_core::tracking::filter_track;
 use jmpp_core::tracking::{estimate_track, predictor_for};
 use jmpp_plot::{line_chart, Chart, Series, Style};
+use nalgebra::Matrix3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -38,7 +43,8 @@ pub struct Fig8Args {
     #[command(flatten)]
     pub seeds: super::SeedArgs,
     /// Add class-aware predictors beside the class-blind one, with the coverage of the 95%
-    /// prediction ellipsoids: the class estimated by `jmpp-marginal`, and the true class.
+    /// prediction ellipsoids: with the class estimated from the track (single filter, mixture,
+    /// calibrated mixture) and with the true class.
     #[arg(long)]
     pub class_aware: bool,
     #[command(flatten)]
@@ -54,6 +60,10 @@ pub const CLASS_AWARE: &str = "class-aware";
 /// Class-aware filter with the estimated class, predicting with the mixture over the class's
 /// profiles (see `jmpp_core::class_aware::predict_mixture`).
 pub const CLASS_AWARE_MIXTURE: &str = "class-aware-mixture";
+/// [`CLASS_AWARE_MIXTURE`] with its covariances scaled, per estimated class and horizon, so that
+/// its 95% ellipsoids hold 95% of the predictions on a separate simulated calibration set at
+/// the same rate (see [`jmpp_core::evaluation::region_scale`]).
+pub const CLASS_AWARE_CALIBRATED: &str = "class-aware-calibrated";
 /// Profiles drawn per class for the mixture predictor.
 pub const MIXTURE_DRAWS: usize = 32;
 /// Class-aware with the true class (the oracle).
@@ -71,6 +81,8 @@ pub struct Fig8Row {
 }
 
 type Scores = [PredictionScore; 3];
+/// Per test track: its class, the class-aware estimate of it, and every predictor's scores.
+type TrackScores = (usize, Option<usize>, Vec<(&'static str, Scores)>);
 
 /// One cell over one or more seeds.
 #[derive(Clone, Debug)]
@@ -99,10 +111,10 @@ impl Fig8Cell {
 }
 
 /// Collect the rows of several seeds into cells.
-pub fn summarise(per_seed: &[Vec<Fig8Row>]) -> Vec<Fig8Cell> {
+pub fn summarise(per_seed: &[Fig8Run]) -> Vec<Fig8Cell> {
     let mut cells: Vec<Fig8Cell> = Vec::new();
-    for rows in per_seed {
-        for r in rows {
+    for run in per_seed {
+        for r in &run.rows {
             let i = cells.iter().position(|c| {
                 c.rate == r.rate
                     && c.horizon == r.horizon
@@ -129,13 +141,24 @@ pub fn summarise(per_seed: &[Vec<Fig8Row>]) -> Vec<Fig8Cell> {
     cells
 }
 
+/// What one seed gives: the cells, and per rate how often the class-aware predictors' class
+/// estimate was right and the region scales of the calibrated predictor.
+#[derive(Clone, Debug, Default)]
+pub struct Fig8Run {
+    pub rows: Vec<Fig8Row>,
+    /// `(rate, fraction of test tracks whose estimated class is the true one)`.
+    pub class_accuracy: Vec<(f64, f64)>,
+    /// `(rate, estimated class (1-based), horizon, κ)` of [`CLASS_AWARE_CALIBRATED`].
+    pub region_scales: Vec<(f64, usize, usize, f64)>,
+}
+
 /// Run the experiment on `scenario` (its rate is replaced by each of [`RATES`]).
 pub fn compute(
     scenario: &Scenario,
     model: &LinearModel,
     seed: u64,
     class_aware: bool,
-) -> anyhow::Result<Vec<Fig8Row>> {
+) -> anyhow::Result<Fig8Run> {
     let predictor = predictor_for(model);
     let classes = scenario.classes.len();
     let library = ClassLibrary::from_scenario(scenario);
@@ -154,23 +177,20 @@ pub fn compute(
                 .collect()
         })
         .collect();
-    let classifier =
-        MarginalLikelihood::new(&library, vec![Channel::Heading], MARGINAL_DRAWS, seed);
     let bar = progress(RATES.len() as u64, "fig8");
-    let mut rows = Vec::new();
+    let mut run = Fig8Run::default();
     for rate in RATES {
         let mut s = scenario.clone();
         s.observation_rate = rate;
         let tracks = simulate(&s, seed)?;
-        // The class-aware predictor profiles RTS-smoothed states: with missing rows the filtered
-        // velocity only changes at measured rows, which piles several steps' turns into one
-        // sample; the smoother spreads them back.
-        let noise = if class_aware {
-            Some(calibration(&s, model, true, seed))
+        let aware = if class_aware {
+            Some(ClassAwareSetup::new(
+                &s, model, &library, &moments, &mixtures, seed,
+            )?)
         } else {
             None
         };
-        let per_track: Vec<(usize, Vec<(&'static str, Scores)>)> = tracks
+        let per_track: Vec<TrackScores> = tracks
             .par_iter()
             .map(|t| {
                 let mut out = Vec::new();
@@ -178,54 +198,51 @@ pub fn compute(
                 let mut acc = Scores::default();
                 prediction_errors(&predictor, &e.states, &t.truth, s.dt, &HORIZONS, &mut acc);
                 out.push((CLASS_BLIND, acc));
-                if let Some(noise) = &noise {
-                    let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
-                    let smoothed = estimate_track(model, &t.rows, true)?.states;
-                    let evidence =
-                        object_evidence(extract(&smoothed, &times), noise, &FitOptions::default());
-                    let estimated = argmax(&classifier.log_likelihoods(&evidence));
-                    for (name, c) in [(CLASS_AWARE, estimated), (CLASS_AWARE_TRUE, t.class)] {
-                        let f = ProfileAwareKalman::new(model, moments[c], s.dt);
-                        let states = filter_track(&f, &t.rows);
-                        let mut acc = Scores::default();
-                        prediction_errors(&f, &states, &t.truth, s.dt, &HORIZONS, &mut acc);
-                        out.push((name, acc));
-                        if name == CLASS_AWARE {
-                            let mut acc = Scores::default();
-                            let mut scratch = Vec::new();
-                            score_predictions(
-                                |g, reach, buf| {
-                                    predict_mixture(
-                                        model,
-                                        &mixtures[c],
-                                        g,
-                                        s.dt,
-                                        reach,
-                                        buf,
-                                        &mut scratch,
-                                    )
-                                },
-                                &states,
-                                &t.truth,
-                                &HORIZONS,
-                                &mut acc,
-                            );
-                            out.push((CLASS_AWARE_MIXTURE, acc));
-                        }
+                let Some(aware) = &aware else {
+                    return Ok((t.class, None, out));
+                };
+                let estimated = aware.estimate_class(t)?;
+                for (name, c) in [(CLASS_AWARE, estimated), (CLASS_AWARE_TRUE, t.class)] {
+                    let states = aware.filter(t, c);
+                    let mut acc = Scores::default();
+                    let f = ProfileAwareKalman::new(model, moments[c], s.dt);
+                    prediction_errors(&f, &states, &t.truth, s.dt, &HORIZONS, &mut acc);
+                    out.push((name, acc));
+                    if name == CLASS_AWARE {
+                        // One set of mixture predictions, scored as they are and with the
+                        // calibrated covariances.
+                        let (mut mixture, mut calibrated) = (Scores::default(), Scores::default());
+                        let scale = &aware.scales[c];
+                        aware.mixture_predictions(&states, t, c, |i, e, p| {
+                            mixture[i].add(e, p);
+                            calibrated[i].add(e, &(p * scale[i]));
+                        });
+                        out.push((CLASS_AWARE_MIXTURE, mixture));
+                        out.push((CLASS_AWARE_CALIBRATED, calibrated));
                     }
                 }
-                Ok((t.class, out))
+                Ok((t.class, Some(estimated), out))
             })
             .collect::<anyhow::Result<_>>()?;
-        let predictors: Vec<&'static str> = per_track[0].1.iter().map(|(n, _)| *n).collect();
+        if let Some(aware) = &aware {
+            let right = per_track.iter().filter(|(c, e, _)| Some(*c) == *e).count();
+            run.class_accuracy
+                .push((rate, right as f64 / per_track.len() as f64));
+            for (c, scales) in aware.scales.iter().enumerate() {
+                for (h, k) in HORIZONS.iter().zip(scales) {
+                    run.region_scales.push((rate, c + 1, *h, *k));
+                }
+            }
+        }
+        let predictors: Vec<&'static str> = per_track[0].2.iter().map(|(n, _)| *n).collect();
         for (pi, &name) in predictors.iter().enumerate() {
             for (hi, &horizon) in HORIZONS.iter().enumerate() {
                 for class in 0..classes {
                     let mut score = PredictionScore::default();
-                    for (_, acc) in per_track.iter().filter(|(c, _)| *c == class) {
+                    for (_, _, acc) in per_track.iter().filter(|(c, _, _)| *c == class) {
                         score.merge(&acc[pi].1[hi]);
                     }
-                    rows.push(Fig8Row {
+                    run.rows.push(Fig8Row {
                         rate,
                         horizon,
                         class: class + 1,
@@ -238,8 +255,178 @@ pub fn compute(
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(rows)
+    Ok(run)
 }
+
+/// What the class-aware predictors need at one rate: the noise calibration of the smoothed
+/// states, the class estimator and the region scales, each from simulated sets of their own
+/// (never the test set), at the test set's rate.
+struct ClassAwareSetup<'a> {
+    model: &'a LinearModel,
+    dt: f64,
+    noise: EstimationNoise,
+    discriminant: Option<GaussianDiscriminant>,
+    channels: Vec<Channel>,
+    bank: FilterBank,
+    moments: &'a [InputMoments],
+    mixtures: &'a [Vec<InputMoments>],
+    /// `scales[estimated class][horizon index]`: κ of [`region_scale`].
+    scales: Vec<[f64; HORIZONS.len()]>,
+}
+
+impl<'a> ClassAwareSetup<'a> {
+    /// Calibrate the estimation noise; train the class estimate (`jmpp-ensemble`: QDA on the EM
+    /// profiles of every channel, trained on [`SIDE_SET_OBJECTS_PER_CLASS`] simulated objects
+    /// per class at this rate, times the class-marginal likelihood of the heading series); then
+    /// on a second simulated set, estimate each object's class, predict with the mixture
+    /// predictor, and take per estimated class and horizon the covariance scale that makes its
+    /// 95% ellipsoids hold 95% of that set's predictions.
+    fn new(
+        s: &Scenario,
+        model: &'a LinearModel,
+        library: &ClassLibrary,
+        moments: &'a [InputMoments],
+        mixtures: &'a [Vec<InputMoments>],
+        seed: u64,
+    ) -> anyhow::Result<Self> {
+        let side_set = |offset: u64| {
+            let mut side = s.clone();
+            for c in &mut side.classes {
+                c.objects = SIDE_SET_OBJECTS_PER_CLASS;
+            }
+            simulate(&side, seed.wrapping_add(offset))
+        };
+        let mut setup = ClassAwareSetup {
+            model,
+            dt: s.dt,
+            noise: calibration(s, model, true, seed),
+            discriminant: None,
+            channels: channels(s),
+            bank: FilterBank::new(model, mixtures.to_vec(), s.dt),
+            moments,
+            mixtures,
+            scales: vec![[1.0; HORIZONS.len()]; library.len()],
+        };
+        let train = side_set(TRAINING_SEED_OFFSET)?;
+        let features: Vec<(Option<Vec<f64>>, usize)> = train
+            .par_iter()
+            .map(|t| Ok((setup.features(t)?, t.class)))
+            .collect::<anyhow::Result<_>>()?;
+        let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = features
+            .into_iter()
+            .filter_map(|(f, c)| f.map(|f| (f, c)))
+            .unzip();
+        setup.discriminant = Some(GaussianDiscriminant::fit(&features, &labels, library.len()));
+        let held_out = side_set(REGION_SEED_OFFSET)?;
+        let distances: Vec<(usize, [Vec<f64>; HORIZONS.len()])> = held_out
+            .par_iter()
+            .map(|t| {
+                let c = setup.estimate_class(t)?;
+                let states = setup.filter(t, c);
+                let mut d: [Vec<f64>; HORIZONS.len()] = Default::default();
+                setup.mixture_predictions(&states, t, c, |i, e, p| {
+                    d[i].push(mahalanobis_squared(e, p))
+                });
+                Ok((c, d))
+            })
+            .collect::<anyhow::Result<_>>()?;
+        for (c, scales) in setup.scales.iter_mut().enumerate() {
+            for (i, k) in scales.iter_mut().enumerate() {
+                let mut pooled: Vec<f64> = distances
+                    .iter()
+                    .filter(|(e, _)| *e == c)
+                    .flat_map(|(_, d)| d[i].iter().copied())
+                    .collect();
+                *k = region_scale(&mut pooled).unwrap_or(1.0);
+            }
+        }
+        Ok(setup)
+    }
+
+    /// Steps 1–2 on RTS-smoothed states: with missing rows the filtered velocity only changes
+    /// at measured rows, which piles several steps' turns into one sample; the smoother spreads
+    /// them back.
+    fn evidence(&self, t: &SimulatedTrack) -> anyhow::Result<ObjectEvidence> {
+        let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
+        let smoothed = estimate_track(self.model, &t.rows, true)?.states;
+        Ok(object_evidence(
+            extract(&smoothed, &times),
+            &self.noise,
+            &FitOptions::default(),
+        ))
+    }
+
+    /// The track filtered with the input moments of class `c`.
+    fn filter(&self, t: &SimulatedTrack, c: usize) -> Vec<(usize, Gaussian)> {
+        filter_track(
+            &ProfileAwareKalman::new(self.model, self.moments[c], self.dt),
+            &t.rows,
+        )
+    }
+
+    /// The class estimate's features: the EM profile of every channel
+    /// ([`profile_features`]) and, per class `c > 1`, the filter bank's log-likelihood ratio
+    /// `(ln p(z | c) − ln p(z | 1)) / n` per measurement. `None` when a channel has no fit.
+    fn features(&self, t: &SimulatedTrack) -> anyhow::Result<Option<Vec<f64>>> {
+        let evidence = self.evidence(t)?;
+        let bank = self.bank.log_likelihoods(&t.rows);
+        let n = t
+            .rows
+            .iter()
+            .filter(|r| r.measurement.is_some())
+            .count()
+            .max(1) as f64;
+        let f = profile_features(&evidence, &self.channels).map(|mut f| {
+            f.extend(bank[1..].iter().map(|l| (l - bank[0]) / n));
+            f
+        });
+        Ok(f)
+    }
+
+    fn estimate_class(&self, t: &SimulatedTrack) -> anyhow::Result<usize> {
+        let l = match (&self.discriminant, self.features(t)?) {
+            (Some(d), Some(f)) => d.log_likelihoods(&f),
+            // Too short for an EM fit on every channel: the filter bank alone.
+            _ => self.bank.log_likelihoods(&t.rows),
+        };
+        Ok(argmax(&l))
+    }
+
+    /// The mixture predictions of class `c` from every filtered state, each visited as in
+    /// [`for_each_prediction`].
+    fn mixture_predictions(
+        &self,
+        states: &[(usize, Gaussian)],
+        t: &SimulatedTrack,
+        c: usize,
+        visit: impl FnMut(usize, [f64; 3], &Matrix3<f64>),
+    ) {
+        let mut scratch = Vec::new();
+        for_each_prediction(
+            |g, reach, buf| {
+                predict_mixture(
+                    self.model,
+                    &self.mixtures[c],
+                    g,
+                    self.dt,
+                    reach,
+                    buf,
+                    &mut scratch,
+                )
+            },
+            states,
+            &t.truth,
+            &HORIZONS,
+            visit,
+        );
+    }
+}
+
+/// Objects per class in each simulated side set of the class-aware predictors (the class
+/// estimator's training set and the region calibration set).
+pub const SIDE_SET_OBJECTS_PER_CLASS: usize = 100;
+/// Seed offset of the region calibration set.
+const REGION_SEED_OFFSET: u64 = 4_000_037;
 
 /// Seed offset of the Monte Carlo draws behind the class moments.
 const CLASS_MOMENTS_SEED_OFFSET: u64 = 3_000_017;
@@ -373,6 +560,21 @@ pub fn print_table(rows: &[Fig8Cell]) {
     }
 }
 
+/// Per rate, mean and std over seeds of the class estimate's accuracy.
+pub fn class_accuracy(per_seed: &[Fig8Run]) -> Vec<(f64, (f64, f64))> {
+    RATES
+        .iter()
+        .filter_map(|&rate| {
+            let v: Vec<f64> = per_seed
+                .iter()
+                .flat_map(|run| run.class_accuracy.iter().filter(|(r, _)| *r == rate))
+                .map(|(_, a)| *a)
+                .collect();
+            (!v.is_empty()).then(|| (rate, super::mean_std(&v)))
+        })
+        .collect()
+}
+
 pub fn run(args: Fig8Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
     let seeds = args.seeds.list();
@@ -388,12 +590,32 @@ pub fn run(args: Fig8Args) -> anyhow::Result<()> {
         "Fig. 8: prediction RMSE against update rate r",
     )?;
     match args.output.format {
-        Format::Json => print_json(&to_json(&rows)),
+        Format::Json => {
+            let mut json = to_json(&rows);
+            json["class_accuracy"] = class_accuracy(&per_seed)
+                .iter()
+                .map(|(rate, (m, sd))| serde_json::json!({"rate": rate, "accuracy": m, "accuracy_std": sd}))
+                .collect();
+            json["region_scales"] = per_seed
+                .iter()
+                .zip(&seeds)
+                .flat_map(|(run, seed)| {
+                    run.region_scales.iter().map(move |(rate, class, h, k)| {
+                        serde_json::json!({"seed": seed, "rate": rate, "estimated_class": class,
+                            "horizon": h, "scale": k})
+                    })
+                })
+                .collect();
+            print_json(&json)
+        }
         Format::Table => {
             println!(
                 "Fig. 8 (seeds {seeds:?}): position RMSE (m) of k-step predictions, mean over seeds"
             );
             print_table(&rows);
+            for (rate, (m, sd)) in class_accuracy(&per_seed) {
+                println!("class estimate of the class-aware predictors at r = {rate}: {m:.3} ± {sd:.3} right");
+            }
             println!(
                 "files: {0}/fig8.csv, {0}/fig8.svg",
                 args.output.out.display()
