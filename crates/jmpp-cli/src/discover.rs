@@ -10,13 +10,15 @@ use jmpp_core::acceleration::{calibrate_noise_spaced, EstimationNoise};
 use jmpp_core::classify::ClassLibrary;
 use jmpp_core::cluster_agreement::{adjusted_rand_index, purity};
 use jmpp_core::hyper_fit::fit_class_prior;
+use jmpp_core::mobility::ClassPrior;
 use jmpp_core::mobility::GammaParameterisation;
 use jmpp_core::model::LinearModel;
 use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::profiling::{track_profile, TrackProfile};
-use jmpp_core::recognition::{choose_clusters, Criterion};
+use jmpp_core::recognition::{choose_clusters, match_identities, Criterion};
 use jmpp_core::reference_step::PROFILE_SPACING;
 use jmpp_core::simulation::{Dimensions, Scenario};
+use jmpp_io::library::DiscoveryRecord;
 use jmpp_io::observations::Track;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -45,7 +47,19 @@ pub struct DiscoverSettings {
     pub scatter: Option<PathBuf>,
     /// Summary format.
     pub format: Format,
+    /// A saved library to start from: its classes keep their names, clusters of this data
+    /// that match none of them are new classes.
+    pub start: Option<(ClassLibrary, DiscoveryRecord)>,
 }
+
+/// Names of the clustering features, as recorded in saved libraries.
+pub const FEATURE_NAMES: [&str; 2] = [
+    "ln(median_speed + 0.5)",
+    "ln(heading rate * (mean^2 + variance) + 1e-8)",
+];
+
+/// Classes searched around a starting library's count (the paper's ΔC).
+pub const CLASS_SEARCH_DELTA: usize = 3;
 
 /// Clustering features of a recorded track: `ln` of its median horizontal speed and `ln` of
 /// its heading-change intensity `λ(μ² + σ²)` (rad²/s² per second at the reference step).
@@ -115,41 +129,90 @@ pub fn run(
         used.len(),
         settings.min_samples
     );
-    let points: Vec<[f64; 2]> = used
+    let points: Vec<Vec<f64>> = used
         .iter()
-        .map(|&i| features(profiles[i].as_ref().unwrap()))
+        .map(|&i| features(profiles[i].as_ref().unwrap()).to_vec())
         .collect();
-    let clustering = choose_clusters(
-        &points,
-        1..=settings.max_classes,
-        Criterion::Bic,
-        settings.seed,
-    );
+    // Without a library: 1..=max_classes. From a library of C classes: C ± ΔC, and each
+    // cluster is matched to a library class (Hungarian method on the centres) or is new.
+    let range = match &settings.start {
+        Some((lib, record)) => {
+            anyhow::ensure!(
+                record.features == FEATURE_NAMES,
+                "the library's features {:?} are not this discovery's {:?}",
+                record.features,
+                FEATURE_NAMES
+            );
+            lib.len().saturating_sub(CLASS_SEARCH_DELTA).max(1)..=lib.len() + CLASS_SEARCH_DELTA
+        }
+        None => 1..=settings.max_classes,
+    };
+    let clustering = choose_clusters(&points, range, Criterion::Bic, settings.seed);
     let classes = clustering.centres.len();
     let class_of: BTreeMap<usize, usize> = used
         .iter()
         .copied()
         .zip(clustering.assignment.iter().copied())
         .collect();
-
-    // Ψ_c of every class from its members' profiles.
-    let library = ClassLibrary {
-        names: (1..=classes).map(|c| format!("discovered {c}")).collect(),
-        priors: (0..classes)
-            .map(|c| {
-                let members: Vec<_> = used
-                    .iter()
-                    .filter(|i| class_of[i] == c)
-                    .map(|&i| profiles[i].as_ref().unwrap().profile)
-                    .collect();
-                fit_class_prior(&members, GammaParameterisation::ShapeScale)
-            })
-            .collect(),
-        gamma: GammaParameterisation::ShapeScale,
+    let origin: Vec<Option<usize>> = match &settings.start {
+        Some((_, record)) => match_identities(&clustering.centres, &record.centres),
+        None => vec![None; classes],
     };
+    let known: Vec<String> = settings
+        .start
+        .as_ref()
+        .map_or_else(Vec::new, |(lib, _)| lib.names.clone());
+    let mut names: Vec<String> = Vec::with_capacity(classes);
+    let mut next = known.len() + 1;
+    for o in &origin {
+        names.push(match o {
+            Some(o) => known[*o].clone(),
+            None => loop {
+                let name = format!("discovered {next}");
+                next += 1;
+                if !known.contains(&name) {
+                    break name;
+                }
+            },
+        });
+    }
+    let mut sizes = vec![0usize; classes];
+    for &c in class_of.values() {
+        sizes[c] += 1;
+    }
+
+    // Ψ_c of every class from its members' profiles; with a starting library, its classes
+    // that this data did not show are kept as they were.
+    let fitted: Vec<_> = (0..classes)
+        .map(|c| {
+            let members: Vec<_> = used
+                .iter()
+                .filter(|i| class_of[i] == c)
+                .map(|&i| profiles[i].as_ref().unwrap().profile)
+                .collect();
+            fit_class_prior(&members, GammaParameterisation::ShapeScale)
+        })
+        .collect();
+    let (library, record) = saved_library(
+        settings,
+        &names,
+        &origin,
+        &fitted,
+        &sizes,
+        &clustering.centres,
+    );
+    let unseen: Vec<String> = known
+        .iter()
+        .filter(|n| !names.contains(n))
+        .cloned()
+        .collect();
     if let Some(path) = &settings.save_classes {
         let mut f = create_file(path)?;
-        writeln!(f, "{}", jmpp_io::library::library_to_json(&library))?;
+        writeln!(
+            f,
+            "{}",
+            jmpp_io::library::library_to_json(&library, Some(&record))
+        )?;
     }
 
     let label = |t: &Track| -> Option<String> {
@@ -167,9 +230,7 @@ pub fn run(
     }
     // Per class: members by label.
     let mut members: Vec<BTreeMap<String, usize>> = vec![BTreeMap::new(); classes];
-    let mut sizes = vec![0usize; classes];
     for (&i, &c) in &class_of {
-        sizes[c] += 1;
         if let Some(l) = label(&tracks[i]) {
             *members[c].entry(l).or_default() += 1;
         }
@@ -213,7 +274,7 @@ pub fn run(
             p.samples,
             p.interval,
             p.median_speed,
-            library.names[c]
+            names[c]
         )?;
         if settings.truth_column.is_some() {
             write!(out, ",{}", label(t).unwrap_or_default())?;
@@ -246,7 +307,7 @@ pub fn run(
                 name: if named[c] {
                     String::new()
                 } else {
-                    library.names[c].clone()
+                    names[c].clone()
                 },
                 points,
                 style: jmpp_plot::Style::Line,
@@ -270,7 +331,7 @@ pub fn run(
     if let Some(path) = &settings.scatter {
         let series: Vec<jmpp_plot::Series> = (0..classes)
             .map(|c| jmpp_plot::Series {
-                name: library.names[c].clone(),
+                name: names[c].clone(),
                 points: points
                     .iter()
                     .zip(&clustering.assignment)
@@ -301,10 +362,12 @@ pub fn run(
             "tracks": json_tracks,
             "tracks_too_short": skipped,
             "classes": (0..classes).map(|c| serde_json::json!({
-                "id": c + 1, "name": library.names[c], "size": sizes[c],
+                "id": c + 1, "name": names[c], "size": sizes[c],
                 "members": members[c], "centre": clustering.centres[c],
+                "from_library": origin[c].is_some(),
             })).collect::<Vec<_>>(),
-            "features": ["ln(median_speed + 0.5)", "ln(heading rate * (mean^2 + variance) + 1e-8)"],
+            "library_classes_unseen": settings.start.as_ref().map(|_| &unseen),
+            "features": FEATURE_NAMES,
             "criterion": "bic",
             "scored_tracks": scored.len(),
             "min_points": settings.min_points,
@@ -323,7 +386,7 @@ pub fn run(
                 let m: Vec<String> = members[c].iter().map(|(l, n)| format!("{l} {n}")).collect();
                 println!(
                     "  {:<14} {:>4} tracks  {}",
-                    library.names[c],
+                    names[c],
                     sizes[c],
                     m.join(", ")
                 );
@@ -340,4 +403,63 @@ pub fn run(
         }
     }
     Ok(())
+}
+
+/// The library a discovery run saves: every starting class (updated where this data matched
+/// it: Ψ refitted on this run's members, which are added to its count, and the centre moved to
+/// the count-weighted mean), then the new classes.
+fn saved_library(
+    settings: &DiscoverSettings,
+    names: &[String],
+    origin: &[Option<usize>],
+    fitted: &[ClassPrior],
+    sizes: &[usize],
+    centres: &[Vec<f64>],
+) -> (ClassLibrary, DiscoveryRecord) {
+    let mut library = ClassLibrary {
+        names: Vec::new(),
+        priors: Vec::new(),
+        gamma: GammaParameterisation::ShapeScale,
+    };
+    let mut record = DiscoveryRecord {
+        features: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
+        centres: Vec::new(),
+        members: Vec::new(),
+        settings: serde_json::json!({
+            "criterion": "bic", "min_samples": settings.min_samples,
+            "max_classes": settings.max_classes, "seed": settings.seed,
+            "started_from_library": settings.start.is_some(),
+        }),
+    };
+    if let Some((lib, old)) = &settings.start {
+        for o in 0..lib.len() {
+            library.names.push(lib.names[o].clone());
+            match origin.iter().position(|m| *m == Some(o)) {
+                Some(c) => {
+                    let (n_old, n_new) = (old.members[o] as f64, sizes[c] as f64);
+                    library.priors.push(fitted[c]);
+                    record.members.push(old.members[o] + sizes[c]);
+                    record.centres.push(
+                        old.centres[o]
+                            .iter()
+                            .zip(&centres[c])
+                            .map(|(a, b)| (a * n_old + b * n_new) / (n_old + n_new).max(1.0))
+                            .collect(),
+                    );
+                }
+                None => {
+                    library.priors.push(lib.priors[o]);
+                    record.members.push(old.members[o]);
+                    record.centres.push(old.centres[o].clone());
+                }
+            }
+        }
+    }
+    for c in (0..names.len()).filter(|&c| origin[c].is_none()) {
+        library.names.push(names[c].clone());
+        library.priors.push(fitted[c]);
+        record.members.push(sizes[c]);
+        record.centres.push(centres[c].clone());
+    }
+    (library, record)
 }

@@ -14,7 +14,7 @@ use jmpp_core::classify::{argmax, posterior, Channel, ClassLibrary};
 use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::profiling::evidence_for_tracks;
 use jmpp_core::simulation::{ClassSpec, Dimensions, Scenario};
-use jmpp_io::library::read_library;
+
 use jmpp_io::observations::Track;
 use std::io::Write;
 use std::path::PathBuf;
@@ -76,13 +76,13 @@ pub struct ProfileArgs {
 
 pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     let model = args.model.model()?;
-    let library: ClassLibrary = if args.classes == "paper" {
-        ClassLibrary::from_scenario(&Scenario::paper())
+    let (library, record): (ClassLibrary, _) = if args.classes == "paper" {
+        (ClassLibrary::from_scenario(&Scenario::paper()), None)
     } else {
-        read_library(std::path::Path::new(&args.classes))?
+        jmpp_io::library::read_library_file(std::path::Path::new(&args.classes))?
     };
     if args.print_classes {
-        println!("{}", jmpp_io::library::library_to_json(&library));
+        println!("{}", jmpp_io::library::library_to_json(&library, None));
         return Ok(());
     }
     let input = args.input.read_clean()?;
@@ -93,6 +93,15 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     base.process_noise_position = args.model.process_noise_position;
     base.process_noise_velocity = args.model.process_noise_velocity;
     if args.discover {
+        // Discovery starts from a library given with --classes (one that --save-classes wrote).
+        let start = match (args.classes.as_str(), record) {
+            ("paper", _) => None,
+            (_, Some(record)) => Some((library, record)),
+            (path, None) => anyhow::bail!(
+                "{path}: no discovery record (class centres); only a library written by \
+                 --discover --save-classes can start a discovery"
+            ),
+        };
         return crate::discover::run(
             &input.tracks,
             &model,
@@ -108,6 +117,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
                 map: args.map,
                 scatter: args.scatter,
                 format: args.format,
+                start,
             },
         );
     }

@@ -21,21 +21,25 @@ impl Noise {
     }
 }
 
-fn write_movers(path: &std::path::Path) {
+/// Slow straight ships and fast planes circling in bursts, alternately; with `circlers`, a
+/// third kind in every third track: 20 m/s, turning 0.1 rad/s all the time.
+fn write_movers(path: &std::path::Path, circlers: bool, seed: u64) {
     let mut text = String::from("track_id,t,lat,lon,alt_m,label\n");
-    let mut noise = Noise(7);
+    let mut noise = Noise(seed);
     let metre_lat = 1.0 / 111_320.0;
     let metre_lon = metre_lat / 47f64.to_radians().cos();
     for k in 0..24 {
-        let (label, speed, turn) = if k % 2 == 0 {
+        let (label, speed, turn) = if circlers && k % 3 == 2 {
+            ("circler", 20.0, 0.1)
+        } else if k % 2 == 0 {
             ("ship", 5.0, 0.0)
         } else {
             ("plane", 60.0, 0.05)
         };
         let (mut x, mut y, mut heading) = (k as f64 * 500.0, 0.0, noise.uniform() * 6.0);
         for i in 0..400 {
-            // Circling movers turn in bursts: 20 s of turn every 60 s.
-            let turning = turn > 0.0 && (i % 60) < 20;
+            // Planes turn in bursts (20 s of turn every 60 s), circlers always.
+            let turning = turn > 0.0 && (label == "circler" || (i % 60) < 20);
             heading += if turning { turn } else { 0.0 };
             x += speed * heading.cos();
             y += speed * heading.sin();
@@ -56,7 +60,7 @@ fn write_movers(path: &std::path::Path) {
 fn discovers_two_movers_and_saves_a_library_that_loads() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("movers.csv");
-    write_movers(&data);
+    write_movers(&data, false, 7);
     let out = jmpp(
         &[
             "profile",
@@ -109,4 +113,85 @@ fn discovers_two_movers_and_saves_a_library_that_loads() {
     );
     let v = stdout_json(&out);
     assert_eq!(v["classes"].as_array().unwrap().len(), classes.len(), "{v}");
+}
+
+/// Discovery from a saved library: on new data with the library's two kinds and a third one,
+/// the two keep their library names and the third is born as a new class; the saved library
+/// then holds all three with the member counts added up.
+#[test]
+fn discovery_starts_from_a_saved_library_and_births_the_new_kind() {
+    let dir = tempfile::tempdir().unwrap();
+    let (old, new) = (dir.path().join("old.csv"), dir.path().join("new.csv"));
+    write_movers(&old, false, 7);
+    write_movers(&new, true, 11);
+    let discover = |data: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "profile",
+            data.to_str().unwrap(),
+            "--discover",
+            "--truth-column",
+            "label",
+            "--measurement-noise",
+            "9",
+            "--format",
+            "json",
+        ];
+        args.extend_from_slice(extra);
+        stdout_json(&jmpp(&args, dir.path()))
+    };
+    let first = discover(&old, &["--save-classes", "lib.json"]);
+    let first_classes = first["classes"].as_array().unwrap().clone();
+    assert_eq!(first_classes.len(), 2, "{first}");
+    let name_of = |classes: &[serde_json::Value], label: &str| -> String {
+        classes
+            .iter()
+            .find(|c| c["members"].get(label).is_some())
+            .map(|c| c["name"].as_str().unwrap().to_string())
+            .unwrap_or_else(|| panic!("no class holds {label}"))
+    };
+    let v = discover(
+        &new,
+        &["--classes", "lib.json", "--save-classes", "lib2.json"],
+    );
+    let classes = v["classes"].as_array().unwrap();
+    assert_eq!(classes.len(), 3, "{v}");
+    assert!(v["purity"].as_f64().unwrap() >= 0.95, "{v}");
+    for label in ["ship", "plane"] {
+        assert_eq!(name_of(classes, label), name_of(&first_classes, label));
+    }
+    let circler = classes
+        .iter()
+        .find(|c| c["members"].get("circler").is_some())
+        .unwrap();
+    assert_eq!(circler["from_library"], false, "{circler}");
+    assert_eq!(v["library_classes_unseen"].as_array().unwrap().len(), 0);
+    // The saved library: the two old classes first, with their counts added, then the new one.
+    let lib: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("lib2.json")).unwrap())
+            .unwrap();
+    assert_eq!(lib["version"], 2);
+    let members: Vec<u64> = lib["discovery"]["members"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_u64().unwrap())
+        .collect();
+    assert_eq!(members.len(), 3);
+    assert_eq!(members.iter().sum::<u64>(), 24 + 24);
+    assert_eq!(members[2], circler["size"].as_u64().unwrap());
+    // A library without a discovery record cannot start a discovery.
+    let out = jmpp(&["profile", "--print-classes"], dir.path());
+    std::fs::write(dir.path().join("paper.json"), &out.stdout).unwrap();
+    let out = jmpp(
+        &[
+            "profile",
+            new.to_str().unwrap(),
+            "--discover",
+            "--classes",
+            "paper.json",
+        ],
+        dir.path(),
+    );
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no discovery record"));
 }

@@ -56,87 +56,155 @@ impl Criterion {
     };
 }
 
-/// A 2-D Gaussian mixture.
+/// A Gaussian mixture with full covariances in `d` dimensions.
 #[derive(Clone, Debug)]
 struct Gmm {
     weights: Vec<f64>,
-    means: Vec<[f64; 2]>,
-    covs: Vec<[f64; 3]>, // [xx, xy, yy]
+    means: Vec<Vec<f64>>,
     log_likelihood: f64,
 }
 
-fn ln_gauss2(x: &[f64; 2], m: &[f64; 2], c: &[f64; 3]) -> f64 {
-    let det = c[0] * c[2] - c[1] * c[1];
-    let (dx, dy) = (x[0] - m[0], x[1] - m[1]);
-    let q = (c[2] * dx * dx - 2.0 * c[1] * dx * dy + c[0] * dy * dy) / det;
-    -0.5 * (q + det.ln()) - std::f64::consts::LN_2 - std::f64::consts::PI.ln()
+/// One component's density, ready for evaluation: `ln w − ½ ln det Σ − (d/2) ln 2π` and the
+/// lower Cholesky factor of `Σ` (row-major `d × d`).
+struct Component {
+    ln_norm: f64,
+    chol: Vec<f64>,
 }
 
-/// EM for a full-covariance 2-D mixture from a k-means start; covariances get `1e-6` of the
-/// data variance added (a ridge that keeps them invertible).
-fn fit_gmm(points: &[[f64; 2]], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
-    let pts: Vec<Vec<f64>> = points.iter().map(|p| p.to_vec()).collect();
-    let km = kmeans_fit(&pts, k, 3, seed);
+/// The Cholesky factor of the row-major `d × d` matrix `a` in place (lower triangle); `false`
+/// when `a` is not positive definite.
+fn cholesky_in_place(a: &mut [f64], d: usize) -> bool {
+    for j in 0..d {
+        let mut diag = a[j * d + j];
+        for k in 0..j {
+            diag -= a[j * d + k] * a[j * d + k];
+        }
+        if diag <= 0.0 || !diag.is_finite() {
+            return false;
+        }
+        let l = diag.sqrt();
+        a[j * d + j] = l;
+        for i in j + 1..d {
+            let mut v = a[i * d + j];
+            for k in 0..j {
+                v -= a[i * d + k] * a[j * d + k];
+            }
+            a[i * d + j] = v / l;
+        }
+        for k in j + 1..d {
+            a[j * d + k] = 0.0;
+        }
+    }
+    true
+}
+
+impl Component {
+    /// `ln w + ln N(x; m, Σ)`, with `y` scratch of length `d`.
+    #[inline]
+    fn ln_density(&self, x: &[f64], m: &[f64], y: &mut [f64]) -> f64 {
+        let d = x.len();
+        let mut q = 0.0;
+        for i in 0..d {
+            let row = &self.chol[i * d..i * d + i];
+            let v = x[i] - m[i] - row.iter().zip(&y[..i]).map(|(l, y)| l * y).sum::<f64>();
+            y[i] = v / self.chol[i * d + i];
+            q += y[i] * y[i];
+        }
+        self.ln_norm - 0.5 * q
+    }
+}
+
+/// EM for a full-covariance mixture of `k` components from a k-means start; covariances get
+/// `1e-6` of the data's mean variance added (a ridge that keeps them invertible). Converged
+/// when the log-likelihood gains less than `1e-8` relative, or after 200 iterations.
+/// Allocation-free per iteration.
+fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
+    let km = kmeans_fit(points, k, 3, seed);
     let n = points.len();
+    let d = points.first().map_or(0, Vec::len);
     let k = km.centres.len();
-    let mean_all = [
-        points.iter().map(|p| p[0]).sum::<f64>() / n as f64,
-        points.iter().map(|p| p[1]).sum::<f64>() / n as f64,
-    ];
+    let mean_all: Vec<f64> = (0..d)
+        .map(|j| points.iter().map(|p| p[j]).sum::<f64>() / n as f64)
+        .collect();
     let var_all = points
         .iter()
-        .map(|p| (p[0] - mean_all[0]).powi(2) + (p[1] - mean_all[1]).powi(2))
+        .map(|p| (0..d).map(|j| (p[j] - mean_all[j]).powi(2)).sum::<f64>())
         .sum::<f64>()
-        / (2.0 * n as f64);
+        / (d.max(1) * n) as f64;
     let ridge = 1e-6 * var_all.max(1e-12);
-    let mut resp = vec![vec![0.0; k]; n];
+    let ln_2pi = (2.0 * std::f64::consts::PI).ln();
+    let mut resp = vec![0.0; n * k];
     for (i, &a) in km.assignment.iter().enumerate() {
-        resp[i][a] = 1.0;
+        resp[i * k + a] = 1.0;
     }
     let mut g = Gmm {
         weights: vec![1.0 / k as f64; k],
-        means: vec![[0.0; 2]; k],
-        covs: vec![[1.0, 0.0, 1.0]; k],
+        means: vec![vec![0.0; d]; k],
         log_likelihood: f64::NEG_INFINITY,
     };
+    let mut comps: Vec<Component> = (0..k)
+        .map(|_| Component {
+            ln_norm: 0.0,
+            chol: vec![0.0; d * d],
+        })
+        .collect();
+    let (mut l, mut y) = (vec![0.0; k], vec![0.0; d]);
     for _ in 0..200 {
         // M-step.
         for c in 0..k {
-            let w: f64 = resp.iter().map(|r| r[c]).sum::<f64>().max(1e-12);
-            let m = [
-                resp.iter()
-                    .zip(points)
-                    .map(|(r, p)| r[c] * p[0])
-                    .sum::<f64>()
-                    / w,
-                resp.iter()
-                    .zip(points)
-                    .map(|(r, p)| r[c] * p[1])
-                    .sum::<f64>()
-                    / w,
-            ];
-            let mut cov = [ridge, 0.0, ridge];
-            for (r, p) in resp.iter().zip(points) {
-                let (dx, dy) = (p[0] - m[0], p[1] - m[1]);
-                cov[0] += r[c] * dx * dx / w;
-                cov[1] += r[c] * dx * dy / w;
-                cov[2] += r[c] * dy * dy / w;
+            let w: f64 = (0..n).map(|i| resp[i * k + c]).sum::<f64>().max(1e-12);
+            let m = &mut g.means[c];
+            m.iter_mut().for_each(|v| *v = 0.0);
+            for (i, p) in points.iter().enumerate() {
+                let r = resp[i * k + c];
+                for j in 0..d {
+                    m[j] += r * p[j] / w;
+                }
+            }
+            let cov = &mut comps[c].chol;
+            cov.iter_mut().for_each(|v| *v = 0.0);
+            for (i, p) in points.iter().enumerate() {
+                let r = resp[i * k + c] / w;
+                if r == 0.0 {
+                    continue;
+                }
+                for a in 0..d {
+                    let da = p[a] - m[a];
+                    for b in 0..=a {
+                        cov[a * d + b] += r * da * (p[b] - m[b]);
+                    }
+                }
+            }
+            for a in 0..d {
+                cov[a * d + a] += ridge;
+                for b in 0..a {
+                    cov[b * d + a] = cov[a * d + b];
+                }
             }
             g.weights[c] = w / n as f64;
-            g.means[c] = m;
-            g.covs[c] = cov;
+            let ok = cholesky_in_place(cov, d);
+            let ln_det: f64 = if ok {
+                2.0 * (0..d).map(|j| cov[j * d + j].ln()).sum::<f64>()
+            } else {
+                f64::INFINITY
+            };
+            comps[c].ln_norm = g.weights[c].ln() - 0.5 * ln_det - 0.5 * d as f64 * ln_2pi;
         }
         // E-step.
         let mut ll = 0.0;
-        for (r, p) in resp.iter_mut().zip(points) {
-            let l: Vec<f64> = (0..k)
-                .map(|c| g.weights[c].ln() + ln_gauss2(p, &g.means[c], &g.covs[c]))
-                .collect();
+        for (i, p) in points.iter().enumerate() {
+            for (c, lc) in l.iter_mut().enumerate() {
+                *lc = if comps[c].ln_norm.is_finite() {
+                    comps[c].ln_density(p, &g.means[c], &mut y)
+                } else {
+                    f64::NEG_INFINITY
+                };
+            }
             let mx = l.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let s: f64 = l.iter().map(|v| (v - mx).exp()).sum();
             ll += mx + s.ln();
             for c in 0..k {
-                r[c] = (l[c] - mx).exp() / s;
+                resp[i * k + c] = (l[c] - mx).exp() / s;
             }
         }
         let done = ll - g.log_likelihood < 1e-8 * (1.0 + ll.abs());
@@ -145,9 +213,12 @@ fn fit_gmm(points: &[[f64; 2]], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
             break;
         }
     }
-    let assignment = resp
-        .iter()
-        .map(|r| (0..k).max_by(|&a, &b| r[a].total_cmp(&r[b])).unwrap_or(0))
+    let assignment = (0..n)
+        .map(|i| {
+            (0..k)
+                .max_by(|&a, &b| resp[i * k + a].total_cmp(&resp[i * k + b]))
+                .unwrap_or(0)
+        })
         .collect();
     (g, assignment)
 }
@@ -158,17 +229,20 @@ pub struct Clustering {
     /// Cluster of every profile.
     pub assignment: Vec<usize>,
     /// Centre of every cluster (in feature space).
-    pub centres: Vec<[f64; 2]>,
+    pub centres: Vec<Vec<f64>>,
 }
 
-/// Cluster `points` with the number of clusters chosen by `criterion` in `counts`.
+/// Cluster `points` (all of one dimension `d`) with the number of clusters chosen by
+/// `criterion` in `counts`. The BIC counts `d` means, `d(d+1)/2` covariances and a weight per
+/// component, less one weight.
 pub fn choose_clusters(
-    points: &[[f64; 2]],
+    points: &[Vec<f64>],
     counts: std::ops::RangeInclusive<usize>,
     criterion: Criterion,
     seed: u64,
 ) -> Clustering {
     let n = points.len();
+    let d = points.first().map_or(0, Vec::len);
     let lo = (*counts.start()).max(1);
     let hi = (*counts.end()).min(n.max(1));
     let mut best: Option<(f64, Clustering)> = None;
@@ -176,7 +250,8 @@ pub fn choose_clusters(
         let (score, clustering) = match criterion {
             Criterion::Bic => {
                 let (g, assignment) = fit_gmm(points, k, seed);
-                let params = (6 * g.weights.len() - 1) as f64; // 2 means, 3 covariance, 1 weight each
+                let per = d + d * (d + 1) / 2 + 1;
+                let params = (per * g.weights.len() - 1) as f64;
                 let bic = -2.0 * g.log_likelihood + params * (n as f64).ln();
                 (
                     bic,
@@ -187,15 +262,19 @@ pub fn choose_clusters(
                 )
             }
             Criterion::Paper { alpha, beta, scale } => {
-                let mean = [0, 1].map(|d| points.iter().map(|p| p[d]).sum::<f64>() / n as f64);
-                let sd = [0, 1].map(|d| {
-                    (points.iter().map(|p| (p[d] - mean[d]).powi(2)).sum::<f64>() / n as f64)
-                        .sqrt()
-                        .max(1e-12)
-                });
+                let mean: Vec<f64> = (0..d)
+                    .map(|j| points.iter().map(|p| p[j]).sum::<f64>() / n as f64)
+                    .collect();
+                let sd: Vec<f64> = (0..d)
+                    .map(|j| {
+                        (points.iter().map(|p| (p[j] - mean[j]).powi(2)).sum::<f64>() / n as f64)
+                            .sqrt()
+                            .max(1e-12)
+                    })
+                    .collect();
                 let z: Vec<Vec<f64>> = points
                     .iter()
-                    .map(|p| (0..2).map(|d| scale * (p[d] - mean[d]) / sd[d]).collect())
+                    .map(|p| (0..d).map(|j| scale * (p[j] - mean[j]) / sd[j]).collect())
                     .collect();
                 let km = kmeans_fit(&z, k, 3, seed);
                 let within = km.inertia / (km.centres.len() as f64 * n as f64);
@@ -203,7 +282,7 @@ pub fn choose_clusters(
                 let centres = km
                     .centres
                     .iter()
-                    .map(|c| [0, 1].map(|d| c[d] / scale * sd[d] + mean[d]))
+                    .map(|c| (0..d).map(|j| c[j] / scale * sd[j] + mean[j]).collect())
                     .collect();
                 (
                     f,
@@ -221,13 +300,42 @@ pub fn choose_clusters(
     best.expect("at least one candidate count").1
 }
 
+/// Stable identities across clusterings: match `new` cluster centres to `old` class centres by
+/// the Hungarian method on squared distance, so that the total distance is least. Returns, per
+/// new cluster, the index of its old class, or `None` when there are more new clusters than
+/// old classes and this one is left over (a birth). Old classes matched by none have died.
+pub fn match_identities(new: &[Vec<f64>], old: &[Vec<f64>]) -> Vec<Option<usize>> {
+    let mut out = vec![None; new.len()];
+    if old.is_empty() {
+        return out;
+    }
+    if new.len() <= old.len() {
+        let m: Vec<Vec<f64>> = new
+            .iter()
+            .map(|c| old.iter().map(|o| dist2(c, o)).collect())
+            .collect();
+        for (c, o) in min_cost_assignment(&m).into_iter().enumerate() {
+            out[c] = Some(o);
+        }
+    } else {
+        let m: Vec<Vec<f64>> = old
+            .iter()
+            .map(|o| new.iter().map(|c| dist2(c, o)).collect())
+            .collect();
+        for (o, c) in min_cost_assignment(&m).into_iter().enumerate() {
+            out[c] = Some(o);
+        }
+    }
+    out
+}
+
 /// A class the recognizer currently knows.
 #[derive(Clone, Debug)]
 pub struct RecognizedClass {
     /// Stable id.
     pub id: usize,
     /// Centre in feature space.
-    pub centre: [f64; 2],
+    pub centre: Vec<f64>,
     /// Number of member profiles.
     pub members: usize,
     /// Hyper-parameters refitted on the members.
@@ -299,7 +407,7 @@ impl Recognizer {
         if profiles.is_empty() {
             return Vec::new();
         }
-        let points: Vec<[f64; 2]> = profiles.iter().map(features).collect();
+        let points: Vec<Vec<f64>> = profiles.iter().map(|p| features(p).to_vec()).collect();
         let previous = if self.classes.is_empty() {
             self.settings.initial_classes
         } else {
@@ -311,26 +419,11 @@ impl Recognizer {
         let clustering = choose_clusters(&points, range, self.settings.criterion, seed);
         let k = clustering.centres.len();
         // Match new clusters to old classes.
-        let mut ids = vec![usize::MAX; k];
-        if !self.classes.is_empty() {
-            let cost =
-                |new: usize, old: usize| dist2(&clustering.centres[new], &self.classes[old].centre);
-            if k <= self.classes.len() {
-                let m: Vec<Vec<f64>> = (0..k)
-                    .map(|c| (0..self.classes.len()).map(|o| cost(c, o)).collect())
-                    .collect();
-                for (c, o) in min_cost_assignment(&m).into_iter().enumerate() {
-                    ids[c] = self.classes[o].id;
-                }
-            } else {
-                let m: Vec<Vec<f64>> = (0..self.classes.len())
-                    .map(|o| (0..k).map(|c| cost(c, o)).collect())
-                    .collect();
-                for (o, c) in min_cost_assignment(&m).into_iter().enumerate() {
-                    ids[c] = self.classes[o].id;
-                }
-            }
-        }
+        let old: Vec<Vec<f64>> = self.classes.iter().map(|c| c.centre.clone()).collect();
+        let mut ids: Vec<usize> = match_identities(&clustering.centres, &old)
+            .into_iter()
+            .map(|m| m.map_or(usize::MAX, |o| self.classes[o].id))
+            .collect();
         let round = self.round;
         for id in ids.iter_mut().filter(|id| **id == usize::MAX) {
             *id = self.next_id;
@@ -355,7 +448,7 @@ impl Recognizer {
             }
             classes.push(RecognizedClass {
                 id,
-                centre: clustering.centres[c],
+                centre: clustering.centres[c].clone(),
                 members: members.len(),
                 prior: fit_class_prior(&members, self.settings.gamma),
             });
@@ -384,6 +477,17 @@ mod tests {
             }
         }
         (out, labels)
+    }
+
+    /// Clusters are matched to the nearest old classes whatever their order; a left-over
+    /// cluster is a birth.
+    #[test]
+    fn identities_follow_the_centres() {
+        let old = vec![vec![0.0, 0.0], vec![10.0, 0.0]];
+        let new = vec![vec![9.5, 0.2], vec![30.0, 30.0], vec![0.3, -0.1]];
+        assert_eq!(match_identities(&new, &old), vec![Some(1), None, Some(0)]);
+        assert_eq!(match_identities(&new[..1], &old), vec![Some(1)]);
+        assert_eq!(match_identities(&new, &[]), vec![None; 3]);
     }
 
     /// On true Table 1 profiles the BIC criterion finds 3 classes whatever C(1), and ids stay

@@ -2,9 +2,15 @@
 //! name and version so later versions can read older files.
 //!
 //! ```json
-//! {"format": "jmpp-class-library", "version": 1, "gamma": "shape_scale",
-//!  "names": ["class 1", ...], "priors": [{"speed": {...}, "heading": {...}, "vertical": {...}}, ...]}
+//! {"format": "jmpp-class-library", "version": 2, "gamma": "shape_scale",
+//!  "names": ["class 1", ...], "priors": [{"speed": {...}, "heading": {...}, "vertical": {...}}, ...],
+//!  "discovery": {"features": [...], "centres": [[...], ...], "members": [...], "settings": {...}}}
 //! ```
+//!
+//! `discovery` (version 2, optional) is written by `jmpp profile --discover --save-classes`:
+//! the clustering features, each class's centre in them and its member count, and the settings
+//! of the run, so that a later discovery can start from these classes. Version 1 files (no
+//! `discovery`) still load.
 
 use crate::error::{InputError, Problem};
 use jmpp_core::classify::ClassLibrary;
@@ -14,29 +20,52 @@ use std::path::Path;
 /// The format name written into every library file.
 pub const FORMAT: &str = "jmpp-class-library";
 /// The current format version.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
+
+/// What a discovery run records beside the classes, so that a later run can start from them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscoveryRecord {
+    /// Names of the clustering features (a later run must use the same).
+    pub features: Vec<String>,
+    /// Centre of each class in feature space.
+    pub centres: Vec<Vec<f64>>,
+    /// Member tracks of each class, over every run that added to it.
+    pub members: Vec<usize>,
+    /// Settings of the run that wrote the file.
+    pub settings: serde_json::Value,
+}
 
 #[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct LibraryFile {
     format: String,
     version: u32,
     #[serde(flatten)]
     library: ClassLibrary,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    discovery: Option<DiscoveryRecord>,
 }
 
-/// Serialise a library.
-pub fn library_to_json(library: &ClassLibrary) -> String {
+/// Serialise a library, with the discovery record when there is one.
+pub fn library_to_json(library: &ClassLibrary, discovery: Option<&DiscoveryRecord>) -> String {
     serde_json::to_string_pretty(&LibraryFile {
         format: FORMAT.into(),
         version: VERSION,
         library: library.clone(),
+        discovery: discovery.cloned(),
     })
     .expect("library serialises")
 }
 
 /// Read a library file; errors name the file and, for JSON errors, the line.
 pub fn read_library(path: &Path) -> Result<ClassLibrary, InputError> {
+    read_library_file(path).map(|(library, _)| library)
+}
+
+/// Read a library file with its discovery record, if it has one.
+pub fn read_library_file(
+    path: &Path,
+) -> Result<(ClassLibrary, Option<DiscoveryRecord>), InputError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError::new(path, None, None, Problem::Io, format!("cannot read: {e}")))?;
     let file: LibraryFile = serde_json::from_str(&text).map_err(|e| {
@@ -61,6 +90,21 @@ pub fn read_library(path: &Path) -> Result<ClassLibrary, InputError> {
         ));
     }
     let lib = file.library;
+    if let Some(d) = &file.discovery {
+        let c = lib.priors.len();
+        if d.centres.len() != c
+            || d.members.len() != c
+            || d.centres.iter().any(|x| x.len() != d.features.len())
+        {
+            return Err(InputError::new(
+                path,
+                None,
+                Some("discovery"),
+                Problem::InvalidScenario,
+                "need one centre (one value per feature) and one member count per class",
+            ));
+        }
+    }
     if lib.names.len() != lib.priors.len() || lib.priors.is_empty() {
         return Err(InputError::new(
             path,
@@ -81,7 +125,7 @@ pub fn read_library(path: &Path) -> Result<ClassLibrary, InputError> {
             )
         })?;
     }
-    Ok(lib)
+    Ok((lib, file.discovery))
 }
 
 #[cfg(test)]
@@ -95,11 +139,36 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("jmpp-lib-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("lib.json");
-        std::fs::write(&path, library_to_json(&lib)).unwrap();
+        std::fs::write(&path, library_to_json(&lib, None)).unwrap();
         assert_eq!(read_library(&path).unwrap(), lib);
+        // A version-1 file (no discovery record) still loads.
         std::fs::write(
             &path,
-            library_to_json(&lib).replace("jmpp-class-library", "other"),
+            library_to_json(&lib, None).replace("\"version\": 2", "\"version\": 1"),
+        )
+        .unwrap();
+        assert_eq!(read_library_file(&path).unwrap(), (lib.clone(), None));
+        let record = DiscoveryRecord {
+            features: vec!["a".into(), "b".into()],
+            centres: vec![vec![1.0, 2.0]; 3],
+            members: vec![5, 6, 7],
+            settings: serde_json::json!({"seed": 1}),
+        };
+        std::fs::write(&path, library_to_json(&lib, Some(&record))).unwrap();
+        assert_eq!(
+            read_library_file(&path).unwrap(),
+            (lib.clone(), Some(record.clone()))
+        );
+        let mut short = record;
+        short.members.pop();
+        std::fs::write(&path, library_to_json(&lib, Some(&short))).unwrap();
+        assert!(read_library(&path)
+            .unwrap_err()
+            .to_string()
+            .contains("one member count per class"));
+        std::fs::write(
+            &path,
+            library_to_json(&lib, None).replace("jmpp-class-library", "other"),
         )
         .unwrap();
         assert!(read_library(&path)

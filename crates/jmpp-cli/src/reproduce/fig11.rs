@@ -43,6 +43,10 @@ pub struct Fig11Args {
     /// Cluster-count criterion.
     #[arg(long, value_enum, default_value_t = CriterionArg::Default)]
     pub criterion: CriterionArg,
+    /// Diagnostic: cluster the true profiles Θ_i of the simulated objects instead of their
+    /// estimates (the criterion's ceiling when Steps 1–2 are exact).
+    #[arg(long)]
+    pub true_profiles: bool,
     /// Scenario file: the last class is the new one (default: the shipped fig11 scenario).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
@@ -56,6 +60,7 @@ fn profiles(
     model: &LinearModel,
     noise: &jmpp_core::acceleration::EstimationNoise,
     seed: u64,
+    true_profiles: bool,
 ) -> anyhow::Result<Vec<(usize, MotionProfile)>> {
     let tracks = simulate(scenario, seed)?;
     tracks
@@ -69,7 +74,11 @@ fn profiles(
                 .collect();
             let fit = fit_channel(&a.heading, &n, &FitOptions::default())
                 .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
-            let h = fit.profile;
+            let h = if true_profiles {
+                t.profile.heading
+            } else {
+                fit.profile
+            };
             Ok((
                 t.class,
                 MotionProfile {
@@ -110,7 +119,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         .into_par_iter()
         .map(|rep| {
             let seed = args.seed.wrapping_add(rep as u64);
-            let all = profiles(&scenario, &model, &noise, seed)?;
+            let all = profiles(&scenario, &model, &noise, seed, args.true_profiles)?;
             let known: Vec<MotionProfile> = all
                 .iter()
                 .filter(|(c, _)| *c != new_class)
@@ -196,6 +205,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
     match args.output.format {
         Format::Json => print_json(&serde_json::json!({
             "criterion": name,
+            "true_profiles": args.true_profiles,
             "repetitions": counts.len(),
             "n_new": n_new,
             "p_detect": p_detect,
