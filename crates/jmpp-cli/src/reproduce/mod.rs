@@ -1,6 +1,7 @@
 //! `jmpp reproduce`: the paper's figures and tables, one file per experiment.
 
 pub mod classes;
+pub mod fig10;
 pub mod fig11;
 pub mod fig7;
 pub mod fig8;
@@ -93,6 +94,8 @@ pub enum Target {
     Table3(table3::Table3Args),
     /// Fig. 9: classification success rate against the measurement-noise level (2D).
     Fig9(fig9::Fig9Args),
+    /// Fig. 10: MSE ratio of the learned hyper-parameters against the segments received.
+    Fig10(fig10::Fig10Args),
     /// Fig. 11: probability of recognising a new class after n objects of it.
     Fig11(fig11::Fig11Args),
 }
@@ -104,6 +107,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Target::Table2(a) => table2::run(a),
         Target::Table3(a) => table3::run(a),
         Target::Fig9(a) => fig9::run(a),
+        Target::Fig10(a) => fig10::run(a),
         Target::Fig11(a) => fig11::run(a),
     }
 }
