@@ -63,9 +63,9 @@ pub const CLASS_SEARCH_DELTA: usize = 3;
 
 /// Clustering features of a recorded track: `ln` of its median horizontal speed and `ln` of
 /// its heading-change intensity `λ(μ² + σ²)` (rad²/s² per second at the reference step).
-pub fn features(p: &TrackProfile) -> [f64; 2] {
+pub fn features(p: &TrackProfile) -> Vec<f64> {
     let h = p.profile.heading;
-    [
+    vec![
         (p.median_speed + 0.5).ln(),
         (h.rate * (h.mean * h.mean + h.variance) + 1e-8).ln(),
     ]
@@ -131,7 +131,7 @@ pub fn run(
     );
     let points: Vec<Vec<f64>> = used
         .iter()
-        .map(|&i| features(profiles[i].as_ref().unwrap()).to_vec())
+        .map(|&i| features(profiles[i].as_ref().unwrap()))
         .collect();
     // Without a library: 1..=max_classes. From a library of C classes: C ± ΔC, and each
     // cluster is matched to a library class (Hungarian method on the centres) or is new.
@@ -254,7 +254,10 @@ pub fn run(
     };
 
     let mut out = create_file(&settings.out)?;
-    write!(out, "track_id,rows,samples,interval_s,median_speed,class")?;
+    write!(
+        out,
+        "track_id,rows,samples,interval_s,median_speed,input_variance,class"
+    )?;
     if let Some(c) = &settings.truth_column {
         write!(out, ",{c}")?;
     }
@@ -268,12 +271,13 @@ pub fn run(
         let c = class_of[&i];
         write!(
             out,
-            "{},{},{},{:?},{:?},{}",
+            "{},{},{},{:?},{:?},{:?},{}",
             t.id,
             t.rows.len(),
             p.samples,
             p.interval,
             p.median_speed,
+            p.input_variance,
             names[c]
         )?;
         if settings.truth_column.is_some() {
@@ -287,6 +291,7 @@ pub fn run(
             "track_id": t.id, "rows": t.rows.len(), "samples": p.samples,
             "interval_s": p.interval, "median_speed": p.median_speed,
             "class": c + 1, "label": label(t), "profile": p.profile,
+            "input_variance": p.input_variance,
         }));
     }
     out.flush()?;

@@ -83,6 +83,10 @@ pub struct TrackProfile {
     pub interval: f64,
     /// Median estimated horizontal speed (m/s).
     pub median_speed: f64,
+    /// The maximum-likelihood folded-input level q̂ of the track ((m/s)² per s,
+    /// [`crate::tracking::input_variance_ml`] over `[1e-3, 1e4]`): how hard it manoeuvres
+    /// overall, pulses and all.
+    pub input_variance: f64,
 }
 
 /// Filter states left out at the start of a track (its velocity is the prior's until the
@@ -153,5 +157,7 @@ pub fn track_profile(
         samples,
         interval,
         median_speed,
+        input_variance: crate::tracking::input_variance_ml(model, rows, 1e-3, 1e4)
+            .map_or(f64::NAN, |(q, _)| q),
     })
 }

@@ -86,6 +86,66 @@ pub fn track_log_likelihood<F: Filter>(
     total
 }
 
+/// The maximum-likelihood level of the folded input: the `q` of
+/// [`InputTreatment::Folded`] (velocity random-walk variance per second) that maximises
+/// [`track_log_likelihood`] under `model`, searched on a grid of four points per decade over
+/// `[q_min, q_max]` and refined by a parabola through the best grid point and its neighbours
+/// in `ln q`. The notes found this per-object level is itself a class feature (every class-1
+/// object of Table 1 picks q = 1). Returns `(q̂, ln L(q̂))` from the dense filter, so rows may
+/// have any spacing; `None` when the track has fewer than two measurements or no level gives
+/// a finite likelihood. A q̂ at either end of the range means the optimum lies beyond it
+/// (for instance a measurement noise set far above the data's makes q̂ hit `q_min`).
+pub fn input_variance_ml(
+    model: &LinearModel,
+    rows: &[Observation],
+    q_min: f64,
+    q_max: f64,
+) -> Option<(f64, f64)> {
+    if rows.iter().filter(|r| r.measurement.is_some()).count() < 2 {
+        return None;
+    }
+    let r = model.measurement.matrix();
+    let ll = |ln_q: f64| {
+        let m = LinearModel {
+            input: InputTreatment::Folded {
+                variance: ln_q.exp(),
+            },
+            ..*model
+        };
+        track_log_likelihood(&DenseKalman::new(m), rows, &r)
+    };
+    let (lo, hi) = (q_min.ln(), q_max.ln());
+    let step = std::f64::consts::LN_10 / 4.0;
+    let n = ((hi - lo) / step).ceil() as usize + 1;
+    let grid: Vec<(f64, f64)> = (0..n)
+        .map(|i| {
+            let x = (lo + i as f64 * step).min(hi);
+            (x, ll(x))
+        })
+        .collect();
+    let best = (0..n)
+        .filter(|&i| grid[i].1.is_finite())
+        .max_by(|&a, &b| grid[a].1.total_cmp(&grid[b].1))?;
+    if best == 0 || best == n - 1 || !grid[best - 1].1.is_finite() || !grid[best + 1].1.is_finite()
+    {
+        return Some((grid[best].0.exp(), grid[best].1));
+    }
+    let ((x0, y0), (x1, y1), (x2, y2)) = (grid[best - 1], grid[best], grid[best + 1]);
+    let denom = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / denom;
+    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / denom;
+    if a >= 0.0 || !a.is_finite() {
+        return Some((x1.exp(), y1));
+    }
+    let x = (-b / (2.0 * a)).clamp(x0, x2);
+    let y = ll(x);
+    Some(if y >= y1 {
+        (x.exp(), y)
+    } else {
+        (x1.exp(), y1)
+    })
+}
+
 /// The innovation gate of [`filter_track_gated`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gate {
@@ -432,6 +492,35 @@ mod tests {
             -0.5 * (e3.dot(&v.solve(&e3)) + ln_det3 + 3.0 * (2.0 * std::f64::consts::PI).ln());
         let ll3 = track_log_likelihood(&f, &gap, &r);
         assert!((ll3 - direct3).abs() < 1e-9 * direct3.abs());
+    }
+
+    /// A track simulated with a white-noise velocity of variance 4 per step (dt = 1) and no
+    /// pulses: the ML folded level is near 4. Its sampling error over 400 steps in 3 axes is
+    /// about √(2/1200) ≈ 4% in q; we allow 25%.
+    #[test]
+    fn input_variance_ml_recovers_the_simulated_level() {
+        use crate::simulation::{simulate, Scenario};
+        let mut s = Scenario::paper();
+        s.steps = 400;
+        s.process_noise_position = 0.0;
+        s.process_noise_velocity = 4.0;
+        s.measurement_noise = 1.0;
+        for (c, class) in s.classes.iter_mut().enumerate() {
+            class.objects = usize::from(c == 0);
+            class.prior.speed.beta = [1e-3, 1e3];
+            class.prior.heading.beta = [1e-3, 1e3];
+            class.prior.vertical.beta = [1e-3, 1e3];
+        }
+        let t = &simulate(&s, 4).unwrap()[0];
+        let m = LinearModel {
+            process: crate::model::ProcessNoise::PerStep {
+                position: 0.0,
+                velocity: 0.0,
+            },
+            ..LinearModel::paper(1.0)
+        };
+        let (q, _) = input_variance_ml(&m, &t.rows, 1e-3, 1e4).unwrap();
+        assert!((q / 4.0 - 1.0).abs() < 0.25, "q = {q}");
     }
 
     #[test]
