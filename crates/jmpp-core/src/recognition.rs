@@ -116,7 +116,8 @@ impl Component {
 
 /// EM for a full-covariance mixture of `k` components from a k-means start; covariances get
 /// `1e-6` of the data's mean variance added (a ridge that keeps them invertible). Converged
-/// when the log-likelihood gains less than `1e-8` relative, or after 200 iterations.
+/// when the log-likelihood gains less than `1e-5 (1 + |ln L|)` (BIC differences between counts are
+/// orders of magnitude larger), or after 200 iterations.
 /// Allocation-free per iteration.
 fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
     let km = kmeans_fit(points, k, 3, seed);
@@ -148,38 +149,49 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
             chol: vec![0.0; d * d],
         })
         .collect();
-    let (mut l, mut y) = (vec![0.0; k], vec![0.0; d]);
+    let (mut l, mut y, mut centred) = (vec![0.0; k], vec![0.0; d], vec![0.0; d]);
+    let per = 1 + d + d * d;
+    let mut stats = vec![0.0; k * per];
     for _ in 0..200 {
-        // M-step.
-        for c in 0..k {
-            let w: f64 = (0..n).map(|i| resp[i * k + c]).sum::<f64>().max(1e-12);
-            let m = &mut g.means[c];
-            m.iter_mut().for_each(|v| *v = 0.0);
-            for (i, p) in points.iter().enumerate() {
-                let r = resp[i * k + c];
-                for j in 0..d {
-                    m[j] += r * p[j] / w;
-                }
+        // M-step: one pass for every component's weight, first and second moments, about
+        // the data's mean (which keeps `E xxᵀ − m mᵀ` free of cancellation).
+        stats.iter_mut().for_each(|v| *v = 0.0);
+        for (i, p) in points.iter().enumerate() {
+            for (j, x) in centred.iter_mut().enumerate() {
+                *x = p[j] - mean_all[j];
             }
-            let cov = &mut comps[c].chol;
-            cov.iter_mut().for_each(|v| *v = 0.0);
-            for (i, p) in points.iter().enumerate() {
-                let r = resp[i * k + c] / w;
+            for c in 0..k {
+                let r = resp[i * k + c];
                 if r == 0.0 {
                     continue;
                 }
+                let st = &mut stats[c * per..(c + 1) * per];
+                st[0] += r;
                 for a in 0..d {
-                    let da = p[a] - m[a];
-                    for b in 0..=a {
-                        cov[a * d + b] += r * da * (p[b] - m[b]);
+                    let ra = r * centred[a];
+                    st[1 + a] += ra;
+                    for b2 in 0..=a {
+                        st[1 + d + a * d + b2] += ra * centred[b2];
                     }
                 }
             }
+        }
+        for c in 0..k {
+            let st = &stats[c * per..(c + 1) * per];
+            let w = st[0].max(1e-12);
+            let m = &mut g.means[c];
+            let cov = &mut comps[c].chol;
             for a in 0..d {
-                cov[a * d + a] += ridge;
-                for b in 0..a {
-                    cov[b * d + a] = cov[a * d + b];
+                let ma = st[1 + a] / w;
+                for b2 in 0..=a {
+                    let mb = st[1 + b2] / w;
+                    cov[a * d + b2] = st[1 + d + a * d + b2] / w - ma * mb;
+                    cov[b2 * d + a] = cov[a * d + b2];
                 }
+                cov[a * d + a] += ridge;
+            }
+            for (a, v) in m.iter_mut().enumerate() {
+                *v = st[1 + a] / w + mean_all[a];
             }
             g.weights[c] = w / n as f64;
             let ok = cholesky_in_place(cov, d);
@@ -201,13 +213,19 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
                 };
             }
             let mx = l.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let s: f64 = l.iter().map(|v| (v - mx).exp()).sum();
+            // Weights below e^-50 of the largest are zero (and skip exp's underflow path).
+            let mut s = 0.0;
+            for lc in l.iter_mut() {
+                let d = *lc - mx;
+                *lc = if d > -50.0 { d.exp() } else { 0.0 };
+                s += *lc;
+            }
             ll += mx + s.ln();
             for c in 0..k {
-                resp[i * k + c] = (l[c] - mx).exp() / s;
+                resp[i * k + c] = l[c] / s;
             }
         }
-        let done = ll - g.log_likelihood < 1e-8 * (1.0 + ll.abs());
+        let done = ll - g.log_likelihood < 1e-5 * (1.0 + ll.abs());
         g.log_likelihood = ll;
         if done {
             break;
