@@ -48,6 +48,7 @@
 pub mod acceleration;
 pub mod assignment;
 pub mod class_aware;
+pub mod class_estimate;
 pub mod classify;
 pub mod cluster_agreement;
 pub mod clustering;

@@ -8,19 +8,15 @@ use super::classes::{calibration, channels, TRAINING_SEED_OFFSET};
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
-use jmpp_core::acceleration::{extract, EstimationNoise};
 use jmpp_core::class_aware::{predict_mixture, FilterBank, InputMoments, ProfileAwareKalman};
-use jmpp_core::classify::{
-    argmax, object_evidence, profile_features, Channel, ClassLibrary, GaussianDiscriminant,
-    ObjectEvidence,
-};
+use jmpp_core::class_estimate::RateAwareClassifier;
+use jmpp_core::classify::ClassLibrary;
 use jmpp_core::evaluation::{
     for_each_prediction, mahalanobis_squared, prediction_errors, region_scale,
 };
 use jmpp_core::filter::Gaussian;
 use jmpp_core::metrics::PredictionScore;
 use jmpp_core::model::LinearModel;
-use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::simulation::{simulate, Scenario, SimulatedTrack};
 use jmpp_core::tracking::filter_track;
 use jmpp_core::tracking::{estimate_track, predictor_for};
@@ -201,7 +197,7 @@ pub fn compute(
                 let Some(aware) = &aware else {
                     return Ok((t.class, None, out));
                 };
-                let estimated = aware.estimate_class(t)?;
+                let estimated = aware.classifier.estimate(&t.rows)?;
                 for (name, c) in [(CLASS_AWARE, estimated), (CLASS_AWARE_TRUE, t.class)] {
                     let states = aware.filter(t, c);
                     let mut acc = Scores::default();
@@ -258,16 +254,13 @@ pub fn compute(
     Ok(run)
 }
 
-/// What the class-aware predictors need at one rate: the noise calibration of the smoothed
-/// states, the class estimator and the region scales, each from simulated sets of their own
-/// (never the test set), at the test set's rate.
+/// What the class-aware predictors need at one rate: the class estimate
+/// ([`RateAwareClassifier`], trained at this rate) and the region scales, each from simulated
+/// sets of their own (never the test set).
 struct ClassAwareSetup<'a> {
     model: &'a LinearModel,
     dt: f64,
-    noise: EstimationNoise,
-    discriminant: Option<GaussianDiscriminant>,
-    channels: Vec<Channel>,
-    bank: FilterBank,
+    classifier: RateAwareClassifier,
     moments: &'a [InputMoments],
     mixtures: &'a [Vec<InputMoments>],
     /// `scales[estimated class][horizon index]`: κ of [`region_scale`].
@@ -275,12 +268,12 @@ struct ClassAwareSetup<'a> {
 }
 
 impl<'a> ClassAwareSetup<'a> {
-    /// Calibrate the estimation noise; train the class estimate (`jmpp-ensemble`: QDA on the EM
-    /// profiles of every channel, trained on [`SIDE_SET_OBJECTS_PER_CLASS`] simulated objects
-    /// per class at this rate, times the class-marginal likelihood of the heading series); then
-    /// on a second simulated set, estimate each object's class, predict with the mixture
-    /// predictor, and take per estimated class and horizon the covariance scale that makes its
-    /// 95% ellipsoids hold 95% of that set's predictions.
+    /// Train the class estimate on [`SIDE_SET_OBJECTS_PER_CLASS`] simulated objects per class
+    /// at this rate (the filter bank over the mixture predictor's profiles, the estimation
+    /// noise of smoothed states calibrated at this rate); then on a second simulated set,
+    /// estimate each object's class, predict with the mixture predictor, and take per
+    /// estimated class and horizon the covariance scale that makes its 95% ellipsoids hold
+    /// 95% of that set's predictions.
     fn new(
         s: &Scenario,
         model: &'a LinearModel,
@@ -296,32 +289,35 @@ impl<'a> ClassAwareSetup<'a> {
             }
             simulate(&side, seed.wrapping_add(offset))
         };
-        let mut setup = ClassAwareSetup {
+        let mut classifier = RateAwareClassifier::new(
             model,
-            dt: s.dt,
-            noise: calibration(s, model, true, seed),
-            discriminant: None,
-            channels: channels(s),
-            bank: FilterBank::new(model, mixtures.to_vec(), s.dt),
-            moments,
-            mixtures,
-            scales: vec![[1.0; HORIZONS.len()]; library.len()],
-        };
+            calibration(s, model, true, seed),
+            channels(s),
+            FilterBank::new(model, mixtures.to_vec(), s.dt),
+        );
         let train = side_set(TRAINING_SEED_OFFSET)?;
         let features: Vec<(Option<Vec<f64>>, usize)> = train
             .par_iter()
-            .map(|t| Ok((setup.features(t)?, t.class)))
+            .map(|t| Ok((classifier.features(&t.rows)?, t.class)))
             .collect::<anyhow::Result<_>>()?;
         let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = features
             .into_iter()
             .filter_map(|(f, c)| f.map(|f| (f, c)))
             .unzip();
-        setup.discriminant = Some(GaussianDiscriminant::fit(&features, &labels, library.len()));
+        classifier.train(&features, &labels);
+        let mut setup = ClassAwareSetup {
+            model,
+            dt: s.dt,
+            classifier,
+            moments,
+            mixtures,
+            scales: vec![[1.0; HORIZONS.len()]; library.len()],
+        };
         let held_out = side_set(REGION_SEED_OFFSET)?;
         let distances: Vec<(usize, [Vec<f64>; HORIZONS.len()])> = held_out
             .par_iter()
             .map(|t| {
-                let c = setup.estimate_class(t)?;
+                let c = setup.classifier.estimate(&t.rows)?;
                 let states = setup.filter(t, c);
                 let mut d: [Vec<f64>; HORIZONS.len()] = Default::default();
                 setup.mixture_predictions(&states, t, c, |i, e, p| {
@@ -343,53 +339,12 @@ impl<'a> ClassAwareSetup<'a> {
         Ok(setup)
     }
 
-    /// Steps 1–2 on RTS-smoothed states: with missing rows the filtered velocity only changes
-    /// at measured rows, which piles several steps' turns into one sample; the smoother spreads
-    /// them back.
-    fn evidence(&self, t: &SimulatedTrack) -> anyhow::Result<ObjectEvidence> {
-        let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
-        let smoothed = estimate_track(self.model, &t.rows, true)?.states;
-        Ok(object_evidence(
-            extract(&smoothed, &times),
-            &self.noise,
-            &FitOptions::default(),
-        ))
-    }
-
     /// The track filtered with the input moments of class `c`.
     fn filter(&self, t: &SimulatedTrack, c: usize) -> Vec<(usize, Gaussian)> {
         filter_track(
             &ProfileAwareKalman::new(self.model, self.moments[c], self.dt),
             &t.rows,
         )
-    }
-
-    /// The class estimate's features: the EM profile of every channel
-    /// ([`profile_features`]) and, per class `c > 1`, the filter bank's log-likelihood ratio
-    /// `(ln p(z | c) − ln p(z | 1)) / n` per measurement. `None` when a channel has no fit.
-    fn features(&self, t: &SimulatedTrack) -> anyhow::Result<Option<Vec<f64>>> {
-        let evidence = self.evidence(t)?;
-        let bank = self.bank.log_likelihoods(&t.rows);
-        let n = t
-            .rows
-            .iter()
-            .filter(|r| r.measurement.is_some())
-            .count()
-            .max(1) as f64;
-        let f = profile_features(&evidence, &self.channels).map(|mut f| {
-            f.extend(bank[1..].iter().map(|l| (l - bank[0]) / n));
-            f
-        });
-        Ok(f)
-    }
-
-    fn estimate_class(&self, t: &SimulatedTrack) -> anyhow::Result<usize> {
-        let l = match (&self.discriminant, self.features(t)?) {
-            (Some(d), Some(f)) => d.log_likelihoods(&f),
-            // Too short for an EM fit on every channel: the filter bank alone.
-            _ => self.bank.log_likelihoods(&t.rows),
-        };
-        Ok(argmax(&l))
     }
 
     /// The mixture predictions of class `c` from every filtered state, each visited as in
