@@ -72,10 +72,17 @@ impl InputMoments {
         draws: usize,
         rng: &mut R,
     ) -> Self {
+        let one: Vec<InputMoments> = (0..draws.max(1))
+            .map(|_| InputMoments::of_profile(&prior.sample(gamma, rng), dt))
+            .collect();
+        InputMoments::mean_of(&one)
+    }
+
+    /// The average of several profiles' moments (the moments of their equal mixture).
+    pub fn mean_of(draws: &[InputMoments]) -> Self {
         let mut m = InputMoments::default();
-        let w = 1.0 / draws.max(1) as f64;
-        for _ in 0..draws.max(1) {
-            let one = InputMoments::of_profile(&prior.sample(gamma, rng), dt);
+        let w = 1.0 / draws.len().max(1) as f64;
+        for one in draws {
             for i in 0..2 {
                 m.speed[i] += w * one.speed[i];
                 m.vertical[i] += w * one.vertical[i];

@@ -1,0 +1,104 @@
+//! Class-aware prediction with half the observations missing: learn what each Table 1 class
+//! looks like at that rate from simulated objects, estimate the class of a new track, and
+//! predict 10 s ahead with that class's input statistics instead of one blind process-noise
+//! level — beside the class-blind prediction, with the truth.
+//!
+//! `cargo run --release -p jmpp-core --example class_aware_prediction`
+
+use jmpp_core::acceleration::calibrate_noise;
+use jmpp_core::class_aware::{predict_mixture, FilterBank, InputMoments, ProfileAwareKalman};
+use jmpp_core::class_estimate::RateAwareClassifier;
+use jmpp_core::classify::{Channel, ClassLibrary};
+use jmpp_core::filter::DenseKalman;
+use jmpp_core::model::LinearModel;
+use jmpp_core::simulation::{simulate, simulate_track, Scenario};
+use jmpp_core::tracking::{filter_track, predict_ahead};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn main() {
+    let mut scenario = Scenario::paper();
+    scenario.observation_rate = 0.5;
+    scenario.steps = 200;
+    let model = LinearModel::paper(10.0);
+    let library = ClassLibrary::from_scenario(&scenario);
+
+    // Each class's input statistics: 32 profiles Θ drawn from its prior Ψ_c.
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let draws: Vec<Vec<InputMoments>> = library
+        .priors
+        .iter()
+        .map(|p| {
+            (0..32)
+                .map(|_| InputMoments::of_profile(&p.sample(library.gamma, &mut rng), 1.0))
+                .collect()
+        })
+        .collect();
+
+    // Train the class estimate on 50 simulated objects per class at the data's rate.
+    let noise = calibrate_noise(&scenario, &model, true, 20, 2);
+    let mut classifier = RateAwareClassifier::new(
+        &model,
+        noise,
+        Channel::ALL.to_vec(),
+        FilterBank::new(&model, draws.clone(), scenario.dt),
+    );
+    let mut training = scenario.clone();
+    training.classes.iter_mut().for_each(|c| c.objects = 50);
+    let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = simulate(&training, 3)
+        .expect("valid scenario")
+        .iter()
+        .filter_map(|t| {
+            let f = classifier.features(&t.rows).expect("folded input smooths");
+            f.map(|f| (f, t.class))
+        })
+        .unzip();
+    classifier.train(&features, &labels);
+
+    // One new object of each class: estimate its class, then predict 10 s from step 150.
+    let blind = DenseKalman::new(model);
+    for class in 0..library.len() {
+        let track = simulate_track(&scenario, class, 1000 + class, 7);
+        let estimated = classifier
+            .estimate(&track.rows)
+            .expect("folded input smooths");
+        let aware = ProfileAwareKalman::new(&model, InputMoments::mean_of(&draws[estimated]), 1.0);
+        let states = filter_track(&aware, &track.rows[..=150]);
+        let (k, now) = *states.last().expect("measured rows");
+        let (mut mixture, mut scratch) = (Vec::new(), Vec::new());
+        predict_mixture(
+            &model,
+            &draws[estimated],
+            &now,
+            1.0,
+            10,
+            &mut mixture,
+            &mut scratch,
+        );
+        let blind_states = filter_track(&blind, &track.rows[..=150]);
+        let mut blind_ahead = Vec::new();
+        predict_ahead(
+            &blind,
+            &blind_states.last().unwrap().1,
+            1.0,
+            10,
+            &mut blind_ahead,
+        );
+        let truth = track.truth[k + 10];
+        let show = |g: &jmpp_core::filter::Gaussian| {
+            format!(
+                "({:.0}, {:.0}) m, 95% half-widths ({:.0}, {:.0}) m",
+                g.mean[0],
+                g.mean[1],
+                1.96 * g.cov[(0, 0)].sqrt(),
+                1.96 * g.cov[(1, 1)].sqrt()
+            )
+        };
+        println!(
+            "{} (estimated: {}): truth in 10 s ({:.0}, {:.0}) m",
+            library.names[class], library.names[estimated], truth[0], truth[1]
+        );
+        println!("  class-aware: {}", show(&mixture[9]));
+        println!("  class-blind: {}", show(&blind_ahead[9]));
+    }
+}
