@@ -389,11 +389,19 @@ pub fn run(
             );
             for c in 0..classes {
                 let m: Vec<String> = members[c].iter().map(|(l, n)| format!("{l} {n}")).collect();
+                let new = settings.start.is_some() && origin[c].is_none();
                 println!(
-                    "  {:<14} {:>4} tracks  {}",
+                    "  {:<14} {:>4} tracks  {}{}",
                     names[c],
                     sizes[c],
-                    m.join(", ")
+                    m.join(", "),
+                    if new { "  (new class)" } else { "" }
+                );
+            }
+            if settings.start.is_some() && !unseen.is_empty() {
+                println!(
+                    "library classes not seen in this data (kept): {}",
+                    unseen.join(", ")
                 );
             }
             if let (Some(p), Some(col)) = (pur, &settings.truth_column) {
