@@ -1,6 +1,7 @@
 //! `jmpp profile --discover`: classes learned from the data with no labels. Every track gets
-//! a rate-invariant motion profile ([`jmpp_core::profiling::track_profile`]); the profiles are
-//! clustered with the default, scale-free criterion (BIC of a Gaussian mixture,
+//! a rate-invariant motion profile ([`jmpp_core::profiling::track_profile`]); the profiles'
+//! features ([`features`]: median speed and the pulse intensity of each channel) are
+//! clustered with the default, scale-free criterion (BIC of a full-covariance Gaussian mixture,
 //! [`jmpp_core::recognition::Criterion::Bic`]); each class's Ψ_c is fitted to its members;
 //! with a truth column the classes are scored against the labels (purity, adjusted Rand
 //! index over tracks with at least `--min-points` rows).
@@ -10,8 +11,8 @@ use jmpp_core::acceleration::{calibrate_noise_spaced, EstimationNoise};
 use jmpp_core::classify::ClassLibrary;
 use jmpp_core::cluster_agreement::{adjusted_rand_index, purity};
 use jmpp_core::hyper_fit::fit_class_prior;
-use jmpp_core::mobility::ClassPrior;
 use jmpp_core::mobility::GammaParameterisation;
+use jmpp_core::mobility::{ChannelProfile, ClassPrior};
 use jmpp_core::model::LinearModel;
 use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::profiling::{track_profile, TrackProfile};
@@ -53,23 +54,32 @@ pub struct DiscoverSettings {
 }
 
 /// Names of the clustering features, as recorded in saved libraries.
-pub const FEATURE_NAMES: [&str; 2] = [
+pub const FEATURE_NAMES: [&str; 4] = [
     "ln(median_speed + 0.5)",
     "ln(heading rate * (mean^2 + variance) + 1e-8)",
+    "ln(speed rate * (mean^2 + variance) + 1e-8)",
+    "ln(vertical rate * (mean^2 + variance) + 1e-8)",
 ];
 
 /// Classes searched around a starting library's count (the paper's ΔC).
 pub const CLASS_SEARCH_DELTA: usize = 3;
 
-/// Clustering features of a recorded track: `ln` of its median horizontal speed and `ln` of
-/// its heading-change intensity `λ(μ² + σ²)` (rad²/s² per second at the reference step).
+/// Clustering features of a recorded track: `ln` of its median horizontal speed, and `ln` of
+/// the pulse intensity `λ(μ² + σ²) + 10⁻⁸` (per second at the reference step) of its heading,
+/// speed and vertical channels (a channel without pulses gives `ln 10⁻⁸`).
 pub fn features(p: &TrackProfile) -> Vec<f64> {
-    let h = p.profile.heading;
+    let intensity =
+        |c: &ChannelProfile| (c.rate * (c.mean * c.mean + c.variance) + INTENSITY_FLOOR).ln();
     vec![
         (p.median_speed + 0.5).ln(),
-        (h.rate * (h.mean * h.mean + h.variance) + 1e-8).ln(),
+        intensity(&p.profile.heading),
+        intensity(&p.profile.speed),
+        intensity(&p.profile.vertical),
     ]
 }
+
+/// Added to every pulse intensity before its logarithm.
+const INTENSITY_FLOOR: f64 = 1e-8;
 
 /// The sampling interval class of a track: its median row interval to two significant
 /// digits (tracks in one class share one noise calibration).
