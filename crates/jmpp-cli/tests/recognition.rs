@@ -40,9 +40,9 @@ fn fig10_reports_every_segment_of_every_length() {
 }
 
 #[test]
-fn fig11_reports_detection_curve_and_false_births_for_both_criteria() {
+fn fig11_reports_detection_curve_and_false_births_for_every_criterion() {
     let dir = tempfile::tempdir().unwrap();
-    for criterion in ["default", "paper"] {
+    for criterion in ["default", "bic", "paper"] {
         let v = json(&jmpp(
             &[
                 "reproduce",

@@ -62,6 +62,7 @@ pub mod model;
 pub mod observation;
 pub mod online;
 pub mod profile_fit;
+pub mod profile_posterior;
 pub mod profiling;
 pub mod recognition;
 pub mod reference_step;

@@ -2,19 +2,25 @@
 //! after each segment round, with the number of clusters searched in `[C − ΔC, C + ΔC]`; keep
 //! class identities from round to round; log births and deaths; refit each class's Ψ_c.
 //!
-//! **Features.** A profile is clustered on its heading channel, `(logit λ, ln(σ² + 0.01))`: the
-//! channel that the reproduction notes (and our Table 3) found informative; the speed channel's
-//! profile is dominated by estimation noise. Two criteria choose the number of clusters:
+//! **Features.** A profile is clustered on its heading channel: the channel that the
+//! reproduction notes (and our Table 3) found informative; the speed channel's profile is
+//! dominated by estimation noise. Three criteria choose the number of clusters:
 //!
-//! * [`Criterion::Bic`] (the default): a Gaussian mixture with full covariances fitted by EM
-//!   (k-means++ start) for each candidate count, and the count with the lowest Bayesian
-//!   information criterion `−2 ln L + p ln N` (Schwarz 1978). A full-covariance likelihood is
-//!   invariant to an affine change of the features (its Jacobian is the same for every count),
-//!   so this criterion has **no free scale**.
+//! * [`Criterion::BicWithBackground`] (the default of `jmpp reproduce fig11`): a Gaussian
+//!   mixture with full covariances plus a uniform background component over the data's
+//!   bounding box, fitted by EM (k-means++ start) for each candidate count, and the count with
+//!   the lowest Bayesian information criterion `−2 ln L + p ln N` (Schwarz 1978), on
+//!   `(logit λ, ln σ²)` ([`natural_features`]). A full-covariance likelihood is invariant to an
+//!   affine change of the features (its Jacobian is the same for every count), and the
+//!   background's density is one over the box's volume, so this criterion has **no free
+//!   scale**. The background keeps a few scattered objects from each getting a class. Meant for
+//!   profiles without boundary piles, such as [`crate::profile_posterior`]'s posterior means.
+//! * [`Criterion::Bic`]: the same without the background, on `(logit λ, ln(σ² + 0.01))`
+//!   ([`features`]); what `jmpp profile --discover` uses on its own features.
 //! * [`Criterion::Paper`]: the paper's `f = α Σ_w + (1 − α) β n_C` with K-means and
-//!   `Σ_w = Σ_c Σ_i ‖Θ_i − μ_c‖² / (n_C N)`, on z-scored features multiplied by `scale`. The
-//!   paper does not give the scale and the result depends on it entirely (the notes: only a
-//!   factor between about 18.5 and 37 picks 4 clusters at the start); 35 is the notes' value.
+//!   `Σ_w = Σ_c Σ_i ‖Θ_i − μ_c‖² / (n_C N)`, on z-scored [`features`] multiplied by `scale`.
+//!   The paper does not give the scale and the result depends on it entirely (the notes: only
+//!   a factor between about 18.5 and 37 picks 4 clusters at the start); 35 is the notes' value.
 //!
 //! **Identities.** New clusters are matched to the previous round's classes by the Hungarian
 //! method on the squared distance between centres; an unmatched new cluster is a birth (a new
@@ -24,6 +30,16 @@ use crate::assignment::min_cost_assignment;
 use crate::clustering::{dist2, kmeans_fit};
 use crate::hyper_fit::fit_class_prior;
 use crate::mobility::{ClassPrior, GammaParameterisation, MotionProfile};
+
+/// Clustering features of a profile for [`Criterion::BicWithBackground`]: heading channel
+/// `(logit λ, ln σ²)`.
+pub fn natural_features(p: &MotionProfile) -> [f64; 2] {
+    let lam = p.heading.rate.clamp(1e-6, 1.0 - 1e-6);
+    [
+        (lam / (1.0 - lam)).ln(),
+        p.heading.variance.max(1e-300).ln(),
+    ]
+}
 
 /// Clustering features of a profile: heading channel `(logit λ, ln(σ² + 0.01))`.
 pub fn features(p: &MotionProfile) -> [f64; 2] {
@@ -36,6 +52,12 @@ pub fn features(p: &MotionProfile) -> [f64; 2] {
 pub enum Criterion {
     /// Lowest BIC of a full-covariance Gaussian mixture (no free scale).
     Bic,
+    /// Lowest BIC of a full-covariance Gaussian mixture plus a uniform background component
+    /// over the data's bounding box (the "noise component" of Banfield & Raftery 1993 and
+    /// mclust, Fraley & Raftery 2002), so that scattered objects are not each given a class;
+    /// on `(logit λ, ln σ²)` of the heading profile. No free scale: the background's density is
+    /// one over the box's volume.
+    BicWithBackground,
     /// The paper's penalised within-cluster variance.
     Paper {
         /// α (paper: 0.2).
@@ -114,12 +136,14 @@ impl Component {
     }
 }
 
-/// EM for a full-covariance mixture of `k` components from a k-means start; covariances get
+/// EM for a full-covariance mixture of `k` components from a k-means start, with a uniform
+/// background component over the bounding box when `background` (its weight estimated, its
+/// members still assigned to their likeliest Gaussian); covariances get
 /// `1e-6` of the data's mean variance added (a ridge that keeps them invertible). Converged
 /// when the log-likelihood gains less than `1e-5 (1 + |ln L|)` (BIC differences between counts are
 /// orders of magnitude larger), or after 200 iterations.
 /// Allocation-free per iteration.
-fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
+fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, Vec<usize>) {
     let km = kmeans_fit(points, k, 3, seed);
     let n = points.len();
     let d = points.first().map_or(0, Vec::len);
@@ -150,6 +174,19 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
         })
         .collect();
     let (mut l, mut y, mut centred) = (vec![0.0; k], vec![0.0; d], vec![0.0; d]);
+    // The background: weight w₀ (EM-estimated), density 1 / (volume of the bounding box).
+    let ln_volume: f64 = (0..d)
+        .map(|j| {
+            let (lo, hi) = points
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p[j]), b.max(p[j]))
+                });
+            (hi - lo).max(1e-12).ln()
+        })
+        .sum();
+    let mut w0 = if background { 0.05 } else { 0.0 };
+    let mut resp0 = vec![0.0; n];
     let per = 1 + d + d * d;
     let mut stats = vec![0.0; k * per];
     for _ in 0..200 {
@@ -202,6 +239,9 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
             };
             comps[c].ln_norm = g.weights[c].ln() - 0.5 * ln_det - 0.5 * d as f64 * ln_2pi;
         }
+        if background {
+            w0 = (resp0.iter().sum::<f64>() / n as f64).max(1e-9);
+        }
         // E-step.
         let mut ll = 0.0;
         for (i, p) in points.iter().enumerate() {
@@ -212,7 +252,12 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
                     f64::NEG_INFINITY
                 };
             }
-            let mx = l.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let l0 = if background {
+                w0.ln() - ln_volume
+            } else {
+                f64::NEG_INFINITY
+            };
+            let mx = l.iter().copied().fold(l0, f64::max);
             // Weights below e^-50 of the largest are zero (and skip exp's underflow path).
             let mut s = 0.0;
             for lc in l.iter_mut() {
@@ -220,7 +265,14 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, seed: u64) -> (Gmm, Vec<usize>) {
                 *lc = if d > -50.0 { d.exp() } else { 0.0 };
                 s += *lc;
             }
+            let e0 = if l0 - mx > -50.0 {
+                (l0 - mx).exp()
+            } else {
+                0.0
+            };
+            s += e0;
             ll += mx + s.ln();
+            resp0[i] = e0 / s;
             for c in 0..k {
                 resp[i * k + c] = l[c] / s;
             }
@@ -266,10 +318,11 @@ pub fn choose_clusters(
     let mut best: Option<(f64, Clustering)> = None;
     for k in lo..=hi.max(lo) {
         let (score, clustering) = match criterion {
-            Criterion::Bic => {
-                let (g, assignment) = fit_gmm(points, k, seed);
+            Criterion::Bic | Criterion::BicWithBackground => {
+                let background = criterion == Criterion::BicWithBackground;
+                let (g, assignment) = fit_gmm(points, k, background, seed);
                 let per = d + d * (d + 1) / 2 + 1;
-                let params = (per * g.weights.len() - 1) as f64;
+                let params = (per * g.weights.len() - 1 + usize::from(background)) as f64;
                 let bic = -2.0 * g.log_likelihood + params * (n as f64).ln();
                 (
                     bic,
@@ -425,7 +478,13 @@ impl Recognizer {
         if profiles.is_empty() {
             return Vec::new();
         }
-        let points: Vec<Vec<f64>> = profiles.iter().map(|p| features(p).to_vec()).collect();
+        let points: Vec<Vec<f64>> = profiles
+            .iter()
+            .map(|p| match self.settings.criterion {
+                Criterion::BicWithBackground => natural_features(p).to_vec(),
+                _ => features(p).to_vec(),
+            })
+            .collect();
         let previous = if self.classes.is_empty() {
             self.settings.initial_classes
         } else {
@@ -495,6 +554,36 @@ mod tests {
             }
         }
         (out, labels)
+    }
+
+    /// Table 1's three classes plus ten objects scattered over the same box: with the
+    /// background component the scattered ones get no class of their own (plain BIC gives five
+    /// of them a fourth class).
+    #[test]
+    fn background_component_absorbs_scattered_objects() {
+        let (mut p, _) = profiles(&[100, 100, 100], 1);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..10 {
+            let mut q = p[0];
+            let logit: f64 = rand::Rng::gen_range(&mut rng, -6.0..6.0);
+            q.heading.rate = 1.0 / (1.0 + (-logit).exp());
+            q.heading.variance = rand::Rng::gen_range(&mut rng, -8.0f64..2.0).exp();
+            p.push(q);
+        }
+        let mut r = Recognizer::new(RecognitionSettings {
+            criterion: Criterion::BicWithBackground,
+            delta: 3,
+            initial_classes: 4,
+            gamma: GammaParameterisation::ShapeScale,
+            seed: 7,
+        });
+        r.recluster(&p);
+        assert_eq!(
+            r.classes.len(),
+            3,
+            "{:?}",
+            r.classes.iter().map(|c| c.members).collect::<Vec<_>>()
+        );
     }
 
     /// Clusters are matched to the nearest old classes whatever their order; a left-over

@@ -11,6 +11,8 @@ use jmpp_core::acceleration::extract;
 use jmpp_core::mobility::MotionProfile;
 use jmpp_core::model::{LinearModel, MeasurementNoise};
 use jmpp_core::profile_fit::{fit_channel, FitOptions};
+use jmpp_core::profile_posterior::posterior_mean_profile;
+use jmpp_core::profiling::START_UP_STATES;
 use jmpp_core::recognition::{Criterion, RecognitionSettings, Recognizer};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::estimate_track;
@@ -25,8 +27,11 @@ pub const FIG11_SCENARIO: &str = include_str!("../../../../scenarios/fig11.toml"
 /// Which cluster-count criterion.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum CriterionArg {
-    /// BIC over full-covariance Gaussian mixtures (no free scale).
+    /// BIC over full-covariance Gaussian mixtures with a uniform background component, on
+    /// posterior-mean heading profiles (`jmpp_core::profile_posterior`); no free scale.
     Default,
+    /// BIC over full-covariance Gaussian mixtures on the EM profiles (session 3's default).
+    Bic,
     /// The paper's α Σw + (1 − α) β n_C with α = 0.2, β = 10 and the notes' feature scale 35.
     Paper,
 }
@@ -61,6 +66,7 @@ fn profiles(
     noise: &jmpp_core::acceleration::EstimationNoise,
     seed: u64,
     true_profiles: bool,
+    posterior_mean: bool,
 ) -> anyhow::Result<Vec<(usize, MotionProfile)>> {
     let tracks = simulate(scenario, seed)?;
     tracks
@@ -74,8 +80,12 @@ fn profiles(
                 .collect();
             let fit = fit_channel(&a.heading, &n, &FitOptions::default())
                 .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
+            let settled = START_UP_STATES.min(a.len());
             let h = if true_profiles {
                 t.profile.heading
+            } else if posterior_mean {
+                posterior_mean_profile(&a.heading[settled..], &n[settled..])
+                    .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?
             } else {
                 fit.profile
             };
@@ -110,7 +120,8 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
     };
     let noise = calibration(&scenario, &model, false, args.seed);
     let criterion = match args.criterion {
-        CriterionArg::Default => Criterion::Bic,
+        CriterionArg::Default => Criterion::BicWithBackground,
+        CriterionArg::Bic => Criterion::Bic,
         CriterionArg::Paper => Criterion::PAPER,
     };
     let bar = progress(args.repetitions as u64, "fig11");
@@ -119,7 +130,14 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         .into_par_iter()
         .map(|rep| {
             let seed = args.seed.wrapping_add(rep as u64);
-            let all = profiles(&scenario, &model, &noise, seed, args.true_profiles)?;
+            let all = profiles(
+                &scenario,
+                &model,
+                &noise,
+                seed,
+                args.true_profiles,
+                args.criterion == CriterionArg::Default,
+            )?;
             let known: Vec<MotionProfile> = all
                 .iter()
                 .filter(|(c, _)| *c != new_class)
@@ -200,6 +218,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
     )?;
     let name = match args.criterion {
         CriterionArg::Default => "default",
+        CriterionArg::Bic => "bic",
         CriterionArg::Paper => "paper",
     };
     match args.output.format {
