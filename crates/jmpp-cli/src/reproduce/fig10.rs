@@ -2,7 +2,7 @@
 //! online profiler ([`jmpp_core::online::OnlineProfiler`]) one time step at a time, every
 //! track interleaved; each track is cut into segments of `L` points and its running profile
 //! updated by eq. (9) from the newest segment alone. After every segment round the running
-//! profiles are re-clustered ([`jmpp_core::recognition::Recognizer`], default criterion) and
+//! profiles are re-clustered ([`jmpp_core::recognition::Recognizer`], plain BIC criterion) and
 //! each class's Ψ_c refitted on its members; the figure is the MSE ratio
 //! `|Ψ − Ψ'|² / |Ψ|²` of the learned against the true hyper-parameters against the number of
 //! segments received, for several `L`.
