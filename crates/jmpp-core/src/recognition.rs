@@ -185,8 +185,12 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, 
             (hi - lo).max(1e-12).ln()
         })
         .sum();
-    let mut w0 = if background { 0.05 } else { 0.0 };
-    let mut resp0 = vec![0.0; n];
+    // Start with 5% of every point's mass on the background (so its first M-step weight is
+    // 0.05, not zero, from which EM could not grow it).
+    let w_start = if background { 0.05 } else { 0.0 };
+    let mut w0 = w_start;
+    let mut resp0 = vec![w_start; n];
+    resp.iter_mut().for_each(|r| *r *= 1.0 - w_start);
     let per = 1 + d + d * d;
     let mut stats = vec![0.0; k * per];
     for _ in 0..200 {
