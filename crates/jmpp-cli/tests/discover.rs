@@ -56,32 +56,40 @@ fn write_movers(path: &std::path::Path, circlers: bool, seed: u64) {
     std::fs::write(path, text).unwrap();
 }
 
+/// `jmpp profile DATA --discover` scored against the `label` column, JSON summary, in `dir`.
+fn discover(data: &std::path::Path, dir: &std::path::Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "profile",
+        data.to_str().unwrap(),
+        "--discover",
+        "--truth-column",
+        "label",
+        "--measurement-noise",
+        "9",
+        "--format",
+        "json",
+    ];
+    args.extend_from_slice(extra);
+    stdout_json(&jmpp(&args, dir))
+}
+
 #[test]
 fn discovers_two_movers_and_saves_a_library_that_loads() {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("movers.csv");
     write_movers(&data, false, 7);
-    let out = jmpp(
+    let v = discover(
+        &data,
+        dir.path(),
         &[
-            "profile",
-            data.to_str().unwrap(),
-            "--discover",
-            "--truth-column",
-            "label",
-            "--measurement-noise",
-            "9",
             "--save-classes",
             "lib.json",
             "--map",
             "map.svg",
             "--scatter",
             "scatter.svg",
-            "--format",
-            "json",
         ],
-        dir.path(),
     );
-    let v = stdout_json(&out);
     assert_eq!(v["scored_tracks"], 24);
     assert!(v["purity"].as_f64().unwrap() >= 0.95, "{v}");
     assert!(v["ari"].as_f64().unwrap() >= 0.9, "{v}");
@@ -124,22 +132,7 @@ fn discovery_starts_from_a_saved_library_and_births_the_new_kind() {
     let (old, new) = (dir.path().join("old.csv"), dir.path().join("new.csv"));
     write_movers(&old, false, 7);
     write_movers(&new, true, 11);
-    let discover = |data: &std::path::Path, extra: &[&str]| {
-        let mut args = vec![
-            "profile",
-            data.to_str().unwrap(),
-            "--discover",
-            "--truth-column",
-            "label",
-            "--measurement-noise",
-            "9",
-            "--format",
-            "json",
-        ];
-        args.extend_from_slice(extra);
-        stdout_json(&jmpp(&args, dir.path()))
-    };
-    let first = discover(&old, &["--save-classes", "lib.json"]);
+    let first = discover(&old, dir.path(), &["--save-classes", "lib.json"]);
     let first_classes = first["classes"].as_array().unwrap().clone();
     assert_eq!(first_classes.len(), 2, "{first}");
     let name_of = |classes: &[serde_json::Value], label: &str| -> String {
@@ -151,6 +144,7 @@ fn discovery_starts_from_a_saved_library_and_births_the_new_kind() {
     };
     let v = discover(
         &new,
+        dir.path(),
         &["--classes", "lib.json", "--save-classes", "lib2.json"],
     );
     let classes = v["classes"].as_array().unwrap();

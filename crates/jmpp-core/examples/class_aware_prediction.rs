@@ -25,15 +25,7 @@ fn main() {
 
     // Each class's input statistics: 32 profiles Θ drawn from its prior Ψ_c.
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let draws: Vec<Vec<InputMoments>> = library
-        .priors
-        .iter()
-        .map(|p| {
-            (0..32)
-                .map(|_| InputMoments::of_profile(&p.sample(library.gamma, &mut rng), 1.0))
-                .collect()
-        })
-        .collect();
+    let draws = InputMoments::class_draws(&library.priors, library.gamma, 1.0, 32, &mut rng);
 
     // Train the class estimate on 50 simulated objects per class at the data's rate.
     let noise = calibrate_noise(&scenario, &model, true, 20, 2);

@@ -72,10 +72,35 @@ impl InputMoments {
         draws: usize,
         rng: &mut R,
     ) -> Self {
-        let one: Vec<InputMoments> = (0..draws.max(1))
+        InputMoments::mean_of(&InputMoments::draws(prior, gamma, dt, draws.max(1), rng))
+    }
+
+    /// The moments of `n` profiles drawn from `prior`, one after another from `rng`.
+    pub fn draws<R: Rng + ?Sized>(
+        prior: &ClassPrior,
+        gamma: GammaParameterisation,
+        dt: f64,
+        n: usize,
+        rng: &mut R,
+    ) -> Vec<Self> {
+        (0..n)
             .map(|_| InputMoments::of_profile(&prior.sample(gamma, rng), dt))
-            .collect();
-        InputMoments::mean_of(&one)
+            .collect()
+    }
+
+    /// [`draws`](Self::draws) for every class of `priors` in turn: `out[class][draw]`, the
+    /// input of [`FilterBank::new`] and of [`predict_mixture`] per class.
+    pub fn class_draws<R: Rng + ?Sized>(
+        priors: &[ClassPrior],
+        gamma: GammaParameterisation,
+        dt: f64,
+        n: usize,
+        rng: &mut R,
+    ) -> Vec<Vec<Self>> {
+        priors
+            .iter()
+            .map(|p| InputMoments::draws(p, gamma, dt, n, rng))
+            .collect()
     }
 
     /// The average of several profiles' moments (the moments of their equal mixture).
@@ -376,19 +401,13 @@ mod tests {
         }
         let model = LinearModel::paper(10.0);
         let mut rng = ChaCha8Rng::seed_from_u64(9);
-        let draws: Vec<Vec<InputMoments>> = table1_classes()
-            .iter()
-            .map(|p| {
-                (0..16)
-                    .map(|_| {
-                        InputMoments::of_profile(
-                            &p.sample(GammaParameterisation::ShapeScale, &mut rng),
-                            1.0,
-                        )
-                    })
-                    .collect()
-            })
-            .collect();
+        let draws = InputMoments::class_draws(
+            &table1_classes(),
+            GammaParameterisation::ShapeScale,
+            1.0,
+            16,
+            &mut rng,
+        );
         let bank = FilterBank::new(&model, draws, 1.0);
         for rate in [1.0, 0.2] {
             s.observation_rate = rate;

@@ -123,19 +123,13 @@ mod tests {
         s.observation_rate = 0.5;
         let model = LinearModel::paper(10.0);
         let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let draws: Vec<Vec<InputMoments>> = table1_classes()
-            .iter()
-            .map(|p| {
-                (0..16)
-                    .map(|_| {
-                        InputMoments::of_profile(
-                            &p.sample(GammaParameterisation::ShapeScale, &mut rng),
-                            1.0,
-                        )
-                    })
-                    .collect()
-            })
-            .collect();
+        let draws = InputMoments::class_draws(
+            &table1_classes(),
+            GammaParameterisation::ShapeScale,
+            1.0,
+            16,
+            &mut rng,
+        );
         let noise = calibrate_noise(&s, &model, true, 10, 3);
         let mut classifier = RateAwareClassifier::new(
             &model,

@@ -19,13 +19,13 @@ use super::classes::calibration;
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
-use jmpp_core::assignment::min_cost_assignment;
+use jmpp_core::clustering::dist2;
 use jmpp_core::hyper_fit::fit_class_prior;
 use jmpp_core::mobility::{ChannelPrior, ClassPrior, MotionProfile};
 use jmpp_core::model::LinearModel;
 use jmpp_core::online::{OnlineProfiler, OnlineSettings};
 use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::recognition::{Criterion, RecognitionSettings, Recognizer};
+use jmpp_core::recognition::{match_identities, Criterion, RecognitionSettings, Recognizer};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::predictor_for;
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -100,42 +100,27 @@ pub fn psi_vector(p: &ClassPrior, channels: &[ChannelArg]) -> Vec<f64> {
         .collect()
 }
 
-fn dist2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum()
-}
-
-/// `|Ψ − Ψ'|² / |Ψ|²` with learned classes matched to true ones (Hungarian method).
+/// `|Ψ − Ψ'|² / |Ψ|²` with learned classes matched to true ones by the Hungarian method (the
+/// recognizer's identity rule, [`match_identities`]); a true class that no learned one matches
+/// counts in full.
 pub fn mse_ratio(truth: &[ClassPrior], learned: &[ClassPrior], channels: &[ChannelArg]) -> f64 {
     let t: Vec<Vec<f64>> = truth.iter().map(|p| psi_vector(p, channels)).collect();
     let l: Vec<Vec<f64>> = learned.iter().map(|p| psi_vector(p, channels)).collect();
-    let norm: f64 = t.iter().map(|v| dist2(v, &vec![0.0; v.len()])).sum();
-    let mut err = 0.0;
+    let squared = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
     let mut matched = vec![false; t.len()];
-    if t.len() <= l.len() {
-        let cost: Vec<Vec<f64>> = t
-            .iter()
-            .map(|a| l.iter().map(|b| dist2(a, b)).collect())
-            .collect();
-        for (i, j) in min_cost_assignment(&cost).into_iter().enumerate() {
-            err += cost[i][j];
-            matched[i] = true;
-        }
-    } else {
-        let cost: Vec<Vec<f64>> = l
-            .iter()
-            .map(|b| t.iter().map(|a| dist2(a, b)).collect())
-            .collect();
-        for (j, i) in min_cost_assignment(&cost).into_iter().enumerate() {
-            err += cost[j][i];
+    let mut err = 0.0;
+    for (j, i) in match_identities(&l, &t).into_iter().enumerate() {
+        if let Some(i) = i {
+            err += dist2(&l[j], &t[i]);
             matched[i] = true;
         }
     }
     for (v, m) in t.iter().zip(&matched) {
         if !m {
-            err += dist2(v, &vec![0.0; v.len()]);
+            err += squared(v);
         }
     }
-    err / norm
+    err / t.iter().map(|v| squared(v)).sum::<f64>()
 }
 
 /// The curve for one segment length and seed.

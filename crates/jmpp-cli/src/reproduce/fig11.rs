@@ -59,35 +59,45 @@ pub struct Fig11Args {
     pub output: super::OutputArgs,
 }
 
-/// Step 1–2 profile of every track (heading channel; the clustering features use only it).
+/// Where each object's heading profile comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ProfileSource {
+    /// The simulator's true Θ_i (the `--true-profiles` diagnostic).
+    Truth,
+    /// The EM fit of Steps 1–2.
+    Em,
+    /// The posterior mean ([`posterior_mean_profile`]) of the same acceleration series.
+    PosteriorMean,
+}
+
+/// The heading profile of every track, from `source` (the clustering features use only it).
 fn profiles(
     scenario: &Scenario,
     model: &LinearModel,
     noise: &jmpp_core::acceleration::EstimationNoise,
     seed: u64,
-    true_profiles: bool,
-    posterior_mean: bool,
+    source: ProfileSource,
 ) -> anyhow::Result<Vec<(usize, MotionProfile)>> {
     let tracks = simulate(scenario, seed)?;
     tracks
         .par_iter()
         .map(|t| {
-            let e = estimate_track(model, &t.rows, false)?;
-            let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
-            let a = extract(&e.states, &times);
-            let n: Vec<f64> = (0..a.len())
-                .map(|k| noise.heading(a.horizontal_speed[k], a.dt[k]))
-                .collect();
-            let fit = fit_channel(&a.heading, &n, &FitOptions::default())
-                .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
-            let settled = START_UP_STATES.min(a.len());
-            let h = if true_profiles {
+            let h = if source == ProfileSource::Truth {
                 t.profile.heading
-            } else if posterior_mean {
-                posterior_mean_profile(&a.heading[settled..], &n[settled..])
-                    .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?
             } else {
-                fit.profile
+                let e = estimate_track(model, &t.rows, false)?;
+                let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
+                let a = extract(&e.states, &times);
+                let n: Vec<f64> = (0..a.len())
+                    .map(|k| noise.heading(a.horizontal_speed[k], a.dt[k]))
+                    .collect();
+                let settled = START_UP_STATES.min(a.len());
+                let fit = if source == ProfileSource::Em {
+                    fit_channel(&a.heading, &n, &FitOptions::default()).map(|f| f.profile)
+                } else {
+                    posterior_mean_profile(&a.heading[settled..], &n[settled..])
+                };
+                fit.ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?
             };
             Ok((
                 t.class,
@@ -119,6 +129,11 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         ..LinearModel::paper(10.0)
     };
     let noise = calibration(&scenario, &model, false, args.seed);
+    let source = match (args.true_profiles, args.criterion) {
+        (true, _) => ProfileSource::Truth,
+        (false, CriterionArg::Default) => ProfileSource::PosteriorMean,
+        (false, _) => ProfileSource::Em,
+    };
     let criterion = match args.criterion {
         CriterionArg::Default => Criterion::BicWithBackground,
         CriterionArg::Bic => Criterion::Bic,
@@ -130,14 +145,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         .into_par_iter()
         .map(|rep| {
             let seed = args.seed.wrapping_add(rep as u64);
-            let all = profiles(
-                &scenario,
-                &model,
-                &noise,
-                seed,
-                args.true_profiles,
-                args.criterion == CriterionArg::Default,
-            )?;
+            let all = profiles(&scenario, &model, &noise, seed, source)?;
             let known: Vec<MotionProfile> = all
                 .iter()
                 .filter(|(c, _)| *c != new_class)

@@ -164,15 +164,13 @@ pub fn compute(
         .iter()
         .map(|p| InputMoments::of_class(p, library.gamma, scenario.dt, 4000, &mut rng))
         .collect();
-    let mixtures: Vec<Vec<InputMoments>> = library
-        .priors
-        .iter()
-        .map(|p| {
-            (0..MIXTURE_DRAWS)
-                .map(|_| InputMoments::of_profile(&p.sample(library.gamma, &mut rng), scenario.dt))
-                .collect()
-        })
-        .collect();
+    let mixtures = InputMoments::class_draws(
+        &library.priors,
+        library.gamma,
+        scenario.dt,
+        MIXTURE_DRAWS,
+        &mut rng,
+    );
     let bar = progress(RATES.len() as u64, "fig8");
     let mut run = Fig8Run::default();
     for rate in RATES {
@@ -199,9 +197,9 @@ pub fn compute(
                 };
                 let estimated = aware.classifier.estimate(&t.rows)?;
                 for (name, c) in [(CLASS_AWARE, estimated), (CLASS_AWARE_TRUE, t.class)] {
-                    let states = aware.filter(t, c);
+                    let f = aware.filter(c);
+                    let states = filter_track(&f, &t.rows);
                     let mut acc = Scores::default();
-                    let f = ProfileAwareKalman::new(model, moments[c], s.dt);
                     prediction_errors(&f, &states, &t.truth, s.dt, &HORIZONS, &mut acc);
                     out.push((name, acc));
                     if name == CLASS_AWARE {
@@ -318,7 +316,7 @@ impl<'a> ClassAwareSetup<'a> {
             .par_iter()
             .map(|t| {
                 let c = setup.classifier.estimate(&t.rows)?;
-                let states = setup.filter(t, c);
+                let states = filter_track(&setup.filter(c), &t.rows);
                 let mut d: [Vec<f64>; HORIZONS.len()] = Default::default();
                 setup.mixture_predictions(&states, t, c, |i, e, p| {
                     d[i].push(mahalanobis_squared(e, p))
@@ -339,12 +337,9 @@ impl<'a> ClassAwareSetup<'a> {
         Ok(setup)
     }
 
-    /// The track filtered with the input moments of class `c`.
-    fn filter(&self, t: &SimulatedTrack, c: usize) -> Vec<(usize, Gaussian)> {
-        filter_track(
-            &ProfileAwareKalman::new(self.model, self.moments[c], self.dt),
-            &t.rows,
-        )
+    /// The class-aware filter of class `c`.
+    fn filter(&self, c: usize) -> ProfileAwareKalman {
+        ProfileAwareKalman::new(self.model, self.moments[c], self.dt)
     }
 
     /// The mixture predictions of class `c` from every filtered state, each visited as in
