@@ -17,7 +17,7 @@ use jmpp_core::model::LinearModel;
 use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::profiling::{track_profile, TrackProfile};
 use jmpp_core::recognition::{choose_clusters, match_identities, Criterion};
-use jmpp_core::reference_step::PROFILE_SPACING;
+use jmpp_core::reference_step::{calibration_scenario, PROFILE_SPACING};
 use jmpp_core::simulation::{Dimensions, Scenario};
 use jmpp_io::library::DiscoveryRecord;
 use jmpp_io::observations::Track;
@@ -107,10 +107,8 @@ pub fn run(
     let noises: Vec<EstimationNoise> = distinct
         .par_iter()
         .map(|&(key, flat)| {
-            let mut s = base.clone();
-            s.dt = key as f64 / 1e3;
-            s.steps = ((1800.0 / s.dt).ceil() as usize).clamp(120, 9000);
-            s.dimensions = if flat {
+            let mut s = calibration_scenario(base, key as f64 / 1e3);
+            s.scenario.dimensions = if flat {
                 Dimensions::Planar
             } else {
                 Dimensions::Spatial

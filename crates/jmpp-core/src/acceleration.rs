@@ -20,7 +20,7 @@
 use crate::filter::Gaussian;
 use crate::mobility::MotionProfile;
 use crate::model::LinearModel;
-use crate::reference_step::spaced_states;
+use crate::reference_step::{profile_states, CalibrationSampling};
 use crate::simulation::{simulate_track_with_profile, Scenario};
 use crate::tracking::estimate_track;
 use serde::{Deserialize, Serialize};
@@ -126,18 +126,45 @@ pub fn calibrate_noise(
     tracks: usize,
     seed: u64,
 ) -> EstimationNoise {
-    calibrate_noise_spaced(scenario, model, smooth, tracks, seed, 0.0)
+    calibrate_on(scenario, 1, model, smooth, tracks, seed, |states, _| {
+        states.to_vec()
+    })
 }
 
-/// [`calibrate_noise`] for accelerations taken between states at least `min_interval` apart
-/// ([`crate::reference_step::spaced_states`]), as rate-invariant profiles take them.
+/// [`calibrate_noise`] for rate-invariant profiles: accelerations taken as
+/// [`crate::reference_step::profile_states`] takes them (states at least `min_interval`
+/// apart, each with its window's mean velocity), on tracks of `sampling`'s scenario observed
+/// every `sampling.observe_every`-th step ([`crate::reference_step::calibration_scenario`]).
 pub fn calibrate_noise_spaced(
-    scenario: &Scenario,
+    sampling: &CalibrationSampling,
     model: &LinearModel,
     smooth: bool,
     tracks: usize,
     seed: u64,
     min_interval: f64,
+) -> EstimationNoise {
+    let scenario = &sampling.scenario;
+    calibrate_on(
+        scenario,
+        sampling.observe_every,
+        model,
+        smooth,
+        tracks,
+        seed,
+        |states, times| profile_states(states, times, min_interval),
+    )
+}
+
+/// The calibration of both: `states_for` turns a track's estimates into the states whose
+/// differences are the acceleration samples.
+fn calibrate_on(
+    scenario: &Scenario,
+    observe_every: usize,
+    model: &LinearModel,
+    smooth: bool,
+    tracks: usize,
+    seed: u64,
+    states_for: impl Fn(&[(usize, Gaussian)], &[f64]) -> Vec<(usize, Gaussian)>,
 ) -> EstimationNoise {
     let profile = MotionProfile::PULSE_FREE;
     let s = scenario;
@@ -145,11 +172,12 @@ pub fn calibrate_noise_spaced(
     let (mut n, mut ss, mut sh, mut sv) = (0.0, 0.0, 0.0, 0.0);
     for id in 0..tracks {
         let t = simulate_track_with_profile(s, 0, id, seed, profile);
-        let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
-        let Ok(e) = estimate_track(model, &t.rows, smooth) else {
+        let rows: Vec<_> = t.rows.iter().step_by(observe_every).cloned().collect();
+        let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+        let Ok(e) = estimate_track(model, &rows, smooth) else {
             continue;
         };
-        let a = extract(&spaced_states(&e.states, &times, min_interval), &times);
+        let a = extract(&states_for(&e.states, &times), &times);
         for k in burn_in.min(a.len())..a.len() {
             n += 1.0;
             ss += a.speed[k] * a.speed[k];

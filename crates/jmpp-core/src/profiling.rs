@@ -8,7 +8,7 @@ use crate::mobility::{ChannelProfile, MotionProfile};
 use crate::model::LinearModel;
 use crate::observation::Observation;
 use crate::profile_fit::{log_likelihood, ChannelFit, FitOptions};
-use crate::reference_step::{spaced_states, to_reference_step, PROFILE_SPACING, REFERENCE_STEP};
+use crate::reference_step::{profile_states, to_reference_step, PROFILE_SPACING, REFERENCE_STEP};
 use crate::tracking::{estimate_track, EstimationError};
 use rayon::prelude::*;
 
@@ -120,8 +120,7 @@ pub fn track_profile(
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
     // Leave out the filter's start-up (its velocity is the prior's until a few fixes).
     let settled = &e.states[START_UP_STATES.min(e.states.len())..];
-    let spaced = spaced_states(settled, &times, PROFILE_SPACING);
-    let series = extract(&spaced, &times);
+    let series = extract(&profile_states(settled, &times, PROFILE_SPACING), &times);
     let interval = median(series.dt.clone());
     let median_speed = median(series.horizontal_speed.clone());
     let samples = series.len();

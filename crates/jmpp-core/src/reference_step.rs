@@ -3,15 +3,29 @@
 //! The paper's profile Θ is per step: a pulse with probability λ per step of `dt = 1 s`, of
 //! size `N(μ, σ²)` (an acceleration held for the step). Fitted to data sampled every `Δ`
 //! seconds, the same mover shows the sum of the pulses of `k = Δ / 1 s` steps per sample, so
-//! λ, μ and σ² depend on `Δ`. jmpp states every profile **at the reference step** (1 s, the
-//! paper's) and converts:
+//! λ, μ and σ² depend on `Δ`. jmpp defines a recorded track's profile so that it does not:
 //!
-//! * accelerations are taken between filtered states at least [`PROFILE_SPACING`] (10 s)
-//!   apart ([`spaced_states`]; the filter runs at the data's own rate), so every sample spans
-//!   the same time whatever the sampling, down to a drone's 5 Hz, and the filter's lag after a
-//!   pulse (which at 1 s spreads a pulse over two or three samples and doubles the fitted
-//!   rate) falls inside one sample;
-//! * a fit to samples `Δ ≥ 1 s` apart is converted by moments ([`to_reference_step`]): the
+//! * **Windows of one length.** The track is cut at filtered states at least
+//!   [`PROFILE_SPACING`] (10 s) apart ([`spaced_states`]; the filter runs at the data's own
+//!   rate), and each window's velocity is its **mean velocity**, the chord between the
+//!   filtered positions at its ends ([`window_mean_velocities`]). An acceleration sample is
+//!   the change between the mean velocities of consecutive windows. This is what makes the
+//!   profile rate-invariant: a filtered *velocity* lags a pulse by a time that depends on the
+//!   sampling (about 2 s at 1 s sampling, 10 s and more at 5 s), so a pulse is shared out
+//!   between samples differently at each rate; a mean velocity over a window depends only on
+//!   the positions at its ends, which any sampling places equally well.
+//!   The price, the same at every rate: a pulse at a uniformly random place in a window is
+//!   seen as two parts, `u·a` in one sample and `(1 − u)·a` in the next (`u ~ U(0, 1)`), so
+//!   against the paper's per-step Θ the fitted rate is up to twice and the mean about half
+//!   (heading, simulated λ = 0.05, μ = 0.3: about 0.09 and 0.17 at both 1 s and 5 s).
+//! * **Noise calibrated at the data's interval** ([`calibration_scenario`]): the estimation
+//!   noise (which includes the mover's own process noise, integrated over a window) is
+//!   measured on pulse-free tracks of the base scenario's movers (simulated at its 1 s step,
+//!   or finer for faster data, with its process noise per second) observed at the track's
+//!   sampling interval and filtered with its filter. Simulating at the data's interval with
+//!   the per-step process noise kept per step would make a 5 s mover five times smoother than
+//!   the same mover seen at 1 s.
+//! * **The fit converted to the reference step by moments** ([`to_reference_step`]): the
 //!   number of pulses in a sample is `N ~ Binomial(k, λ)`, `k = Δ / 1 s` (continued to
 //!   non-integer `k`), so the fitted pulse rate is `λ_Δ = P(N ≥ 1) = 1 − (1 − λ)^k`, and a
 //!   fitted pulse (the sample's change given `N ≥ 1`, per second of `Δ`) has mean
@@ -19,18 +33,21 @@
 //!   these for (λ, μ, σ²) gives the profile at the reference step; at `k = 1` the conversion
 //!   is the identity.
 //!
-//! On 1 s data this recovers the simulated profile (heading: rate 0.055 and mean 0.290 for a
-//! true 0.05 and 0.3, over 12 tracks: the ignored test below prints it).
+//! The test `one_mover_sampled_at_1_s_and_5_s_gets_the_same_profile` shows the same
+//! simulated mover sampled at 1 s and at 5 s getting the same speed and heading profile
+//! within three standard errors of 24 tracks (it prints heading rate 0.097 at both rates and
+//! mean 0.156 at both). In a development run (code not kept) the filtered velocities used
+//! before gave 0.058 against 0.075 and 0.264 against 0.204 on 36 tracks.
 //!
 //! This is our choice where the paper, which samples every 1 s, is silent. Its limits: the
 //! slab of the sum of several pulses is not exactly normal; irregular intervals are converted
-//! with the track's median `Δ`; and a pulse inside a sampling interval is seen partly in two
-//! samples when positions come seldom: at 5 s sampling the fitted heading rate is about twice
-//! that at 1 s (the ignored test below measures it), so profiles of movers sampled at
-//! different rates are comparable only roughly.
+//! with the track's median `Δ`; the split of a pulse between two samples is not undone, so a
+//! recorded track's profile is comparable with another recorded track's, not exactly with a
+//! per-step Θ of the paper's tables.
 
 use crate::filter::Gaussian;
 use crate::mobility::ChannelProfile;
+use crate::simulation::Scenario;
 
 /// The reference step of profiles (s): the paper's sampling interval.
 pub const REFERENCE_STEP: f64 = 1.0;
@@ -38,7 +55,7 @@ pub const REFERENCE_STEP: f64 = 1.0;
 /// Least time between the states whose velocity difference is one acceleration sample (s).
 pub const PROFILE_SPACING: f64 = 10.0;
 
-/// States at least `min_interval` apart (up to 10% timing jitter), starting with the first:
+/// States at least `min_interval` apart (up to 1% early, for timing jitter), starting with the first:
 /// for acceleration extraction over intervals of at least the reference step.
 pub fn spaced_states(
     states: &[(usize, Gaussian)],
@@ -48,11 +65,73 @@ pub fn spaced_states(
     let mut out: Vec<(usize, Gaussian)> = Vec::with_capacity(states.len());
     for s in states {
         match out.last() {
-            Some((k, _)) if times[s.0] - times[*k] < 0.9 * min_interval => {}
+            Some((k, _)) if times[s.0] - times[*k] < 0.99 * min_interval => {}
             _ => out.push(*s),
         }
     }
     out
+}
+
+/// The states whose differences are a recorded track's acceleration samples: states at
+/// least `min_interval` apart ([`spaced_states`]), each carrying its window's mean velocity
+/// ([`window_mean_velocities`]).
+pub fn profile_states(
+    states: &[(usize, Gaussian)],
+    times: &[f64],
+    min_interval: f64,
+) -> Vec<(usize, Gaussian)> {
+    window_mean_velocities(&spaced_states(states, times, min_interval), times)
+}
+
+/// Each state but the last with its velocity replaced by the mean velocity to the next state
+/// (the chord between the two estimated positions over the time between them); positions and
+/// covariances are kept. One state fewer than given.
+pub fn window_mean_velocities(
+    states: &[(usize, Gaussian)],
+    times: &[f64],
+) -> Vec<(usize, Gaussian)> {
+    states
+        .windows(2)
+        .map(|w| {
+            let (k0, a) = w[0];
+            let (k1, b) = (w[1].0, &w[1].1);
+            let dt = times[k1] - times[k0];
+            let mut g = a;
+            for axis in 0..3 {
+                g.mean[axis + 3] = (b.mean[axis] - a.mean[axis]) / dt;
+            }
+            (k0, g)
+        })
+        .collect()
+}
+
+/// How to simulate the calibration tracks of data sampled every `dt` seconds: movers of
+/// `base` simulated at a step `h ≤ base.dt` that divides `dt` (`h = dt / m`,
+/// `m = ⌈dt / base.dt⌉`) with `base`'s process noise per second, observed every `m`-th step,
+/// for at least 1800 s and 120 observations (at most 40,000 steps).
+#[derive(Clone, Debug)]
+pub struct CalibrationSampling {
+    /// The scenario at step `h`.
+    pub scenario: Scenario,
+    /// Every how many simulated steps an observation is kept (`m`).
+    pub observe_every: usize,
+}
+
+/// [`CalibrationSampling`] for data sampled every `dt` seconds.
+pub fn calibration_scenario(base: &Scenario, dt: f64) -> CalibrationSampling {
+    let every = (dt / base.dt - 1e-9).ceil().max(1.0) as usize;
+    let step = dt / every as f64;
+    let per_second = step / base.dt;
+    let mut s = base.clone();
+    s.dt = step;
+    s.process_noise_position = base.process_noise_position * per_second;
+    s.process_noise_velocity = base.process_noise_velocity * per_second;
+    let duration = 1800f64.max(120.0 * dt);
+    s.steps = ((duration / step).ceil() as usize).clamp(120, 40_000);
+    CalibrationSampling {
+        scenario: s,
+        observe_every: every,
+    }
 }
 
 /// `(E[N | N ≥ 1], Var[N | N ≥ 1])` for `N ~ Binomial(k, λ)` continued to real `k ≥ 1`.
@@ -127,16 +206,11 @@ mod tests {
 
     /// The same simulated mover (1 s steps) observed every 1 s and every 5 s: the profiles
     /// fitted at each rate and converted to the reference step agree within sampling error.
-    /// Sampling error: the spread of the fits over 12 independent tracks; the test asks for
+    /// Sampling error: the spread of the fits over 24 independent tracks; the test asks for
     /// agreement of the means within 3 standard errors of their difference, on the heading
-    /// and speed channels' rate and mean.
-    ///
-    /// Known gap (ignored until fixed): at 5 s a pulse inside an interval is seen partly in
-    /// two samples (positions cannot place it within the interval), so the heading rate comes
-    /// out about twice and the mean about half (measured: rate 0.055 at 1 s against 0.099 at
-    /// 5 s, mean 0.290 against 0.161; truth 0.05 and 0.3). Run with `--ignored` to see it.
+    /// and speed channels' rate and mean. `cargo test -p jmpp-core reference_step --
+    /// --nocapture` prints the figures.
     #[test]
-    #[ignore = "known gap: pulses split across 5 s samples (see the doc comment)"]
     fn one_mover_sampled_at_1_s_and_5_s_gets_the_same_profile() {
         let mover = MotionProfile {
             speed: ChannelProfile {
@@ -158,14 +232,13 @@ mod tests {
         let mut scenario = Scenario::paper();
         scenario.steps = 3000;
         let model = LinearModel::paper(10.0);
-        let spacing = 10.0;
-        let fine = calibrate_noise_spaced(&scenario, &model, false, 8, 7, spacing);
-        let mut coarse_scenario = scenario.clone();
-        coarse_scenario.dt = 5.0;
-        coarse_scenario.steps = scenario.steps / 5;
-        let coarse = calibrate_noise_spaced(&coarse_scenario, &model, false, 40, 7, spacing);
+        let spacing = PROFILE_SPACING;
+        let fine = calibration_scenario(&scenario, 1.0);
+        let fine = calibrate_noise_spaced(&fine, &model, false, 40, 7, spacing);
+        let coarse = calibration_scenario(&scenario, 5.0);
+        let coarse = calibrate_noise_spaced(&coarse, &model, false, 40, 7, spacing);
         let options = FitOptions::default();
-        let replicates = 12;
+        let replicates = 24;
         // [rate, mean] of speed and heading, per replicate, at 1 s and at 5 s.
         let mut fits: [Vec<[f64; 4]>; 2] = [Vec::new(), Vec::new()];
         for id in 0..replicates {
@@ -175,11 +248,10 @@ mod tests {
                 let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
                 let e = estimate_track(&model, &rows, false).unwrap();
                 let noise = if every == 1 { &fine } else { &coarse };
-                let spaced = spaced_states(&e.states, &times, spacing);
-                let ev = object_evidence(extract(&spaced, &times), noise, &options);
-                let dt = spacing;
-                let s = to_reference_step(ev.fits[0].as_ref().unwrap().profile, dt, 1.0);
-                let h = to_reference_step(ev.fits[1].as_ref().unwrap().profile, dt, 1.0);
+                let states = profile_states(&e.states, &times, spacing);
+                let ev = object_evidence(extract(&states, &times), noise, &options);
+                let s = to_reference_step(ev.fits[0].as_ref().unwrap().profile, spacing, 1.0);
+                let h = to_reference_step(ev.fits[1].as_ref().unwrap().profile, spacing, 1.0);
                 fits[r].push([s.rate, s.mean, h.rate, h.mean]);
             }
         }
