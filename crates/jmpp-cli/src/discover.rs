@@ -1,6 +1,6 @@
 //! `jmpp profile --discover`: classes learned from the data with no labels. Every track gets
 //! a rate-invariant motion profile ([`jmpp_core::profiling::track_profile`]); the profiles'
-//! features ([`features`]: median speed and the pulse intensity of each channel) are
+//! features ([`features`]: median speed and the heading channel's pulse intensity) are
 //! clustered with the default, scale-free criterion (BIC of a full-covariance Gaussian mixture,
 //! [`jmpp_core::recognition::Criterion::Bic`]); each class's Ψ_c is fitted to its members;
 //! with a truth column the classes are scored against the labels (purity, adjusted Rand
@@ -32,6 +32,8 @@ pub struct DiscoverSettings {
     pub truth_column: Option<String>,
     /// Least rows of a track scored against the labels.
     pub min_points: usize,
+    /// Labels of a second score, over the tracks with one of them (empty: none).
+    pub score_labels: Vec<String>,
     /// Least acceleration samples of a track to be profiled at all.
     pub min_samples: usize,
     /// Largest number of classes searched.
@@ -54,28 +56,27 @@ pub struct DiscoverSettings {
 }
 
 /// Names of the clustering features, as recorded in saved libraries.
-pub const FEATURE_NAMES: [&str; 4] = [
+pub const FEATURE_NAMES: [&str; 2] = [
     "ln(median_speed + 0.5)",
     "ln(heading rate * (mean^2 + variance) + 1e-8)",
-    "ln(speed rate * (mean^2 + variance) + 1e-8)",
-    "ln(vertical rate * (mean^2 + variance) + 1e-8)",
 ];
 
 /// Classes searched around a starting library's count (the paper's ΔC).
 pub const CLASS_SEARCH_DELTA: usize = 3;
 
 /// Clustering features of a recorded track: `ln` of its median horizontal speed, and `ln` of
-/// the pulse intensity `λ(μ² + σ²) + 10⁻⁸` (per second at the reference step) of its heading,
-/// speed and vertical channels (a channel without pulses gives `ln 10⁻⁸`).
+/// the pulse intensity `λ(μ² + σ²) + 10⁻⁸` of its heading channel (per second at the
+/// reference step; a channel without pulses gives `ln 10⁻⁸`).
+///
+/// The speed and vertical channels are profiled and reported but not clustered on: AIS has
+/// no altitude, ADS-B switches between barometric and GNSS altitude row by row and has
+/// altitude spikes of tens of kilometres, which make the vertical channel's intensity a
+/// property of the receiver rather than of the mover; and on the development set adding the
+/// speed channel gave a lower purity (docs/REAL_DATA.md).
 pub fn features(p: &TrackProfile) -> Vec<f64> {
     let intensity =
         |c: &ChannelProfile| (c.rate * (c.mean * c.mean + c.variance) + INTENSITY_FLOOR).ln();
-    vec![
-        (p.median_speed + 0.5).ln(),
-        intensity(&p.profile.heading),
-        intensity(&p.profile.speed),
-        intensity(&p.profile.vertical),
-    ]
+    vec![(p.median_speed + 0.5).ln(), intensity(&p.profile.heading)]
 }
 
 /// Added to every pulse intensity before its logarithm.
@@ -260,6 +261,18 @@ pub fn run(
     } else {
         (None, None)
     };
+    // The same over the tracks labelled with one of --score-labels.
+    let subset: Vec<usize> = (0..scored.len())
+        .filter(|&k| settings.score_labels.iter().any(|l| *l == scored_labels[k]))
+        .collect();
+    let subset_score = (!settings.score_labels.is_empty()).then(|| {
+        let classes: Vec<usize> = subset.iter().map(|&k| scored_classes[k]).collect();
+        let labels: Vec<&str> = subset.iter().map(|&k| scored_refs[k]).collect();
+        (
+            purity(&classes, &labels),
+            adjusted_rand_index(&classes, &labels),
+        )
+    });
 
     let mut out = create_file(&settings.out)?;
     write!(
@@ -386,6 +399,10 @@ pub fn run(
             "min_points": settings.min_points,
             "purity": pur,
             "ari": ari,
+            "labelled_subset": subset_score.map(|(p, a)| serde_json::json!({
+                "labels": settings.score_labels, "tracks": subset.len(),
+                "purity": p, "ari": a,
+            })),
         })),
         Format::Table => {
             println!(
@@ -418,6 +435,15 @@ pub fn run(
                     scored.len(),
                     settings.min_points,
                     ari.map_or("n/a".into(), |a| format!("{a:.3}"))
+                );
+            }
+            if let Some((p, a)) = subset_score {
+                println!(
+                    "over the {} of them labelled {}: purity {}, ARI {}",
+                    subset.len(),
+                    settings.score_labels.join(", "),
+                    p.map_or("n/a".into(), |p| format!("{p:.3}")),
+                    a.map_or("n/a".into(), |a| format!("{a:.3}"))
                 );
             }
             println!("per-track profiles: {}", settings.out.display());

@@ -32,6 +32,10 @@ pub struct ProfileArgs {
     /// against (members per class, purity, adjusted Rand index); never used to learn.
     #[arg(long, requires = "discover")]
     pub truth_column: Option<String>,
+    /// With --discover and --truth-column: also score over the tracks whose label is one of
+    /// these (comma-separated), e.g. the kinds a study is about.
+    #[arg(long, requires = "truth_column", value_delimiter = ',')]
+    pub score_labels: Vec<String>,
     /// With --discover: tracks with at least this many rows are scored against the truth column.
     #[arg(long, default_value_t = 100)]
     pub min_points: usize,
@@ -109,6 +113,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             &crate::discover::DiscoverSettings {
                 truth_column: args.truth_column,
                 min_points: args.min_points,
+                score_labels: args.score_labels,
                 min_samples: args.min_samples,
                 max_classes: args.max_classes,
                 seed: args.seed,

@@ -145,11 +145,24 @@ fn discovery_starts_from_a_saved_library_and_births_the_new_kind() {
     let v = discover(
         &new,
         dir.path(),
-        &["--classes", "lib.json", "--save-classes", "lib2.json"],
+        &[
+            "--classes",
+            "lib.json",
+            "--save-classes",
+            "lib2.json",
+            "--score-labels",
+            "ship,circler",
+        ],
     );
     let classes = v["classes"].as_array().unwrap();
     assert_eq!(classes.len(), 3, "{v}");
     assert!(v["purity"].as_f64().unwrap() >= 0.95, "{v}");
+    // The second score, over the ships and circlers only (k % 3 == 2 circles, the rest of the
+    // even k are ships: 8 + 8 of the 24).
+    let subset = &v["labelled_subset"];
+    assert_eq!(subset["tracks"], 16, "{subset}");
+    assert_eq!(subset["labels"], serde_json::json!(["ship", "circler"]));
+    assert!(subset["purity"].as_f64().unwrap() >= 0.95, "{subset}");
     for label in ["ship", "plane"] {
         assert_eq!(name_of(classes, label), name_of(&first_classes, label));
     }
