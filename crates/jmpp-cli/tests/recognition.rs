@@ -27,11 +27,20 @@ fn fig10_reports_every_segment_of_every_length() {
     for r in rows {
         assert!([20, 40].contains(&r["segment_length"].as_u64().unwrap()));
         assert!((1..=3).contains(&r["segments"].as_u64().unwrap()));
-        for key in ["mse_ratio", "mse_ratio_true_membership"] {
+        for key in [
+            "mse_ratio",
+            "mse_ratio_true_membership",
+            "mse_ratio_true_profiles",
+        ] {
             let m = r[key].as_f64().unwrap();
             assert!(m.is_finite() && m >= 0.0, "{r}");
         }
         assert!(r["classes_found"].as_f64().unwrap() >= 1.0);
+        // The floor uses the objects' true profiles: the same whatever the segments.
+        assert_eq!(
+            r["mse_ratio_true_profiles"],
+            rows[0]["mse_ratio_true_profiles"]
+        );
     }
     assert_eq!(v["channels"].as_array().unwrap().len(), 3);
     for f in ["fig10.csv", "fig10.svg"] {

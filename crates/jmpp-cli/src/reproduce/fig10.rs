@@ -13,7 +13,10 @@
 //! a true class with no learned match contributes `|Ψ_c|²` (as if learned as zero), a learned
 //! class with no true match adds nothing (the clustering's error shows in the classes count).
 //! Beside it, the same refit with the true memberships (`mse_ratio_true_membership`): the
-//! error of the profiles and of the refit alone.
+//! error of the profiles and of the refit alone; and the refit on the true memberships'
+//! **true** profiles Θ_i (`mse_ratio_true_profiles`, the same at every segment count): the
+//! floor that no profile estimator can go below with this many objects per class, the
+//! sampling error of Ψ's maximum-likelihood fit itself.
 
 use super::classes::calibration;
 use crate::model_args::ModelArgs;
@@ -77,6 +80,7 @@ pub struct Fig10Row {
     pub segments: usize,
     pub mse_ratio: f64,
     pub mse_ratio_true_membership: f64,
+    pub mse_ratio_true_profiles: f64,
     pub classes_found: usize,
 }
 
@@ -136,6 +140,18 @@ pub fn compute(
     s.steps = segment_length * segments + 1;
     let tracks = simulate(&s, seed)?;
     let truth: Vec<ClassPrior> = s.classes.iter().map(|c| c.prior).collect();
+    // The floor: Ψ refitted on each class's true Θ_i.
+    let oracle: Vec<ClassPrior> = (0..truth.len())
+        .map(|c| {
+            let members: Vec<MotionProfile> = tracks
+                .iter()
+                .filter(|t| t.class == c)
+                .map(|t| t.profile)
+                .collect();
+            fit_class_prior(&members, s.gamma)
+        })
+        .collect();
+    let oracle_ratio = mse_ratio(&truth, &oracle, channels);
     let settings = OnlineSettings {
         segment_duration: segment_length as f64 * s.dt,
         noise: calibration(&s, model, false, seed),
@@ -182,6 +198,7 @@ pub fn compute(
             segments: round,
             mse_ratio: mse_ratio(&truth, &learned, channels),
             mse_ratio_true_membership: mse_ratio(&truth, &by_truth, channels),
+            mse_ratio_true_profiles: oracle_ratio,
             classes_found: learned.len(),
         });
     }
@@ -194,6 +211,7 @@ struct Cell {
     segments: usize,
     mse: Vec<f64>,
     mse_true: Vec<f64>,
+    mse_floor: Vec<f64>,
     classes: Vec<f64>,
 }
 
@@ -237,29 +255,32 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                     segments: r.segments,
                     mse: vec![],
                     mse_true: vec![],
+                    mse_floor: vec![],
                     classes: vec![],
                 });
                 cells.len() - 1
             });
         cells[i].mse.push(r.mse_ratio);
         cells[i].mse_true.push(r.mse_ratio_true_membership);
+        cells[i].mse_floor.push(r.mse_ratio_true_profiles);
         cells[i].classes.push(r.classes_found as f64);
     }
     create_dir(&args.output.out)?;
     let mut csv = create_file(&args.output.out.join("fig10.csv"))?;
     writeln!(
         csv,
-        "segment_length,segments,mse_ratio,mse_ratio_std,mse_ratio_true_membership,classes_found,seeds"
+        "segment_length,segments,mse_ratio,mse_ratio_std,mse_ratio_true_membership,mse_ratio_true_profiles,classes_found,seeds"
     )?;
     for c in &cells {
         writeln!(
             csv,
-            "{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{}",
             c.segment_length,
             c.segments,
             super::mean_std(&c.mse).0,
             super::mean_std(&c.mse).1,
             super::mean_std(&c.mse_true).0,
+            super::mean_std(&c.mse_floor).0,
             super::mean_std(&c.classes).0,
             c.mse.len()
         )?;
@@ -287,6 +308,18 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             colour: i,
         });
     }
+    if let Some(&l) = args.segment_lengths.first() {
+        series.push(Series {
+            name: "Ψ from the true Θ_i (the floor)".into(),
+            points: cells
+                .iter()
+                .filter(|c| c.segment_length == l)
+                .map(|c| (c.segments as f64, super::mean_std(&c.mse_floor).0))
+                .collect(),
+            style: Style::Dashed,
+            colour: args.segment_lengths.len(),
+        });
+    }
     line_chart(
         &args.output.out.join("fig10.svg"),
         &Chart {
@@ -307,6 +340,8 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                 "segment_length": c.segment_length, "segments": c.segments,
                 "mse_ratio": super::mean_std(&c.mse).0, "mse_ratio_std": super::mean_std(&c.mse).1,
                 "mse_ratio_true_membership": super::mean_std(&c.mse_true).0,
+                "mse_ratio_true_profiles": super::mean_std(&c.mse_floor).0,
+                "mse_ratio_true_profiles_std": super::mean_std(&c.mse_floor).1,
                 "classes_found": super::mean_std(&c.classes).0,
             })).collect::<Vec<_>>(),
         })),
@@ -315,16 +350,17 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                 "Fig. 10 (seeds {seeds:?}): MSE ratio |Ψ − Ψ'|²/|Ψ|² of the learned hyper-parameters"
             );
             println!(
-                "{:>4} {:>9} {:>10} {:>16} {:>8}",
-                "L", "segments", "mse ratio", "true membership", "classes"
+                "{:>4} {:>9} {:>10} {:>16} {:>14} {:>8}",
+                "L", "segments", "mse ratio", "true membership", "true profiles", "classes"
             );
             for c in &cells {
                 println!(
-                    "{:>4} {:>9} {:>10.4} {:>16.4} {:>8.1}",
+                    "{:>4} {:>9} {:>10.4} {:>16.4} {:>14.4} {:>8.1}",
                     c.segment_length,
                     c.segments,
                     super::mean_std(&c.mse).0,
                     super::mean_std(&c.mse_true).0,
+                    super::mean_std(&c.mse_floor).0,
                     super::mean_std(&c.classes).0
                 );
             }
