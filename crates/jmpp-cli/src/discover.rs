@@ -2,7 +2,9 @@
 //! a rate-invariant motion profile ([`jmpp_core::profiling::track_profile`]); the profiles'
 //! features ([`features`]: median speed and the heading channel's pulse intensity) are
 //! clustered with the default, scale-free criterion (BIC of a full-covariance Gaussian mixture,
-//! [`jmpp_core::recognition::Criterion::Bic`]); each class's Ψ_c is fitted to its members;
+//! [`jmpp_core::recognition::Criterion::Bic`]), air movers (tracks with an altitude) and
+//! surface movers (without one, as AIS gives them) apart, so that no class holds both; each
+//! class's Ψ_c is fitted to its members;
 //! with a truth column the classes are scored against the labels (purity, adjusted Rand
 //! index over tracks with at least `--min-points` rows).
 
@@ -142,31 +144,89 @@ pub fn run(
         .iter()
         .map(|&i| features(profiles[i].as_ref().unwrap()))
         .collect();
-    // Without a library: 1..=max_classes. From a library of C classes: C ± ΔC, and each
-    // cluster is matched to a library class (Hungarian method on the centres) or is new.
-    let range = match &settings.start {
-        Some((lib, record)) => {
-            anyhow::ensure!(
-                record.features == FEATURE_NAMES,
-                "the library's features {:?} are not this discovery's {:?}",
-                record.features,
-                FEATURE_NAMES
-            );
-            lib.len().saturating_sub(CLASS_SEARCH_DELTA).max(1)..=lib.len() + CLASS_SEARCH_DELTA
-        }
-        None => 1..=settings.max_classes,
+    if let Some((_, record)) = &settings.start {
+        anyhow::ensure!(
+            record.features == FEATURE_NAMES,
+            "the library's features {:?} are not this discovery's {:?}",
+            record.features,
+            FEATURE_NAMES
+        );
+    }
+    // Air and surface movers (tracks with and without altitude) are clustered apart: a
+    // surface track has no vertical channel, and no class holds both kinds. In each group:
+    // without a library 1..=max_classes; from a library with C classes of that group C ± ΔC,
+    // and each cluster is matched to one of them (Hungarian method on the centres) or is new.
+    let surface_of: Vec<bool> = used
+        .iter()
+        .map(|&i| tracks[i].is_horizontal_only())
+        .collect();
+    let library_surface = |o: usize| {
+        settings
+            .start
+            .as_ref()
+            .is_some_and(|(_, r)| r.surface.get(o).copied().unwrap_or(false))
     };
-    let clustering = choose_clusters(&points, range, Criterion::Bic, settings.seed);
+    let mut assignment = vec![0usize; used.len()];
+    let mut centres: Vec<Vec<f64>> = Vec::new();
+    let mut origin: Vec<Option<usize>> = Vec::new();
+    let mut class_surface: Vec<bool> = Vec::new();
+    for surface in [false, true] {
+        let members: Vec<usize> = (0..used.len())
+            .filter(|&k| surface_of[k] == surface)
+            .collect();
+        if members.is_empty() {
+            continue;
+        }
+        let group_points: Vec<Vec<f64>> = members.iter().map(|&k| points[k].clone()).collect();
+        let library_classes: Vec<usize> =
+            settings.start.as_ref().map_or_else(Vec::new, |(lib, _)| {
+                (0..lib.len())
+                    .filter(|&o| library_surface(o) == surface)
+                    .collect()
+            });
+        let n = members.len();
+        let (lo, hi) = if library_classes.is_empty() {
+            (1, settings.max_classes)
+        } else {
+            let c = library_classes.len();
+            (
+                c.saturating_sub(CLASS_SEARCH_DELTA).max(1),
+                c + CLASS_SEARCH_DELTA,
+            )
+        };
+        let range = lo.min(n)..=hi.min(n).max(1);
+        let clustering = choose_clusters(&group_points, range, Criterion::Bic, settings.seed);
+        let offset = centres.len();
+        for (&k, &a) in members.iter().zip(&clustering.assignment) {
+            assignment[k] = offset + a;
+        }
+        let matched: Vec<Option<usize>> = match &settings.start {
+            Some((_, record)) => {
+                let old: Vec<Vec<f64>> = library_classes
+                    .iter()
+                    .map(|&o| record.centres[o].clone())
+                    .collect();
+                match_identities(&clustering.centres, &old)
+                    .into_iter()
+                    .map(|m| m.map(|j| library_classes[j]))
+                    .collect()
+            }
+            None => vec![None; clustering.centres.len()],
+        };
+        class_surface.extend(std::iter::repeat_n(surface, clustering.centres.len()));
+        centres.extend(clustering.centres);
+        origin.extend(matched);
+    }
+    let clustering = jmpp_core::recognition::Clustering {
+        assignment,
+        centres,
+    };
     let classes = clustering.centres.len();
     let class_of: BTreeMap<usize, usize> = used
         .iter()
         .copied()
         .zip(clustering.assignment.iter().copied())
         .collect();
-    let origin: Vec<Option<usize>> = match &settings.start {
-        Some((_, record)) => match_identities(&clustering.centres, &record.centres),
-        None => vec![None; classes],
-    };
     let known: Vec<String> = settings
         .start
         .as_ref()
@@ -209,6 +269,7 @@ pub fn run(
         &fitted,
         &sizes,
         &clustering.centres,
+        &class_surface,
     );
     let unseen: Vec<String> = known
         .iter()
@@ -390,7 +451,7 @@ pub fn run(
             "classes": (0..classes).map(|c| serde_json::json!({
                 "id": c + 1, "name": names[c], "size": sizes[c],
                 "members": members[c], "centre": clustering.centres[c],
-                "from_library": origin[c].is_some(),
+                "from_library": origin[c].is_some(), "surface": class_surface[c],
             })).collect::<Vec<_>>(),
             "library_classes_unseen": settings.start.as_ref().map(|_| &unseen),
             "features": FEATURE_NAMES,
@@ -462,6 +523,7 @@ fn saved_library(
     fitted: &[ClassPrior],
     sizes: &[usize],
     centres: &[Vec<f64>],
+    surface: &[bool],
 ) -> (ClassLibrary, DiscoveryRecord) {
     let mut library = ClassLibrary {
         names: Vec::new(),
@@ -472,6 +534,7 @@ fn saved_library(
         features: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
         centres: Vec::new(),
         members: Vec::new(),
+        surface: Vec::new(),
         settings: serde_json::json!({
             "criterion": "bic", "min_samples": settings.min_samples,
             "max_classes": settings.max_classes, "seed": settings.seed,
@@ -481,6 +544,9 @@ fn saved_library(
     if let Some((lib, old)) = &settings.start {
         for o in 0..lib.len() {
             library.names.push(lib.names[o].clone());
+            record
+                .surface
+                .push(old.surface.get(o).copied().unwrap_or(false));
             match origin.iter().position(|m| *m == Some(o)) {
                 Some(c) => {
                     let (n_old, n_new) = (old.members[o] as f64, sizes[c] as f64);
@@ -507,6 +573,7 @@ fn saved_library(
         library.priors.push(fitted[c]);
         record.members.push(sizes[c]);
         record.centres.push(centres[c].clone());
+        record.surface.push(surface[c]);
     }
     (library, record)
 }

@@ -202,3 +202,53 @@ fn discovery_starts_from_a_saved_library_and_births_the_new_kind() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("no discovery record"));
 }
+
+/// Air and surface movers are clustered apart: the same slow straight motion recorded with an
+/// altitude (`hover`) and without one (`ship`, as AIS gives it) makes two classes, each pure,
+/// and the saved library marks the surface class.
+#[test]
+fn movers_with_and_without_altitude_never_share_a_class() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("mixed.csv");
+    let mut text = String::from("track_id,t,lat,lon,alt_m,label\n");
+    let mut noise = Noise(3);
+    let metre_lat = 1.0 / 111_320.0;
+    let metre_lon = metre_lat / 47f64.to_radians().cos();
+    for k in 0..16 {
+        let label = if k % 2 == 0 { "ship" } else { "hover" };
+        let heading = noise.uniform() * 6.0;
+        for i in 0..400 {
+            let (e, n) = (
+                k as f64 * 500.0 + 5.0 * i as f64 * heading.cos() + 3.0 * noise.normal(),
+                5.0 * i as f64 * heading.sin() + 3.0 * noise.normal(),
+            );
+            let alt = if label == "ship" {
+                String::new()
+            } else {
+                format!("{:.1}", 50.0 + 3.0 * noise.normal())
+            };
+            let _ = writeln!(
+                text,
+                "{label}{k},{i},{:.7},{:.7},{alt},{label}",
+                47.0 + n * metre_lat,
+                8.0 + e * metre_lon,
+            );
+        }
+    }
+    std::fs::write(&data, text).unwrap();
+    let v = discover(&data, dir.path(), &["--save-classes", "lib.json"]);
+    assert_eq!(v["scored_tracks"], 16, "{v}");
+    assert_eq!(v["purity"].as_f64().unwrap(), 1.0, "{v}");
+    let classes = v["classes"].as_array().unwrap();
+    for c in classes {
+        let members = c["members"].as_object().unwrap();
+        assert_eq!(members.len(), 1, "{c}");
+        assert_eq!(c["surface"], members.contains_key("ship"), "{c}");
+    }
+    let lib: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("lib.json")).unwrap())
+            .unwrap();
+    let surface = lib["discovery"]["surface"].as_array().unwrap();
+    assert_eq!(surface.len(), classes.len());
+    assert!(surface.iter().any(|s| s == true) && surface.iter().any(|s| s == false));
+}

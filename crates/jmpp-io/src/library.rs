@@ -32,6 +32,10 @@ pub struct DiscoveryRecord {
     pub centres: Vec<Vec<f64>>,
     /// Member tracks of each class, over every run that added to it.
     pub members: Vec<usize>,
+    /// Whether each class holds surface movers (tracks without altitude), which are clustered
+    /// apart from air movers; absent in older files (all air).
+    #[serde(default)]
+    pub surface: Vec<bool>,
     /// Settings of the run that wrote the file.
     pub settings: serde_json::Value,
 }
@@ -94,6 +98,7 @@ pub fn read_library_file(
         let c = lib.priors.len();
         if d.centres.len() != c
             || d.members.len() != c
+            || !(d.surface.is_empty() || d.surface.len() == c)
             || d.centres.iter().any(|x| x.len() != d.features.len())
         {
             return Err(InputError::new(
@@ -101,7 +106,8 @@ pub fn read_library_file(
                 None,
                 Some("discovery"),
                 Problem::InvalidScenario,
-                "need one centre (one value per feature) and one member count per class",
+                "need one centre (one value per feature), one member count and (if any) one \
+                 surface flag per class",
             ));
         }
     }
@@ -152,6 +158,7 @@ mod tests {
             features: vec!["a".into(), "b".into()],
             centres: vec![vec![1.0, 2.0]; 3],
             members: vec![5, 6, 7],
+            surface: vec![false, true, false],
             settings: serde_json::json!({"seed": 1}),
         };
         std::fs::write(&path, library_to_json(&lib, Some(&record))).unwrap();
@@ -165,7 +172,7 @@ mod tests {
         assert!(read_library(&path)
             .unwrap_err()
             .to_string()
-            .contains("one member count per class"));
+            .contains("one member count"));
         std::fs::write(
             &path,
             library_to_json(&lib, None).replace("jmpp-class-library", "other"),
