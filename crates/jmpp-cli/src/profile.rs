@@ -25,7 +25,8 @@ pub struct ProfileArgs {
     #[command(flatten)]
     pub input: InputArgs,
     /// Discover classes from the data (no labels): rate-invariant profiles clustered with the
-    /// BIC criterion, each class's Ψ fitted to its members.
+    /// BIC criterion, air movers (with altitude) and surface movers (without) apart, each
+    /// class's Ψ fitted to its members.
     #[arg(long)]
     pub discover: bool,
     /// With --discover: a column (e.g. `label`) of known classes to score the discovered ones
