@@ -308,7 +308,7 @@ pub struct Clustering {
 
 /// Cluster `points` (all of one dimension `d`) with the number of clusters chosen by
 /// `criterion` in `counts`. The BIC counts `d` means, `d(d+1)/2` covariances and a weight per
-/// component, less one weight.
+/// component, less one weight, and tries at most `n / (d + 1)` components (at least one).
 pub fn choose_clusters(
     points: &[Vec<f64>],
     counts: std::ops::RangeInclusive<usize>,
@@ -318,9 +318,14 @@ pub fn choose_clusters(
     let n = points.len();
     let d = points.first().map_or(0, Vec::len);
     let lo = (*counts.start()).max(1);
-    let hi = (*counts.end()).min(n.max(1));
+    // A full covariance needs d + 1 points: more components than n / (d + 1) would sit on
+    // single points, where the likelihood is unbounded and BIC would always take them.
+    let hi = match criterion {
+        Criterion::Bic | Criterion::BicWithBackground => (*counts.end()).min((n / (d + 1)).max(1)),
+        Criterion::Paper { .. } => (*counts.end()).min(n.max(1)),
+    };
     let mut best: Option<(f64, Clustering)> = None;
-    for k in lo..=hi.max(lo) {
+    for k in lo.min(hi)..=hi {
         let (score, clustering) = match criterion {
             Criterion::Bic | Criterion::BicWithBackground => {
                 let background = criterion == Criterion::BicWithBackground;
@@ -592,6 +597,27 @@ mod tests {
 
     /// Clusters are matched to the nearest old classes whatever their order; a left-over
     /// cluster is a birth.
+    /// Three points in two dimensions cannot carry more than one full-covariance component:
+    /// without the cap each would get a component of its own (a degenerate, unbounded
+    /// likelihood that BIC always prefers).
+    #[test]
+    fn a_handful_of_points_gets_no_more_components_than_it_can_carry() {
+        let points = vec![vec![0.0, 0.0], vec![0.1, -0.05], vec![-0.02, 0.08]];
+        for criterion in [Criterion::Bic, Criterion::BicWithBackground] {
+            let c = choose_clusters(&points, 1..=8, criterion, 1);
+            assert_eq!(c.centres.len(), 1, "{criterion:?}");
+        }
+        let six: Vec<Vec<f64>> = (0..6)
+            .map(|i| vec![i as f64 * 10.0, 0.3 * i as f64])
+            .collect();
+        assert!(
+            choose_clusters(&six, 5..=8, Criterion::Bic, 1)
+                .centres
+                .len()
+                <= 2
+        );
+    }
+
     #[test]
     fn identities_follow_the_centres() {
         let old = vec![vec![0.0, 0.0], vec![10.0, 0.0]];
