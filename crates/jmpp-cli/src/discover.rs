@@ -17,10 +17,11 @@ use jmpp_core::mobility::GammaParameterisation;
 use jmpp_core::mobility::{ChannelProfile, ClassPrior};
 use jmpp_core::model::LinearModel;
 use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profiling::{track_profile, TrackProfile};
+use jmpp_core::profiling::{track_profile_gated, TrackProfile};
 use jmpp_core::recognition::{choose_clusters, match_identities, Criterion};
 use jmpp_core::reference_step::{calibration_scenario, PROFILE_SPACING};
 use jmpp_core::simulation::{Dimensions, Scenario};
+use jmpp_core::tracking::{Gate, GateReport};
 use jmpp_io::library::DiscoveryRecord;
 use jmpp_io::observations::Track;
 use rayon::prelude::*;
@@ -34,6 +35,8 @@ pub struct DiscoverSettings {
     pub truth_column: Option<String>,
     /// Least rows of a track scored against the labels.
     pub min_points: usize,
+    /// Innovation gate of the filter (outliers filtered as missing), or none.
+    pub gate: Option<Gate>,
     /// Labels of a second score, over the tracks with one of them (empty: none).
     pub score_labels: Vec<String>,
     /// Least acceleration samples of a track to be profiled at all.
@@ -122,12 +125,29 @@ pub fn run(
     let calibrations: BTreeMap<(u64, bool), EstimationNoise> =
         distinct.iter().copied().zip(noises).collect();
     let options = FitOptions::default();
-    let profiles: Vec<Option<TrackProfile>> = tracks
+    let results: Vec<Option<(TrackProfile, GateReport)>> = tracks
         .par_iter()
         .zip(&keys)
         .map(|(t, k)| {
-            track_profile(&t.rows, model, &calibrations[k], &options)
-                .ok()
+            track_profile_gated(
+                &t.rows,
+                model,
+                &calibrations[k],
+                &options,
+                settings.gate.as_ref(),
+            )
+            .ok()
+        })
+        .collect();
+    // What the gate did, over every track profiled or not.
+    let mut gated = GateReport::default();
+    for (_, g) in results.iter().flatten() {
+        gated.add(g);
+    }
+    let profiles: Vec<Option<TrackProfile>> = results
+        .into_iter()
+        .map(|r| {
+            r.map(|(p, _)| p)
                 .filter(|p| p.samples >= settings.min_samples)
         })
         .collect();
@@ -448,6 +468,9 @@ pub fn run(
         Format::Json => print_json(&serde_json::json!({
             "tracks": json_tracks,
             "tracks_too_short": skipped,
+            "gate": settings.gate.map(|g| serde_json::json!({
+                "tail": g.tail, "rejected": gated.rejected, "restarts": gated.restarts,
+            })),
             "classes": (0..classes).map(|c| serde_json::json!({
                 "id": c + 1, "name": names[c], "size": sizes[c],
                 "members": members[c], "centre": clustering.centres[c],
@@ -505,6 +528,12 @@ pub fn run(
                     settings.score_labels.join(", "),
                     p.map_or("n/a".into(), |p| format!("{p:.3}")),
                     a.map_or("n/a".into(), |a| format!("{a:.3}"))
+                );
+            }
+            if let Some(g) = &settings.gate {
+                println!(
+                    "gate (tail {}): {} measurements rejected as outliers, {} restarts",
+                    g.tail, gated.rejected, gated.restarts
                 );
             }
             println!("per-track profiles: {}", settings.out.display());

@@ -33,6 +33,11 @@ pub struct ProfileArgs {
     /// against (members per class, purity, adjusted Rand index); never used to learn.
     #[arg(long, requires = "discover")]
     pub truth_column: Option<String>,
+    /// With --discover: innovation gate of the filter, rejecting measurements whose normalised
+    /// innovation squared is beyond the chi-square quantile of this upper-tail probability
+    /// (e.g. 0.001; filtered as missing, counted); off by default.
+    #[arg(long, requires = "discover")]
+    pub gate: Option<f64>,
     /// With --discover and --truth-column: also score over the tracks whose label is one of
     /// these (comma-separated), e.g. the kinds a study is about.
     #[arg(long, requires = "truth_column", value_delimiter = ',')]
@@ -115,6 +120,19 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
                 truth_column: args.truth_column,
                 min_points: args.min_points,
                 score_labels: args.score_labels,
+                gate: match args.gate {
+                    Some(tail) => {
+                        anyhow::ensure!(
+                            tail > 0.0 && tail < 1.0,
+                            "--gate is a tail probability in (0, 1), got {tail}"
+                        );
+                        Some(jmpp_core::tracking::Gate {
+                            tail,
+                            ..Default::default()
+                        })
+                    }
+                    None => None,
+                },
                 min_samples: args.min_samples,
                 max_classes: args.max_classes,
                 seed: args.seed,

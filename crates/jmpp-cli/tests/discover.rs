@@ -252,3 +252,41 @@ fn movers_with_and_without_altitude_never_share_a_class() {
     assert_eq!(surface.len(), classes.len());
     assert!(surface.iter().any(|s| s == true) && surface.iter().any(|s| s == false));
 }
+
+/// `--gate` rejects altitude spikes as outliers and says how many: 20 rows of the movers'
+/// file get an altitude 10 km off, and at least those 20 are rejected (JSON `gate`).
+#[test]
+fn the_gate_rejects_altitude_spikes_and_counts_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("movers.csv");
+    write_movers(&data, false, 7);
+    let text = std::fs::read_to_string(&data).unwrap();
+    let mut spiked = String::new();
+    for (i, line) in text.lines().enumerate() {
+        if i > 0 && i % 480 == 100 {
+            // track_id,t,lat,lon,alt_m,label: the altitude 10 km up.
+            let mut f: Vec<String> = line.split(',').map(str::to_string).collect();
+            f[4] = format!("{:.1}", f[4].parse::<f64>().unwrap() + 10_000.0);
+            spiked.push_str(&f.join(","));
+        } else {
+            spiked.push_str(line);
+        }
+        spiked.push('\n');
+    }
+    let spikes = text
+        .lines()
+        .enumerate()
+        .filter(|(i, _)| *i > 0 && i % 480 == 100)
+        .count();
+    assert_eq!(spikes, 20);
+    std::fs::write(&data, spiked).unwrap();
+    let v = discover(&data, dir.path(), &["--gate", "0.001"]);
+    let gate = &v["gate"];
+    assert_eq!(gate["tail"], 0.001, "{v}");
+    assert!(
+        gate["rejected"].as_u64().unwrap() >= spikes as u64,
+        "{gate}"
+    );
+    let plain = discover(&data, dir.path(), &[]);
+    assert!(plain["gate"].is_null(), "{plain}");
+}

@@ -9,7 +9,7 @@ use crate::model::LinearModel;
 use crate::observation::Observation;
 use crate::profile_fit::{log_likelihood, ChannelFit, FitOptions};
 use crate::reference_step::{profile_states, to_reference_step, PROFILE_SPACING, REFERENCE_STEP};
-use crate::tracking::{estimate_track, EstimationError};
+use crate::tracking::{estimate_track, estimate_track_gated, EstimationError, Gate, GateReport};
 use rayon::prelude::*;
 
 /// Steps 1 and 2 and the EM fits for every track (in parallel).
@@ -116,7 +116,23 @@ pub fn track_profile(
     noise: &EstimationNoise,
     options: &FitOptions,
 ) -> Result<TrackProfile, EstimationError> {
-    let e = estimate_track(model, rows, false)?;
+    track_profile_gated(rows, model, noise, options, None).map(|(p, _)| p)
+}
+
+/// [`track_profile`] with the filter's measurements gated by `gate`
+/// ([`crate::tracking::estimate_track_gated`]: outliers filtered as missing, restarts after
+/// runs of them), and what the gate did.
+pub fn track_profile_gated(
+    rows: &[Observation],
+    model: &LinearModel,
+    noise: &EstimationNoise,
+    options: &FitOptions,
+    gate: Option<&Gate>,
+) -> Result<(TrackProfile, GateReport), EstimationError> {
+    let (e, report) = match gate {
+        Some(g) => estimate_track_gated(model, rows, g)?,
+        None => (estimate_track(model, rows, false)?, GateReport::default()),
+    };
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
     // Leave out the filter's start-up (its velocity is the prior's until a few fixes).
     let settled = &e.states[START_UP_STATES.min(e.states.len())..];
@@ -146,7 +162,7 @@ pub fn track_profile(
                 variance: 0.0,
             })
     };
-    Ok(TrackProfile {
+    let profile = TrackProfile {
         profile: MotionProfile {
             speed: channel(0),
             heading: channel(1),
@@ -158,5 +174,6 @@ pub fn track_profile(
         median_speed,
         input_variance: crate::tracking::input_variance_ml(model, rows, 1e-3, 1e4)
             .map_or(f64::NAN, |(q, _)| q),
-    })
+    };
+    Ok((profile, report))
 }
