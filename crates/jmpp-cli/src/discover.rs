@@ -180,12 +180,6 @@ pub fn run(
         .iter()
         .map(|&i| tracks[i].is_horizontal_only())
         .collect();
-    let library_surface = |o: usize| {
-        settings
-            .start
-            .as_ref()
-            .is_some_and(|(_, r)| r.surface.get(o).copied().unwrap_or(false))
-    };
     let mut assignment = vec![0usize; used.len()];
     let mut centres: Vec<Vec<f64>> = Vec::new();
     let mut origin: Vec<Option<usize>> = Vec::new();
@@ -199,12 +193,15 @@ pub fn run(
         }
         let group_points: Vec<Vec<f64>> = members.iter().map(|&k| points[k].clone()).collect();
         let library_classes: Vec<usize> =
-            settings.start.as_ref().map_or_else(Vec::new, |(lib, _)| {
-                (0..lib.len())
-                    .filter(|&o| library_surface(o) == surface)
-                    .collect()
-            });
-        let n = members.len();
+            settings
+                .start
+                .as_ref()
+                .map_or_else(Vec::new, |(lib, record)| {
+                    (0..lib.len())
+                        .filter(|&o| record.is_surface_class(o) == surface)
+                        .collect()
+                });
+        // (choose_clusters cuts the range to what the group's points can carry.)
         let (lo, hi) = if library_classes.is_empty() {
             (1, settings.max_classes)
         } else {
@@ -214,8 +211,7 @@ pub fn run(
                 c + CLASS_SEARCH_DELTA,
             )
         };
-        let range = lo.min(n)..=hi.min(n).max(1);
-        let clustering = choose_clusters(&group_points, range, Criterion::Bic, settings.seed);
+        let clustering = choose_clusters(&group_points, lo..=hi, Criterion::Bic, settings.seed);
         let offset = centres.len();
         for (&k, &a) in members.iter().zip(&clustering.assignment) {
             assignment[k] = offset + a;
@@ -573,9 +569,7 @@ fn saved_library(
     if let Some((lib, old)) = &settings.start {
         for o in 0..lib.len() {
             library.names.push(lib.names[o].clone());
-            record
-                .surface
-                .push(old.surface.get(o).copied().unwrap_or(false));
+            record.surface.push(old.is_surface_class(o));
             match origin.iter().position(|m| *m == Some(o)) {
                 Some(c) => {
                     let (n_old, n_new) = (old.members[o] as f64, sizes[c] as f64);

@@ -120,19 +120,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
                 truth_column: args.truth_column,
                 min_points: args.min_points,
                 score_labels: args.score_labels,
-                gate: match args.gate {
-                    Some(tail) => {
-                        anyhow::ensure!(
-                            tail > 0.0 && tail < 1.0,
-                            "--gate is a tail probability in (0, 1), got {tail}"
-                        );
-                        Some(jmpp_core::tracking::Gate {
-                            tail,
-                            ..Default::default()
-                        })
-                    }
-                    None => None,
-                },
+                gate: crate::track::gate_from_tail(args.gate)?,
                 min_samples: args.min_samples,
                 max_classes: args.max_classes,
                 seed: args.seed,

@@ -81,6 +81,22 @@ pub fn parse_origin(s: &str) -> Result<Geodetic, String> {
     Ok(Geodetic { lat, lon, alt })
 }
 
+/// The innovation gate of a `--gate TAIL` option (`None` when not given); the error names the
+/// option when the tail probability is not in (0, 1).
+pub fn gate_from_tail(tail: Option<f64>) -> anyhow::Result<Option<Gate>> {
+    tail.map(|tail| {
+        anyhow::ensure!(
+            tail > 0.0 && tail < 1.0,
+            "--gate is a tail probability in (0, 1), got {tail}"
+        );
+        Ok(Gate {
+            tail,
+            ..Gate::default()
+        })
+    })
+    .transpose()
+}
+
 pub fn run(args: TrackArgs) -> anyhow::Result<()> {
     let model = args.model.model()?;
     if let Some(step) = args.step {
@@ -89,20 +105,11 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             "--step must be positive, got {step}"
         );
     }
-    let gate = match args.gate {
-        Some(tail) => {
-            anyhow::ensure!(
-                tail > 0.0 && tail < 1.0,
-                "--gate is a tail probability in (0, 1), got {tail}"
-            );
-            anyhow::ensure!(!args.smooth, "--gate and --smooth cannot be combined yet");
-            Some(Gate {
-                tail,
-                ..Gate::default()
-            })
-        }
-        None => None,
-    };
+    let gate = gate_from_tail(args.gate)?;
+    anyhow::ensure!(
+        gate.is_none() || !args.smooth,
+        "--gate and --smooth cannot be combined yet"
+    );
     let input = args.input.read_clean()?;
     let tracks = &input.tracks;
     let results: Vec<(TrackEstimates, GateReport)> = tracks

@@ -150,9 +150,8 @@ mod tests {
             .collect()
     }
 
-    /// Identified profile (λ = 0.3, σ = 1 against noise 0.1, 1000 samples): the posterior mean
-    /// is within sampling error of the truth (λ's standard error ≈ √(0.3·0.7/1000) ≈ 0.015, ln
-    /// σ²'s ≈ √(2/300) ≈ 0.08; four of each are allowed).
+    /// The block products equal the sample-by-sample logarithms to rounding, also with an
+    /// outlier whose densities underflow.
     #[test]
     fn fast_and_exact_posteriors_agree() {
         for seed in 1..5 {
@@ -170,6 +169,9 @@ mod tests {
         }
     }
 
+    /// Identified profile (λ = 0.3, σ = 1 against noise 0.1, 1000 samples): the posterior mean
+    /// is within sampling error of the truth (λ's standard error ≈ √(0.3·0.7/1000) ≈ 0.015, ln
+    /// σ²'s ≈ √(2/300) ≈ 0.08; four of each are allowed).
     #[test]
     fn posterior_mean_recovers_an_identified_profile() {
         let a = samples(0.3, 1.0, 0.1, 1000, 1);

@@ -610,11 +610,12 @@ mod tests {
         let six: Vec<Vec<f64>> = (0..6)
             .map(|i| vec![i as f64 * 10.0, 0.3 * i as f64])
             .collect();
-        assert!(
+        // Asked for 5 to 8, six points get the 2 components they can carry.
+        assert_eq!(
             choose_clusters(&six, 5..=8, Criterion::Bic, 1)
                 .centres
-                .len()
-                <= 2
+                .len(),
+            2
         );
     }
 

@@ -11,13 +11,14 @@
 //!   filtered positions at its ends ([`window_mean_velocities`]). An acceleration sample is
 //!   the change between the mean velocities of consecutive windows. This is what makes the
 //!   profile rate-invariant: a filtered *velocity* lags a pulse by a time that depends on the
-//!   sampling (about 2 s at 1 s sampling, 10 s and more at 5 s), so a pulse is shared out
-//!   between samples differently at each rate; a mean velocity over a window depends only on
-//!   the positions at its ends, which any sampling places equally well.
+//!   sampling (the fewer the fixes, the longer), so a pulse is shared out between samples
+//!   differently at each rate; a mean velocity over a window depends only on the positions at
+//!   its ends, which any sampling places equally well.
 //!   The price, the same at every rate: a pulse at a uniformly random place in a window is
 //!   seen as two parts, `u·a` in one sample and `(1 − u)·a` in the next (`u ~ U(0, 1)`), so
 //!   against the paper's per-step Θ the fitted rate is up to twice and the mean about half
-//!   (heading, simulated λ = 0.05, μ = 0.3: about 0.09 and 0.17 at both 1 s and 5 s).
+//!   (heading, simulated λ = 0.05, μ = 0.3: 0.097 and 0.156 at both 1 s and 5 s, the test
+//!   below).
 //! * **Noise calibrated at the data's interval** ([`calibration_scenario`]): the estimation
 //!   noise (which includes the mover's own process noise, integrated over a window) is
 //!   measured on pulse-free tracks of the base scenario's movers (simulated at its 1 s step,
@@ -55,8 +56,8 @@ pub const REFERENCE_STEP: f64 = 1.0;
 /// Least time between the states whose velocity difference is one acceleration sample (s).
 pub const PROFILE_SPACING: f64 = 10.0;
 
-/// States at least `min_interval` apart (up to 1% early, for timing jitter), starting with the first:
-/// for acceleration extraction over intervals of at least the reference step.
+/// States at least `min_interval` apart (up to 1% early, for timing jitter), starting with
+/// the first: for acceleration extraction over intervals of at least the reference step.
 pub fn spaced_states(
     states: &[(usize, Gaussian)],
     times: &[f64],

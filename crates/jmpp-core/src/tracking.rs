@@ -496,7 +496,7 @@ mod tests {
 
     /// A track simulated with a white-noise velocity of variance 4 per step (dt = 1) and no
     /// pulses: the ML folded level is near 4. Its sampling error over 400 steps in 3 axes is
-    /// about √(2/1200) ≈ 4% in q; we allow 25%.
+    /// about √(2/1200) ≈ 4% in q; we allow three of it.
     #[test]
     fn input_variance_ml_recovers_the_simulated_level() {
         use crate::simulation::{simulate, Scenario};
@@ -520,7 +520,10 @@ mod tests {
             ..LinearModel::paper(1.0)
         };
         let (q, _) = input_variance_ml(&m, &t.rows, 1e-3, 1e4).unwrap();
-        assert!((q / 4.0 - 1.0).abs() < 0.25, "q = {q}");
+        assert!(
+            (q / 4.0 - 1.0).abs() < 3.0 * (2.0f64 / 1200.0).sqrt(),
+            "q = {q}"
+        );
     }
 
     #[test]

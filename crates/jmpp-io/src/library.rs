@@ -40,6 +40,13 @@ pub struct DiscoveryRecord {
     pub settings: serde_json::Value,
 }
 
+impl DiscoveryRecord {
+    /// Whether class `c` holds surface movers (false where the file does not say).
+    pub fn is_surface_class(&self, c: usize) -> bool {
+        self.surface.get(c).copied().unwrap_or(false)
+    }
+}
+
 #[derive(Serialize, Deserialize)]
 struct LibraryFile {
     format: String,
