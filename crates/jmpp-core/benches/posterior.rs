@@ -24,7 +24,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| posterior_mean_profile(&a, &noise))
     });
     g.bench_function("log_per_sample", |b| {
-        b.iter(|| posterior_mean_profile_exact(&a, &noise))
+        b.iter(|| {
+            posterior_mean_profile_exact(
+                &a,
+                &noise,
+                jmpp_core::profile_posterior::SampleDensity::Gaussian,
+            )
+        })
     });
     g.finish();
 }

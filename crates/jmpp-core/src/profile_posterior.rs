@@ -19,8 +19,74 @@ const LOGIT_GRID: (f64, f64, usize) = (-7.0, 0.25, 57);
 /// Grid of `ln σ²`: from, step, points.
 const LN_VARIANCE_GRID: (f64, f64, usize) = (-9.0, 0.2, 61);
 
-/// The posterior-mean profile of samples `a` with noise variances `noise` (μ = 0); `None` for
-/// fewer than 10 samples.
+/// How one sample is distributed about the pulse, given its total variance `v` (the noise's,
+/// plus the slab's `σ²` when a pulse happened).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SampleDensity {
+    /// `N(0, v)`: the paper's eq. (2) with Gaussian estimation noise.
+    Gaussian,
+    /// A heading change `â_θ = wrap(Δθ)/dt`: the angle `Δθ = â_θ·dt` follows the **projected
+    /// normal** (angular Gaussian) law of the direction of a 2D vector `N((κ, 0), I)`, with
+    /// `κ² = 1 / (v dt²)`:
+    ///
+    /// ```text
+    /// f(Δθ) = e^{−κ²/2} / (2π) · [1 + x Φ(x)/φ(x)],   x = κ cos Δθ
+    /// ```
+    ///
+    /// (Mardia & Jupp, *Directional Statistics*, 2000, §3.5.6). For small `v` it is `N(0, v)`;
+    /// as `v` grows it tends to the uniform law on the circle. Two things the Gaussian gets
+    /// wrong and this gets right: a heading measured at a speed comparable to the velocity
+    /// error flips by up to ±π far more often than a Gaussian tail allows (in Fig. 11's
+    /// scenario such flips made slow, calm objects look like big-pulse movers), and a pulse of
+    /// σ ≳ 2 rad wraps and is spread over the whole circle, so its σ² is not identified above
+    /// that (the Gaussian instead fits the wrapped changes with a smaller σ²). The slab's
+    /// convolution with the noise is approximated by the same law at the summed variance. The
+    /// estimation noise `v` is [`crate::acceleration::EstimationNoise::heading`]'s `c / v_xy²`.
+    Angular {
+        /// The sampling interval (s).
+        dt: f64,
+    },
+}
+
+impl SampleDensity {
+    /// `ln f(x; v)` up to a constant common to all samples and variances.
+    #[inline]
+    pub fn ln_density(self, x: f64, v: f64) -> f64 {
+        match self {
+            SampleDensity::Gaussian => -0.5 * (x * x / v + v.ln()),
+            SampleDensity::Angular { dt } => {
+                let k2 = 1.0 / (v * dt * dt);
+                -0.5 * k2 + ln_projected_normal_factor(k2.sqrt() * (x * dt).cos())
+            }
+        }
+    }
+}
+
+/// `ln(1 + x Φ(x)/φ(x))`, the bracket of the projected normal density, for every real `x`:
+/// directly for `|x| ≤ 8`; above, `x²/2 + ln(√(2π)·x·Φ(x) + e^{−x²/2})`; below, from the
+/// asymptotic series of Mills' ratio, `1/t² − 3/t⁴ + 15/t⁶ − 105/t⁸` with `t = −x` (its next
+/// term is below 10⁻⁵ of the sum there).
+fn ln_projected_normal_factor(x: f64) -> f64 {
+    const SQRT_2PI: f64 = 2.506_628_274_631_000_5;
+    let phi_cdf = |x: f64| 0.5 * statrs::function::erf::erfc(-x / std::f64::consts::SQRT_2);
+    if x > 8.0 {
+        0.5 * x * x + (SQRT_2PI * x * phi_cdf(x) + (-0.5 * x * x).exp()).ln()
+    } else if x >= -8.0 {
+        (1.0 + x * phi_cdf(x) * SQRT_2PI * (0.5 * x * x).exp()).ln()
+    } else {
+        let u = 1.0 / (x * x);
+        (u * (1.0 - 3.0 * u * (1.0 - 5.0 * u * (1.0 - 7.0 * u)))).ln()
+    }
+}
+
+/// The posterior-mean profile of samples `a` with noise variances `noise` (μ = 0) under
+/// Gaussian noise; `None` for fewer than 10 samples.
+pub fn posterior_mean_profile(a: &[f64], noise: &[f64]) -> Option<ChannelProfile> {
+    posterior_mean_profile_with(a, noise, SampleDensity::Gaussian)
+}
+
+/// The posterior-mean profile of samples `a` with noise variances `noise` (μ = 0), each sample
+/// distributed by `density`; `None` for fewer than 10 samples.
 ///
 /// Cost: the log-likelihood at each of the 3,477 grid points is a sum of `a.len()` logarithms
 /// `ln((1 − λ)·p₀ₖ + λ·p₁ₖ)`. Written as `ln mₖ + ln((1 − λ)·uₖ + λ·vₖ)` with
@@ -28,20 +94,19 @@ const LN_VARIANCE_GRID: (f64, f64, usize) = (-9.0, 0.2, 61);
 /// `[min(λ, 1 − λ), 1] ⊇ [9·10⁻⁴, 1]`, so the factors of [`BLOCK`] samples can be multiplied
 /// before one logarithm is taken without underflow: 16 times fewer logarithms, equal to the
 /// sample-by-sample sum ([`posterior_mean_profile_exact`]) to rounding.
-pub fn posterior_mean_profile(a: &[f64], noise: &[f64]) -> Option<ChannelProfile> {
+pub fn posterior_mean_profile_with(
+    a: &[f64],
+    noise: &[f64],
+    density: SampleDensity,
+) -> Option<ChannelProfile> {
     let (mut u, mut v) = (vec![0.0; a.len()], vec![0.0; a.len()]);
-    posterior_with(a, noise, |p0, p1, column| {
-        // Normalise each sample's two densities by the larger (1 when both underflow).
+    posterior_with(a, noise, density, |l0, l1, column| {
+        // Normalise each sample's two densities by the larger.
         let mut base = 0.0;
-        for (((&q0, &q1), uk), vk) in p0.iter().zip(p1).zip(&mut u).zip(&mut v) {
+        for (((&q0, &q1), uk), vk) in l0.iter().zip(l1).zip(&mut u).zip(&mut v) {
             let m = q0.max(q1);
-            (*uk, *vk) = if m > 0.0 {
-                base += m.ln();
-                (q0 / m, q1 / m)
-            } else {
-                base += f64::MIN_POSITIVE.ln();
-                (1.0, 1.0)
-            };
+            base += m;
+            (*uk, *vk) = ((q0 - m).exp(), (q1 - m).exp());
         }
         for lam in column.iter_mut() {
             let l = *lam;
@@ -60,29 +125,38 @@ pub fn posterior_mean_profile(a: &[f64], noise: &[f64]) -> Option<ChannelProfile
 }
 
 /// Samples whose normalised likelihood factors are multiplied before one logarithm
-/// ([`posterior_mean_profile`]): `(9·10⁻⁴)¹⁶ ≈ 2·10⁻⁴⁹`, far from underflow.
+/// ([`posterior_mean_profile_with`]): `(9·10⁻⁴)¹⁶ ≈ 2·10⁻⁴⁹`, far from underflow.
 pub const BLOCK: usize = 16;
 
-/// [`posterior_mean_profile`] with one logarithm per sample and grid point: the reference
-/// it is tested and benchmarked against (`cargo bench -p jmpp-core --bench posterior`).
-pub fn posterior_mean_profile_exact(a: &[f64], noise: &[f64]) -> Option<ChannelProfile> {
-    posterior_with(a, noise, |p0, p1, column| {
+/// [`posterior_mean_profile_with`] with one logarithm per sample and grid point: the
+/// reference it is tested and benchmarked against (`cargo bench -p jmpp-core --bench
+/// posterior`).
+pub fn posterior_mean_profile_exact(
+    a: &[f64],
+    noise: &[f64],
+    density: SampleDensity,
+) -> Option<ChannelProfile> {
+    posterior_with(a, noise, density, |l0, l1, column| {
         for lam in column.iter_mut() {
             let l = *lam;
-            *lam = p0
+            *lam = l0
                 .iter()
-                .zip(p1)
-                .map(|(&q0, &q1)| ((1.0 - l) * q0 + l * q1).max(f64::MIN_POSITIVE).ln())
+                .zip(l1)
+                .map(|(&q0, &q1)| {
+                    let m = q0.max(q1);
+                    m + ((1.0 - l) * (q0 - m).exp() + l * (q1 - m).exp()).ln()
+                })
                 .sum();
         }
     })
 }
 
-/// The grid posterior of both. `column(p₀, p₁, λs)` replaces each λ of one σ² column by the
-/// log-likelihood `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)` (up to a constant).
+/// The grid posterior of both. `column(ln p₀, ln p₁, λs)` replaces each λ of one σ² column by
+/// the log-likelihood `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)` (up to a constant).
 fn posterior_with(
     a: &[f64],
     noise: &[f64],
+    density: SampleDensity,
     mut column: impl FnMut(&[f64], &[f64], &mut [f64]),
 ) -> Option<ChannelProfile> {
     if a.len() < 10 {
@@ -91,7 +165,7 @@ fn posterior_with(
     let noise_only: Vec<f64> = a
         .iter()
         .zip(noise)
-        .map(|(&x, &n)| (-0.5 * x * x / n).exp() / n.sqrt())
+        .map(|(&x, &n)| density.ln_density(x, n))
         .collect();
     let mut slab = vec![0.0; a.len()];
     let mut values = vec![0.0; LOGIT_GRID.2];
@@ -100,8 +174,7 @@ fn posterior_with(
         let ln_var = LN_VARIANCE_GRID.0 + LN_VARIANCE_GRID.1 * j as f64;
         let var = ln_var.exp();
         for ((s, &x), &n) in slab.iter_mut().zip(a).zip(noise) {
-            let t = var + n;
-            *s = (-0.5 * x * x / t).exp() / t.sqrt();
+            *s = density.ln_density(x, var + n);
         }
         for (i, v) in values.iter_mut().enumerate() {
             let logit = LOGIT_GRID.0 + LOGIT_GRID.1 * i as f64;
@@ -151,7 +224,9 @@ mod tests {
     }
 
     /// The block products equal the sample-by-sample logarithms to rounding, also with an
-    /// outlier whose densities underflow.
+    /// outlier whose densities would underflow (its log-density, about −10⁷, is common to
+    /// every grid point, and rounding at that magnitude, ~10⁻⁹, is what the 10⁻¹⁰ relative
+    /// tolerance allows on the weights' means).
     #[test]
     fn fast_and_exact_posteriors_agree() {
         for seed in 1..5 {
@@ -160,12 +235,12 @@ mod tests {
             a[7] = 1e3;
             let n = vec![0.04; 300];
             let fast = posterior_mean_profile(&a, &n).unwrap();
-            let exact = posterior_mean_profile_exact(&a, &n).unwrap();
+            let exact = posterior_mean_profile_exact(&a, &n, SampleDensity::Gaussian).unwrap();
             assert!(
-                (fast.rate - exact.rate).abs() < 1e-12 * exact.rate,
+                (fast.rate - exact.rate).abs() < 1e-10 * exact.rate,
                 "{fast:?} {exact:?}"
             );
-            assert!((fast.variance - exact.variance).abs() < 1e-12 * exact.variance);
+            assert!((fast.variance - exact.variance).abs() < 1e-10 * exact.variance);
         }
     }
 
@@ -192,5 +267,77 @@ mod tests {
         }
         assert_ne!(p1, p2);
         assert_eq!(posterior_mean_profile(&[0.0; 9], &[1.0; 9]), None);
+    }
+
+    /// The projected normal law integrates to one over the circle, has variance `v` when `v` is
+    /// small and tends to the uniform law's π²/3 when it is large (less `2κ√(π/2)` to first
+    /// order in `κ = 1/√v`); the three branches of its
+    /// bracket meet continuously at `x = ±8`.
+    #[test]
+    fn projected_normal_is_a_density_with_the_right_limits() {
+        let density = SampleDensity::Angular { dt: 1.0 };
+        let m = 200_000;
+        let h = 2.0 * std::f64::consts::PI / m as f64;
+        for (v, var_expected, tol) in [
+            (1e-4, 1e-4, 1e-6),
+            (0.01, 0.0101, 2e-4),
+            // κ = 0.01: the uniform law's π²/3 less the first-order term 2κ√(π/2).
+            (
+                1e4,
+                std::f64::consts::PI.powi(2) / 3.0 - 0.02 * (std::f64::consts::PI / 2.0).sqrt(),
+                1e-3,
+            ),
+        ] {
+            // The constant dropped by `ln_density`: ln 2π.
+            let f = |x: f64| (density.ln_density(x, v) - (2.0 * std::f64::consts::PI).ln()).exp();
+            let (mut mass, mut var) = (0.0, 0.0);
+            for i in 0..m {
+                let x = -std::f64::consts::PI + (i as f64 + 0.5) * h;
+                mass += f(x) * h;
+                var += x * x * f(x) * h;
+            }
+            assert!((mass - 1.0).abs() < 1e-6, "v = {v}: mass {mass}");
+            assert!((var - var_expected).abs() < tol, "v = {v}: variance {var}");
+        }
+        for x in [8.0_f64, -8.0] {
+            let (below, above) = (
+                ln_projected_normal_factor(x - 1e-9),
+                ln_projected_normal_factor(x + 1e-9),
+            );
+            assert!(
+                (below - above).abs() < 1e-4 * below.abs().max(1.0),
+                "{x}: {below} {above}"
+            );
+        }
+    }
+
+    /// A pulse-free heading series measured at a speed comparable to the velocity error (the
+    /// angle of `N((κ, 0), I)` with κ = 1/√0.3, so that about 3% of the changes flip by more
+    /// than π/2): under the Gaussian law the flips look like rare pulses bigger than the noise
+    /// (seed 11: λ 0.11, σ² 1.9 against the noise's 0.3), under the projected normal they are
+    /// noise (λ 0.19, σ² 0.012: pulses a twenty-fifth of the noise).
+    #[test]
+    fn heading_flips_at_low_speed_are_noise_under_the_angular_law() {
+        let v = 0.3;
+        let kappa = 1.0 / f64::sqrt(v);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let z = Normal::new(0.0_f64, 1.0).unwrap();
+        let a: Vec<f64> = (0..2000)
+            .map(|_| z.sample(&mut rng).atan2(kappa + z.sample(&mut rng)))
+            .collect();
+        let noise = vec![v; a.len()];
+        let flips = a
+            .iter()
+            .filter(|x| x.abs() > std::f64::consts::FRAC_PI_2)
+            .count();
+        assert!(flips > 30, "{flips} flips");
+        let gaussian = posterior_mean_profile_with(&a, &noise, SampleDensity::Gaussian).unwrap();
+        let angular =
+            posterior_mean_profile_with(&a, &noise, SampleDensity::Angular { dt: 1.0 }).unwrap();
+        assert!(gaussian.variance > v, "{gaussian:?}");
+        assert!(angular.variance < 0.1 * v, "{angular:?}");
+        let exact =
+            posterior_mean_profile_exact(&a, &noise, SampleDensity::Angular { dt: 1.0 }).unwrap();
+        assert!((angular.rate - exact.rate).abs() < 1e-12 * exact.rate);
     }
 }

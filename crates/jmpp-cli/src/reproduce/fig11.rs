@@ -11,7 +11,7 @@ use jmpp_core::acceleration::extract;
 use jmpp_core::mobility::MotionProfile;
 use jmpp_core::model::{LinearModel, MeasurementNoise};
 use jmpp_core::profile_fit::{fit_channel, FitOptions};
-use jmpp_core::profile_posterior::posterior_mean_profile;
+use jmpp_core::profile_posterior::{posterior_mean_profile_with, SampleDensity};
 use jmpp_core::profiling::START_UP_STATES;
 use jmpp_core::recognition::{Criterion, RecognitionSettings, Recognizer};
 use jmpp_core::simulation::{simulate, Scenario};
@@ -36,6 +36,15 @@ pub enum CriterionArg {
     Paper,
 }
 
+/// Which law a heading change follows in the posterior-mean profiles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum HeadingDensityArg {
+    /// Gaussian noise and slab (the paper's eq. 2).
+    Gaussian,
+    /// The projected normal law on the circle.
+    Angular,
+}
+
 /// Arguments of `jmpp reproduce fig11`.
 #[derive(Args, Debug)]
 pub struct Fig11Args {
@@ -52,6 +61,12 @@ pub struct Fig11Args {
     /// estimates (the criterion's ceiling when Steps 1–2 are exact).
     #[arg(long)]
     pub true_profiles: bool,
+    /// Density of a heading change in the posterior-mean profiles of the default criterion:
+    /// `gaussian` (eq. 2 with Gaussian estimation noise) or `angular` (the projected normal
+    /// law, which wraps and has the heavy tails of a heading measured at low speed; see
+    /// `jmpp_core::profile_posterior::SampleDensity`).
+    #[arg(long, value_enum, default_value_t = HeadingDensityArg::Gaussian)]
+    pub heading_density: HeadingDensityArg,
     /// Scenario file: the last class is the new one (default: the shipped fig11 scenario).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
@@ -77,6 +92,7 @@ fn profiles(
     noise: &jmpp_core::acceleration::EstimationNoise,
     seed: u64,
     source: ProfileSource,
+    density: SampleDensity,
 ) -> anyhow::Result<Vec<(usize, MotionProfile)>> {
     let tracks = simulate(scenario, seed)?;
     tracks
@@ -95,7 +111,7 @@ fn profiles(
                 let fit = if source == ProfileSource::Em {
                     fit_channel(&a.heading, &n, &FitOptions::default()).map(|f| f.profile)
                 } else {
-                    posterior_mean_profile(&a.heading[settled..], &n[settled..])
+                    posterior_mean_profile_with(&a.heading[settled..], &n[settled..], density)
                 };
                 fit.ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?
             };
@@ -139,13 +155,17 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         CriterionArg::Bic => Criterion::Bic,
         CriterionArg::Paper => Criterion::PAPER,
     };
+    let density = match args.heading_density {
+        HeadingDensityArg::Gaussian => SampleDensity::Gaussian,
+        HeadingDensityArg::Angular => SampleDensity::Angular { dt: scenario.dt },
+    };
     let bar = progress(args.repetitions as u64, "fig11");
     // counts[rep][n] = classes reported after n new objects (n = 0 before any).
     let counts: Vec<Vec<usize>> = (0..args.repetitions)
         .into_par_iter()
         .map(|rep| {
             let seed = args.seed.wrapping_add(rep as u64);
-            let all = profiles(&scenario, &model, &noise, seed, source)?;
+            let all = profiles(&scenario, &model, &noise, seed, source, density)?;
             let known: Vec<MotionProfile> = all
                 .iter()
                 .filter(|(c, _)| *c != new_class)
@@ -233,6 +253,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         Format::Json => print_json(&serde_json::json!({
             "criterion": name,
             "true_profiles": args.true_profiles,
+            "heading_density": format!("{:?}", args.heading_density).to_lowercase(),
             "repetitions": counts.len(),
             "n_new": n_new,
             "p_detect": p_detect,
