@@ -53,27 +53,35 @@ pub fn kmeans_fit(points: &[Vec<f64>], k: usize, restarts: usize, seed: u64) -> 
     for _ in 0..restarts.max(1) {
         let mut centres = seed_centres(points, k, &mut rng);
         let mut assign = vec![0; points.len()];
+        let dims = points[0].len();
+        let (mut sums, mut counts) = (vec![0.0; k * dims], vec![0usize; k]);
         for _ in 0..300 {
             let mut changed = false;
             for (a, p) in assign.iter_mut().zip(points) {
-                let c = (0..k)
-                    .min_by(|&i, &j| dist2(p, &centres[i]).total_cmp(&dist2(p, &centres[j])))
-                    .unwrap();
+                // The nearest centre, the first of equals.
+                let (mut c, mut best) = (0, f64::INFINITY);
+                for (i, centre) in centres.iter().enumerate() {
+                    let d = dist2(p, centre);
+                    if d < best {
+                        (c, best) = (i, d);
+                    }
+                }
                 changed |= *a != c;
                 *a = c;
             }
-            let dims = points[0].len();
-            let mut sums = vec![vec![0.0; dims]; k];
-            let mut counts = vec![0usize; k];
-            for (a, p) in assign.iter().zip(points) {
-                counts[*a] += 1;
-                for d in 0..dims {
-                    sums[*a][d] += p[d];
+            sums.iter_mut().for_each(|s| *s = 0.0);
+            counts.iter_mut().for_each(|n| *n = 0);
+            for (&a, p) in assign.iter().zip(points) {
+                counts[a] += 1;
+                for (s, x) in sums[a * dims..(a + 1) * dims].iter_mut().zip(p) {
+                    *s += x;
                 }
             }
-            for c in 0..k {
+            for (c, centre) in centres.iter_mut().enumerate() {
                 if counts[c] > 0 {
-                    centres[c] = sums[c].iter().map(|s| s / counts[c] as f64).collect();
+                    for (x, s) in centre.iter_mut().zip(&sums[c * dims..(c + 1) * dims]) {
+                        *x = s / counts[c] as f64;
+                    }
                 }
             }
             if !changed {

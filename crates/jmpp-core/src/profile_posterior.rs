@@ -92,7 +92,7 @@ pub fn posterior_mean_profile(a: &[f64], noise: &[f64]) -> Option<ChannelProfile
 /// `ln((1 − λ)·p₀ₖ + λ·p₁ₖ)`. Written as `ln mₖ + ln((1 − λ)·uₖ + λ·vₖ)` with
 /// `mₖ = max(p₀ₖ, p₁ₖ)` (once per σ² column), each normalised factor lies in
 /// `[min(λ, 1 − λ), 1] ⊇ [9·10⁻⁴, 1]`, so the factors of [`BLOCK`] samples can be multiplied
-/// before one logarithm is taken without underflow: 16 times fewer logarithms, equal to the
+/// before one logarithm is taken without underflow: 64 times fewer logarithms, equal to the
 /// sample-by-sample sum ([`posterior_mean_profile_exact`]) to rounding.
 pub fn posterior_mean_profile_with(
     a: &[f64],
@@ -108,25 +108,34 @@ pub fn posterior_mean_profile_with(
             base += m;
             (*uk, *vk) = ((q0 - m).exp(), (q1 - m).exp());
         }
-        for lam in column.iter_mut() {
-            let l = *lam;
-            let mut ll = base;
-            for (bu, bv) in u.chunks(BLOCK).zip(v.chunks(BLOCK)) {
-                let product: f64 = bu
-                    .iter()
-                    .zip(bv)
-                    .map(|(&x, &y)| (1.0 - l) * x + l * y)
-                    .product();
-                ll += product.ln();
+        // Samples outer, λ inner: the 57 running products are independent, so the loop is
+        // bound by throughput (and vectorises) rather than by one chain of multiplications.
+        let mut lam = [0.0; N_LOGIT];
+        lam.copy_from_slice(column);
+        let one_minus = lam.map(|l| 1.0 - l);
+        let mut ll = [base; N_LOGIT];
+        for (bu, bv) in u.chunks(BLOCK).zip(v.chunks(BLOCK)) {
+            let mut product = [1.0; N_LOGIT];
+            for (&x, &y) in bu.iter().zip(bv) {
+                for ((p, &l), &m) in product.iter_mut().zip(&lam).zip(&one_minus) {
+                    *p *= m * x + l * y;
+                }
             }
-            *lam = ll;
+            for (s, p) in ll.iter_mut().zip(&product) {
+                *s += p.ln();
+            }
         }
+        column.copy_from_slice(&ll);
     })
 }
 
+/// Number of `logit λ` grid points.
+const N_LOGIT: usize = LOGIT_GRID.2;
+
 /// Samples whose normalised likelihood factors are multiplied before one logarithm
-/// ([`posterior_mean_profile_with`]): `(9·10⁻⁴)¹⁶ ≈ 2·10⁻⁴⁹`, far from underflow.
-pub const BLOCK: usize = 16;
+/// ([`posterior_mean_profile_with`]): `(9·10⁻⁴)⁶⁴ ≈ 10⁻¹⁹⁵`, far from underflow
+/// (`f64` goes down to 2·10⁻³⁰⁸).
+pub const BLOCK: usize = 64;
 
 /// [`posterior_mean_profile_with`] with one logarithm per sample and grid point: the
 /// reference it is tested and benchmarked against (`cargo bench -p jmpp-core --bench

@@ -246,8 +246,15 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, 
         if background {
             w0 = (resp0.iter().sum::<f64>() / n as f64).max(1e-9);
         }
-        // E-step.
-        let mut ll = 0.0;
+        // E-step. The log-likelihood is `Σ (mxᵢ + ln sᵢ)` with each `sᵢ` in `[1, k + 1]`, so
+        // the `sᵢ` of 64 points are multiplied before one logarithm: at most `(k + 1)⁶⁴`,
+        // finite for any `k` below 60,000.
+        let l0 = if background {
+            w0.ln() - ln_volume
+        } else {
+            f64::NEG_INFINITY
+        };
+        let (mut ll, mut block, mut in_block) = (0.0, 1.0, 0);
         for (i, p) in points.iter().enumerate() {
             for (c, lc) in l.iter_mut().enumerate() {
                 *lc = if comps[c].ln_norm.is_finite() {
@@ -256,11 +263,6 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, 
                     f64::NEG_INFINITY
                 };
             }
-            let l0 = if background {
-                w0.ln() - ln_volume
-            } else {
-                f64::NEG_INFINITY
-            };
             let mx = l.iter().copied().fold(l0, f64::max);
             // Weights below e^-50 of the largest are zero (and skip exp's underflow path).
             let mut s = 0.0;
@@ -275,12 +277,19 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, 
                 0.0
             };
             s += e0;
-            ll += mx + s.ln();
+            ll += mx;
+            block *= s;
+            in_block += 1;
+            if in_block == 64 {
+                ll += block.ln();
+                (block, in_block) = (1.0, 0);
+            }
             resp0[i] = e0 / s;
             for c in 0..k {
                 resp[i * k + c] = l[c] / s;
             }
         }
+        ll += block.ln();
         let done = ll - g.log_likelihood < 1e-5 * (1.0 + ll.abs());
         g.log_likelihood = ll;
         if done {
