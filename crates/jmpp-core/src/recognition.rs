@@ -316,14 +316,58 @@ pub struct Clustering {
 }
 
 /// Cluster `points` (all of one dimension `d`) with the number of clusters chosen by
-/// `criterion` in `counts`. The BIC counts `d` means, `d(d+1)/2` covariances and a weight per
-/// component, less one weight, and tries at most `n / (d + 1)` components (at least one).
+/// `criterion` in `counts`: the count with the lowest score ([`score_counts`]).
 pub fn choose_clusters(
     points: &[Vec<f64>],
     counts: std::ops::RangeInclusive<usize>,
     criterion: Criterion,
     seed: u64,
 ) -> Clustering {
+    choose_with_evidence(score_counts(points, counts, criterion, seed), None, 0.0)
+}
+
+/// From scored candidates, the lowest score, unless the candidate with `preferred` clusters
+/// scores within `evidence` of it, in which case that one: a change of count away from
+/// `preferred` must be supported by at least `evidence`. For a BIC, `ΔBIC ≈ 2 ln B` (the Bayes
+/// factor), and Kass & Raftery (1995) call 2 to 6 "positive", 6 to 10 "strong" and above 10
+/// "very strong" evidence; 0 is the plain lowest BIC.
+pub fn choose_with_evidence(
+    candidates: Vec<(f64, Clustering)>,
+    preferred: Option<usize>,
+    evidence: f64,
+) -> Clustering {
+    let best = candidates
+        .iter()
+        .map(|(s, _)| *s)
+        .fold(f64::INFINITY, f64::min);
+    let keep = preferred.and_then(|k| {
+        candidates
+            .iter()
+            .position(|(s, c)| c.centres.len() == k && *s <= best + evidence)
+    });
+    let index = keep.unwrap_or_else(|| {
+        candidates
+            .iter()
+            .position(|(s, _)| *s == best)
+            .expect("at least one candidate count")
+    });
+    candidates
+        .into_iter()
+        .nth(index)
+        .expect("an index of the candidates")
+        .1
+}
+
+/// Every candidate count of `counts` with its score under `criterion` (lower is better) and
+/// its clustering, in order of count. The BIC counts `d` means, `d(d+1)/2` covariances and a
+/// weight per component, less one weight, and tries at most `n / (d + 1)` components (at
+/// least one).
+pub fn score_counts(
+    points: &[Vec<f64>],
+    counts: std::ops::RangeInclusive<usize>,
+    criterion: Criterion,
+    seed: u64,
+) -> Vec<(f64, Clustering)> {
     let n = points.len();
     let d = points.first().map_or(0, Vec::len);
     let lo = (*counts.start()).max(1);
@@ -333,7 +377,7 @@ pub fn choose_clusters(
         Criterion::Bic | Criterion::BicWithBackground => (*counts.end()).min((n / (d + 1)).max(1)),
         Criterion::Paper { .. } => (*counts.end()).min(n.max(1)),
     };
-    let mut best: Option<(f64, Clustering)> = None;
+    let mut out = Vec::with_capacity(hi + 1 - lo.min(hi));
     for k in lo.min(hi)..=hi {
         let (score, clustering) = match criterion {
             Criterion::Bic | Criterion::BicWithBackground => {
@@ -382,11 +426,9 @@ pub fn choose_clusters(
                 )
             }
         };
-        if best.as_ref().is_none_or(|(b, _)| score < *b) {
-            best = Some((score, clustering));
-        }
+        out.push((score, clustering));
     }
-    best.expect("at least one candidate count").1
+    out
 }
 
 /// Stable identities across clusterings: match `new` cluster centres to `old` class centres by
@@ -463,6 +505,11 @@ pub struct RecognitionSettings {
     pub gamma: GammaParameterisation,
     /// Seed of the clusterings.
     pub seed: u64,
+    /// Evidence a change of the class count needs ([`choose_with_evidence`]; for the BIC
+    /// criteria, in units of `2 ln B`): the count stays at the previous round's (at the first
+    /// round, at `initial_classes`) unless another count's score is lower by more than this.
+    /// 0: the lowest score every round.
+    pub evidence: f64,
 }
 
 /// The online class recognizer.
@@ -511,7 +558,11 @@ impl Recognizer {
         let range =
             previous.saturating_sub(self.settings.delta).max(1)..=previous + self.settings.delta;
         let seed = self.settings.seed.wrapping_add(self.round as u64);
-        let clustering = choose_clusters(&points, range, self.settings.criterion, seed);
+        let clustering = choose_with_evidence(
+            score_counts(&points, range, self.settings.criterion, seed),
+            Some(previous),
+            self.settings.evidence,
+        );
         let k = clustering.centres.len();
         // Match new clusters to old classes.
         let old: Vec<Vec<f64>> = self.classes.iter().map(|c| c.centre.clone()).collect();
@@ -574,6 +625,37 @@ mod tests {
         (out, labels)
     }
 
+    /// The evidence rule: the preferred count is kept while its score is within the margin of
+    /// the best, and given up once it is not; with no preference, or a margin of 0, the lowest
+    /// score wins.
+    #[test]
+    fn a_change_of_count_needs_the_stated_evidence() {
+        let candidate = |k: usize, score: f64| {
+            (
+                score,
+                Clustering {
+                    assignment: vec![0; k],
+                    centres: vec![vec![0.0]; k],
+                },
+            )
+        };
+        let scores = || {
+            vec![
+                candidate(3, 105.0),
+                candidate(4, 100.0),
+                candidate(5, 108.0),
+            ]
+        };
+        let count = |c: Clustering| c.centres.len();
+        assert_eq!(count(choose_with_evidence(scores(), None, 6.0)), 4);
+        assert_eq!(count(choose_with_evidence(scores(), Some(3), 0.0)), 4);
+        assert_eq!(count(choose_with_evidence(scores(), Some(3), 6.0)), 3);
+        assert_eq!(count(choose_with_evidence(scores(), Some(5), 6.0)), 4);
+        assert_eq!(count(choose_with_evidence(scores(), Some(5), 8.0)), 5);
+        // A preferred count that is not among the candidates: the lowest score.
+        assert_eq!(count(choose_with_evidence(scores(), Some(9), 100.0)), 4);
+    }
+
     /// Table 1's three classes plus ten objects scattered over the same box: with the
     /// background component the scattered ones get no class of their own (plain BIC gives five
     /// of them a fourth class).
@@ -594,6 +676,7 @@ mod tests {
             initial_classes: 4,
             gamma: GammaParameterisation::ShapeScale,
             seed: 7,
+            evidence: 0.0,
         });
         r.recluster(&p);
         assert_eq!(
@@ -648,6 +731,7 @@ mod tests {
             initial_classes: 4,
             gamma: GammaParameterisation::ShapeScale,
             seed: 7,
+            evidence: 0.0,
         });
         let first = r.recluster(&p);
         assert_eq!(r.classes.len(), 3);

@@ -164,6 +164,7 @@ pub fn compute(
         initial_classes: truth.len(),
         gamma: s.gamma,
         seed,
+        evidence: 0.0,
     });
     let mut rows = Vec::with_capacity(segments);
     let mut round = 0;

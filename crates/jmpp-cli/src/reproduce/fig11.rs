@@ -61,6 +61,11 @@ pub struct Fig11Args {
     /// estimates (the criterion's ceiling when Steps 1–2 are exact).
     #[arg(long)]
     pub true_profiles: bool,
+    /// Evidence (in units of 2 ln B ≈ ΔBIC) a change of the class count needs: the count stays
+    /// at the previous round's unless another count's BIC is lower by more than this (0: the
+    /// lowest BIC every round). Kass & Raftery (1995): 6 "strong", 10 "very strong".
+    #[arg(long, default_value_t = 0.0)]
+    pub evidence: f64,
     /// Density of a heading change in the posterior-mean profiles of the default criterion:
     /// `gaussian` (eq. 2 with Gaussian estimation noise) or `angular` (the projected normal
     /// law, which wraps and has the heavy tails of a heading measured at low speed; see
@@ -182,6 +187,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
                 initial_classes: new_class,
                 gamma: scenario.gamma,
                 seed,
+                evidence: args.evidence,
             });
             let mut seen = known.clone();
             let mut out = Vec::with_capacity(max_new + 1);
@@ -254,6 +260,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
             "criterion": name,
             "true_profiles": args.true_profiles,
             "heading_density": format!("{:?}", args.heading_density).to_lowercase(),
+            "evidence": args.evidence,
             "repetitions": counts.len(),
             "n_new": n_new,
             "p_detect": p_detect,
