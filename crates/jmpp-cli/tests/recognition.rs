@@ -81,3 +81,65 @@ fn fig11_reports_detection_curve_and_false_births_for_every_criterion() {
         assert!((0.0..=1.0).contains(&fb));
     }
 }
+
+/// The per-repetition files: `fig11_counts.csv` holds the class count after every new object
+/// and agrees with the JSON curve; `--save-features` writes every object's two clustering
+/// features with its true class (4 × 100 known objects and 60 new ones); the same seed gives
+/// the same bytes; the angular heading law and the evidence margin are echoed in the JSON.
+#[test]
+fn fig11_writes_counts_and_features_per_repetition() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "reproduce",
+        "fig11",
+        "--repetitions",
+        "1",
+        "--seed",
+        "3",
+        "--heading-density",
+        "angular",
+        "--evidence",
+        "6",
+        "--save-features",
+        "--format",
+        "json",
+    ];
+    let v = json(&jmpp(&args, dir.path()));
+    assert_eq!(v["heading_density"], "angular");
+    assert_eq!(v["evidence"], 6.0);
+    let out = dir.path().join("jmpp-reproduce");
+    let counts = std::fs::read_to_string(out.join("fig11_counts.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = counts
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 61);
+    let p = v["p_detect"].as_array().unwrap();
+    for (n, r) in rows.iter().enumerate() {
+        assert_eq!(r[..3], ["0", "3", &n.to_string()]);
+        if n > 0 {
+            let five = r[3] == "5";
+            assert_eq!(p[n - 1].as_f64().unwrap(), if five { 1.0 } else { 0.0 });
+        }
+    }
+    let features = std::fs::read_to_string(out.join("fig11_features.csv")).unwrap();
+    let mut per_class = [0usize; 5];
+    for line in features.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        per_class[f[3].parse::<usize>().unwrap()] += 1;
+        for x in &f[4..6] {
+            assert!(x.parse::<f64>().unwrap().is_finite(), "{line}");
+        }
+    }
+    assert_eq!(per_class, [100, 100, 100, 100, 60]);
+    jmpp(&args, dir.path());
+    assert_eq!(
+        std::fs::read_to_string(out.join("fig11_features.csv")).unwrap(),
+        features
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("fig11_counts.csv")).unwrap(),
+        counts
+    );
+}

@@ -13,7 +13,9 @@ use jmpp_core::model::{LinearModel, MeasurementNoise};
 use jmpp_core::profile_fit::{fit_channel, FitOptions};
 use jmpp_core::profile_posterior::{posterior_mean_profile_with, SampleDensity};
 use jmpp_core::profiling::START_UP_STATES;
-use jmpp_core::recognition::{Criterion, RecognitionSettings, Recognizer};
+use jmpp_core::recognition::{
+    features, natural_features, Criterion, RecognitionSettings, Recognizer,
+};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::estimate_track;
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -66,6 +68,12 @@ pub struct Fig11Args {
     /// lowest BIC every round). Kass & Raftery (1995): 6 "strong", 10 "very strong".
     #[arg(long, default_value_t = 0.0)]
     pub evidence: f64,
+    /// Also write every repetition's clustering features, object by object, to
+    /// `OUT/fig11_features.csv` (repetition, seed, object, true class, then the features the
+    /// criterion clusters: `logit λ` and `ln σ²` of the heading profile), for study of the
+    /// criterion outside this command.
+    #[arg(long)]
+    pub save_features: bool,
     /// Density of a heading change in the posterior-mean profiles of the default criterion:
     /// `gaussian` (eq. 2 with Gaussian estimation noise) or `angular` (the projected normal
     /// law, which wraps and has the heavy tails of a heading measured at low speed; see
@@ -78,6 +86,10 @@ pub struct Fig11Args {
     #[command(flatten)]
     pub output: super::OutputArgs,
 }
+
+/// One repetition's class counts (after 0, 1, .. new objects) and its objects' classes and
+/// profiles (empty unless `--save-features`).
+type Repetition = (Vec<usize>, Vec<(usize, MotionProfile)>);
 
 /// Where each object's heading profile comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -165,8 +177,9 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         HeadingDensityArg::Angular => SampleDensity::Angular { dt: scenario.dt },
     };
     let bar = progress(args.repetitions as u64, "fig11");
-    // counts[rep][n] = classes reported after n new objects (n = 0 before any).
-    let counts: Vec<Vec<usize>> = (0..args.repetitions)
+    // counts[rep][n] = classes reported after n new objects (n = 0 before any), with the
+    // repetition's profiles.
+    let runs: Vec<Repetition> = (0..args.repetitions)
         .into_par_iter()
         .map(|rep| {
             let seed = args.seed.wrapping_add(rep as u64);
@@ -199,10 +212,36 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
                 out.push(r.classes.len());
             }
             bar.inc(1);
-            Ok(out)
+            Ok((out, if args.save_features { all } else { Vec::new() }))
         })
         .collect::<anyhow::Result<_>>()?;
     bar.finish_and_clear();
+    create_dir(&args.output.out)?;
+    if args.save_features {
+        let mut f = create_file(&args.output.out.join("fig11_features.csv"))?;
+        writeln!(f, "repetition,seed,object,class,logit_rate,ln_variance")?;
+        for (rep, (_, all)) in runs.iter().enumerate() {
+            for (i, (c, p)) in all.iter().enumerate() {
+                let x = match criterion {
+                    Criterion::BicWithBackground => natural_features(p),
+                    _ => features(p),
+                };
+                let seed = args.seed.wrapping_add(rep as u64);
+                writeln!(f, "{rep},{seed},{i},{c},{},{}", x[0], x[1])?;
+            }
+        }
+        f.flush()?;
+    }
+    let mut f = create_file(&args.output.out.join("fig11_counts.csv"))?;
+    writeln!(f, "repetition,seed,n_new,classes")?;
+    for (rep, (c, _)) in runs.iter().enumerate() {
+        let seed = args.seed.wrapping_add(rep as u64);
+        for (n, k) in c.iter().enumerate() {
+            writeln!(f, "{rep},{seed},{n},{k}")?;
+        }
+    }
+    f.flush()?;
+    let counts: Vec<Vec<usize>> = runs.into_iter().map(|(c, _)| c).collect();
     let reps = counts.len() as f64;
     let target = scenario.classes.len();
     let p_detect: Vec<f64> = (1..=max_new)
@@ -218,7 +257,6 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
             .map(|(n, _)| *n)
     };
 
-    create_dir(&args.output.out)?;
     let mut csv = create_file(&args.output.out.join("fig11.csv"))?;
     writeln!(csv, "n_new,p_detect")?;
     for (n, p) in n_new.iter().zip(&p_detect) {
@@ -284,7 +322,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
                 first_at(0.99)
             );
             println!(
-                "files: {0}/fig11.csv, {0}/fig11.svg",
+                "files: {0}/fig11.csv, {0}/fig11_counts.csv, {0}/fig11.svg",
                 args.output.out.display()
             );
         }
