@@ -11,6 +11,12 @@
 //! profile, and where they do not it sits inside the box by an amount the data decide. The box
 //! is this estimator's one choice: λ from 0.0009 to 0.999 per step, σ from 0.011 to 4.5 (rad or
 //! m/s per step). Holding μ at 0 matches Table 1, whose class means are 0.
+//!
+//! Each sample follows eq. (2)'s spike-and-slab law with a [`SampleDensity`]: Gaussian noise
+//! and slab (the paper's reading, [`posterior_mean_profile`]), or, for heading changes, the
+//! projected normal law on the circle ([`SampleDensity::Angular`]), which wraps and has the
+//! heavy tails of a heading measured at a speed comparable to the velocity error. Fig. 11
+//! uses the Gaussian by default; docs/REPRODUCING.md gives what each does there.
 
 use crate::mobility::ChannelProfile;
 
@@ -101,12 +107,17 @@ pub fn posterior_mean_profile_with(
 ) -> Option<ChannelProfile> {
     let (mut u, mut v) = (vec![0.0; a.len()], vec![0.0; a.len()]);
     posterior_with(a, noise, density, |l0, l1, column| {
-        // Normalise each sample's two densities by the larger.
+        // Normalise each sample's two densities by the larger (one `exp` per sample: the
+        // larger's factor is exactly 1).
         let mut base = 0.0;
         for (((&q0, &q1), uk), vk) in l0.iter().zip(l1).zip(&mut u).zip(&mut v) {
-            let m = q0.max(q1);
-            base += m;
-            (*uk, *vk) = ((q0 - m).exp(), (q1 - m).exp());
+            (*uk, *vk) = if q0 >= q1 {
+                base += q0;
+                (1.0, (q1 - q0).exp())
+            } else {
+                base += q1;
+                ((q0 - q1).exp(), 1.0)
+            };
         }
         // Samples outer, λ inner: the 57 running products are independent, so the loop is
         // bound by throughput (and vectorises) rather than by one chain of multiplications.

@@ -98,7 +98,7 @@ enum ProfileSource {
     Truth,
     /// The EM fit of Steps 1–2.
     Em,
-    /// The posterior mean ([`posterior_mean_profile`]) of the same acceleration series.
+    /// The posterior mean ([`posterior_mean_profile_with`]) of the same acceleration series.
     PosteriorMean,
 }
 
