@@ -70,8 +70,8 @@ pub struct Fig11Args {
     pub evidence: f64,
     /// Also write every repetition's clustering features, object by object, to
     /// `OUT/fig11_features.csv` (repetition, seed, object, true class, then the features the
-    /// criterion clusters: `logit λ` and `ln σ²` of the heading profile), for study of the
-    /// criterion outside this command.
+    /// criterion clusters: `logit λ` and `ln σ²` of the heading profile, `ln(σ² + 0.01)` for
+    /// `bic` and `paper`), for study of the criterion outside this command.
     #[arg(long)]
     pub save_features: bool,
     /// Density of a heading change in the posterior-mean profiles of the default criterion:
