@@ -1,5 +1,6 @@
 //! The posterior-mean profile of one 300-sample channel (Fig. 11's per-object cost): one
-//! logarithm per block of 64 samples (λ inner, 57 running products) against one per sample, one thread.
+//! logarithm per block of 64 samples (λ inner, 57 running products) against one per sample,
+//! one thread.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use jmpp_core::profile_posterior::{posterior_mean_profile, posterior_mean_profile_exact};
 use rand::{Rng, SeedableRng};

@@ -50,11 +50,11 @@ pub fn kmeans_fit(points: &[Vec<f64>], k: usize, restarts: usize, seed: u64) -> 
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let k = k.clamp(1, points.len().max(1));
     let mut best: Option<KMeans> = None;
+    let dims = points[0].len();
+    let (mut sums, mut counts) = (vec![0.0; k * dims], vec![0usize; k]);
     for _ in 0..restarts.max(1) {
         let mut centres = seed_centres(points, k, &mut rng);
         let mut assign = vec![0; points.len()];
-        let dims = points[0].len();
-        let (mut sums, mut counts) = (vec![0.0; k * dims], vec![0usize; k]);
         for _ in 0..300 {
             let mut changed = false;
             for (a, p) in assign.iter_mut().zip(points) {

@@ -244,23 +244,22 @@ mod tests {
     }
 
     /// The block products equal the sample-by-sample logarithms to rounding, also with an
-    /// outlier whose densities would underflow (its log-density, about −10⁷, is common to
-    /// every grid point, and rounding at that magnitude, ~10⁻⁹, is what the 10⁻¹⁰ relative
-    /// tolerance allows on the weights' means).
+    /// outlier whose densities underflow at every grid point (below e⁻²²⁵⁰, for which the
+    /// log densities are kept).
     #[test]
     fn fast_and_exact_posteriors_agree() {
         for seed in 1..5 {
             let mut a = samples(0.1, 0.5, 0.2, 300, seed);
             // An outlier whose densities underflow at every grid point.
-            a[7] = 1e3;
+            a[7] = 300.0;
             let n = vec![0.04; 300];
             let fast = posterior_mean_profile(&a, &n).unwrap();
             let exact = posterior_mean_profile_exact(&a, &n, SampleDensity::Gaussian).unwrap();
             assert!(
-                (fast.rate - exact.rate).abs() < 1e-10 * exact.rate,
+                (fast.rate - exact.rate).abs() < 1e-12 * exact.rate,
                 "{fast:?} {exact:?}"
             );
-            assert!((fast.variance - exact.variance).abs() < 1e-10 * exact.variance);
+            assert!((fast.variance - exact.variance).abs() < 1e-12 * exact.variance);
         }
     }
 

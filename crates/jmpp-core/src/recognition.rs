@@ -70,6 +70,15 @@ pub enum Criterion {
 }
 
 impl Criterion {
+    /// The features this criterion clusters a profile on: [`natural_features`] for
+    /// [`Criterion::BicWithBackground`], [`features`] for the others.
+    pub fn features_of(&self, p: &MotionProfile) -> [f64; 2] {
+        match self {
+            Criterion::BicWithBackground => natural_features(p),
+            _ => features(p),
+        }
+    }
+
     /// The paper's criterion with its α, β and the notes' scale.
     pub const PAPER: Criterion = Criterion::Paper {
         alpha: 0.2,
@@ -332,30 +341,23 @@ pub fn choose_clusters(
 /// factor), and Kass & Raftery (1995) call 2 to 6 "positive", 6 to 10 "strong" and above 10
 /// "very strong" evidence; 0 is the plain lowest BIC.
 pub fn choose_with_evidence(
-    candidates: Vec<(f64, Clustering)>,
+    mut candidates: Vec<(f64, Clustering)>,
     preferred: Option<usize>,
     evidence: f64,
 ) -> Clustering {
-    let best = candidates
-        .iter()
-        .map(|(s, _)| *s)
-        .fold(f64::INFINITY, f64::min);
-    let keep = preferred.and_then(|k| {
-        candidates
-            .iter()
-            .position(|(s, c)| c.centres.len() == k && *s <= best + evidence)
-    });
-    let index = keep.unwrap_or_else(|| {
-        candidates
-            .iter()
-            .position(|(s, _)| *s == best)
-            .expect("at least one candidate count")
-    });
-    candidates
-        .into_iter()
-        .nth(index)
-        .expect("an index of the candidates")
-        .1
+    // The first of the lowest scores (a NaN score ranks above every number).
+    let lowest = (0..candidates.len())
+        .min_by(|&a, &b| candidates[a].0.total_cmp(&candidates[b].0))
+        .expect("at least one candidate count");
+    let best = candidates[lowest].0;
+    let index = preferred
+        .and_then(|k| {
+            candidates
+                .iter()
+                .position(|(s, c)| c.centres.len() == k && *s <= best + evidence)
+        })
+        .unwrap_or(lowest);
+    candidates.swap_remove(index).1
 }
 
 /// Every candidate count of `counts` with its score under `criterion` (lower is better) and
@@ -545,10 +547,7 @@ impl Recognizer {
         }
         let points: Vec<Vec<f64>> = profiles
             .iter()
-            .map(|p| match self.settings.criterion {
-                Criterion::BicWithBackground => natural_features(p).to_vec(),
-                _ => features(p).to_vec(),
-            })
+            .map(|p| self.settings.criterion.features_of(p).to_vec())
             .collect();
         let previous = if self.classes.is_empty() {
             self.settings.initial_classes
@@ -654,6 +653,13 @@ mod tests {
         assert_eq!(count(choose_with_evidence(scores(), Some(5), 8.0)), 5);
         // A preferred count that is not among the candidates: the lowest score.
         assert_eq!(count(choose_with_evidence(scores(), Some(9), 100.0)), 4);
+        // A NaN score is never the lowest (the old first-lowest rule did not panic on it).
+        let with_nan = vec![
+            candidate(2, f64::NAN),
+            candidate(3, 105.0),
+            candidate(4, 100.0),
+        ];
+        assert_eq!(count(choose_with_evidence(with_nan, Some(2), 6.0)), 4);
     }
 
     /// Table 1's three classes plus ten objects scattered over the same box: with the

@@ -13,9 +13,7 @@ use jmpp_core::model::{LinearModel, MeasurementNoise};
 use jmpp_core::profile_fit::{fit_channel, FitOptions};
 use jmpp_core::profile_posterior::{posterior_mean_profile_with, SampleDensity};
 use jmpp_core::profiling::START_UP_STATES;
-use jmpp_core::recognition::{
-    features, natural_features, Criterion, RecognitionSettings, Recognizer,
-};
+use jmpp_core::recognition::{Criterion, RecognitionSettings, Recognizer};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::estimate_track;
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -87,9 +85,15 @@ pub struct Fig11Args {
     pub output: super::OutputArgs,
 }
 
-/// One repetition's class counts (after 0, 1, .. new objects) and its objects' classes and
-/// profiles (empty unless `--save-features`).
-type Repetition = (Vec<usize>, Vec<(usize, MotionProfile)>);
+/// What one repetition gives.
+struct Repetition {
+    /// Its seed.
+    seed: u64,
+    /// Classes reported after 0, 1, .. new objects.
+    counts: Vec<usize>,
+    /// Every object's true class and profile (empty unless `--save-features`).
+    objects: Vec<(usize, MotionProfile)>,
+}
 
 /// Where each object's heading profile comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -177,8 +181,6 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         HeadingDensityArg::Angular => SampleDensity::Angular { dt: scenario.dt },
     };
     let bar = progress(args.repetitions as u64, "fig11");
-    // counts[rep][n] = classes reported after n new objects (n = 0 before any), with the
-    // repetition's profiles.
     let runs: Vec<Repetition> = (0..args.repetitions)
         .into_par_iter()
         .map(|rep| {
@@ -212,7 +214,11 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
                 out.push(r.classes.len());
             }
             bar.inc(1);
-            Ok((out, if args.save_features { all } else { Vec::new() }))
+            Ok(Repetition {
+                seed,
+                counts: out,
+                objects: if args.save_features { all } else { Vec::new() },
+            })
         })
         .collect::<anyhow::Result<_>>()?;
     bar.finish_and_clear();
@@ -220,28 +226,24 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
     if args.save_features {
         let mut f = create_file(&args.output.out.join("fig11_features.csv"))?;
         writeln!(f, "repetition,seed,object,class,logit_rate,ln_variance")?;
-        for (rep, (_, all)) in runs.iter().enumerate() {
-            for (i, (c, p)) in all.iter().enumerate() {
-                let x = match criterion {
-                    Criterion::BicWithBackground => natural_features(p),
-                    _ => features(p),
-                };
-                let seed = args.seed.wrapping_add(rep as u64);
-                writeln!(f, "{rep},{seed},{i},{c},{},{}", x[0], x[1])?;
+        for (rep, r) in runs.iter().enumerate() {
+            for (i, (c, p)) in r.objects.iter().enumerate() {
+                let x = criterion.features_of(p);
+                writeln!(f, "{rep},{},{i},{c},{},{}", r.seed, x[0], x[1])?;
             }
         }
         f.flush()?;
     }
     let mut f = create_file(&args.output.out.join("fig11_counts.csv"))?;
     writeln!(f, "repetition,seed,n_new,classes")?;
-    for (rep, (c, _)) in runs.iter().enumerate() {
-        let seed = args.seed.wrapping_add(rep as u64);
-        for (n, k) in c.iter().enumerate() {
-            writeln!(f, "{rep},{seed},{n},{k}")?;
+    for (rep, r) in runs.iter().enumerate() {
+        for (n, k) in r.counts.iter().enumerate() {
+            writeln!(f, "{rep},{},{n},{k}", r.seed)?;
         }
     }
     f.flush()?;
-    let counts: Vec<Vec<usize>> = runs.into_iter().map(|(c, _)| c).collect();
+    // counts[rep][n] = classes reported after n new objects (n = 0 before any).
+    let counts: Vec<Vec<usize>> = runs.into_iter().map(|r| r.counts).collect();
     let reps = counts.len() as f64;
     let target = scenario.classes.len();
     let p_detect: Vec<f64> = (1..=max_new)
