@@ -143,3 +143,45 @@ fn fig11_writes_counts_and_features_per_repetition() {
         counts
     );
 }
+
+/// `--oracle`: the likelihood-ratio ceiling. Its threshold is the largest statistic before any
+/// new object when 5% of 10 repetitions rounds down to none, so no repetition false-births;
+/// with 60 new objects every repetition detects (over 100 repetitions the statistic after 60
+/// objects is at least 72.8 and before any at most 23.1, docs/REPRODUCING.md). The
+/// per-repetition statistics are written, non-negative, one row per repetition and count.
+#[test]
+fn fig11_oracle_detects_within_its_false_alarm_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&jmpp(
+        &[
+            "reproduce",
+            "fig11",
+            "--oracle",
+            "--repetitions",
+            "10",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    ));
+    assert_eq!(v["criterion"], "oracle");
+    assert_eq!(v["false_birth_rate"], 0.0);
+    let p = v["p_detect"].as_array().unwrap();
+    assert_eq!(p.len(), 60);
+    assert_eq!(p[59], 1.0, "{v}");
+    let threshold = v["threshold"].as_f64().unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("jmpp-reproduce/fig11_oracle.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 10 * 61);
+    assert!(rows.iter().all(|r| r[3] >= 0.0));
+    let null_max = rows
+        .iter()
+        .filter(|r| r[2] == 0.0)
+        .map(|r| r[3])
+        .fold(0.0, f64::max);
+    assert_eq!(threshold, null_max);
+}

@@ -16,6 +16,7 @@
 //! | [`unknown_input`] | sec. IV step 1, Fig. 5 | delayed unbiased minimum-variance input and state estimation |
 //! | [`acceleration`] | sec. IV step 2 | speed, heading and vertical changes and their estimation noise |
 //! | [`profile_fit`] | eq. (6) | EM fit of the spike-and-slab profile Θ̂ with the noise held fixed |
+//! | [`profile_posterior`] | eq. (2) | one channel's grid likelihood of Θ: posterior-mean profiles, marginal likelihoods under a class prior |
 //! | [`classify`] | sec. IV step 3, eqs. (7)–(8) | class posteriors: the paper's, the class-marginal likelihood, QDA |
 //! | [`profiling`] | — | steps 1–3 over many tracks, confusion matrices |
 //! | [`class_aware`] | sec. II, IV | class-aware time update from the input moments of a class or profile |
@@ -24,6 +25,7 @@
 //! | [`clustering`] | sec. IV step 4 | seeded k-means++ |
 //! | [`assignment`] | — | Hungarian method for identities and label maps |
 //! | [`recognition`] | sec. IV step 4 | re-clustering (BIC or the paper's criterion), stable ids, births and deaths, refit |
+//! | [`novelty_test`] | Fig. 11 | the likelihood-ratio test for a new class with every class prior known: Fig. 11's ceiling |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`track_cleaning`] | — | duplicates, duplicate times, repeated positions, gap splits of recorded tracks, counted
 //! | [`tracking`] | — | running a filter along a track, k-step prediction |
@@ -59,6 +61,7 @@ pub mod hyper_fit;
 pub mod metrics;
 pub mod mobility;
 pub mod model;
+pub mod novelty_test;
 pub mod observation;
 pub mod online;
 pub mod profile_fit;

@@ -18,7 +18,7 @@
 //! heavy tails of a heading measured at a speed comparable to the velocity error. Fig. 11
 //! uses the Gaussian by default; docs/REPRODUCING.md gives what each does there.
 
-use crate::mobility::ChannelProfile;
+use crate::mobility::{ChannelPrior, ChannelProfile, GammaParameterisation};
 
 /// Grid of `logit λ`: from, step, points.
 const LOGIT_GRID: (f64, f64, usize) = (-7.0, 0.25, 57);
@@ -92,6 +92,17 @@ pub fn posterior_mean_profile(a: &[f64], noise: &[f64]) -> Option<ChannelProfile
 }
 
 /// The posterior-mean profile of samples `a` with noise variances `noise` (μ = 0), each sample
+/// distributed by `density` ([`grid_likelihood`]'s posterior mean); `None` for fewer than 10
+/// samples.
+pub fn posterior_mean_profile_with(
+    a: &[f64],
+    noise: &[f64],
+    density: SampleDensity,
+) -> Option<ChannelProfile> {
+    grid_likelihood(a, noise, density).map(|g| g.posterior_mean())
+}
+
+/// The grid log-likelihood of samples `a` with noise variances `noise` (μ = 0), each sample
 /// distributed by `density`; `None` for fewer than 10 samples.
 ///
 /// Cost: the log-likelihood at each of the 3,477 grid points is a sum of `a.len()` logarithms
@@ -100,13 +111,9 @@ pub fn posterior_mean_profile(a: &[f64], noise: &[f64]) -> Option<ChannelProfile
 /// `[min(λ, 1 − λ), 1] ⊇ [9·10⁻⁴, 1]`, so the factors of [`BLOCK`] samples can be multiplied
 /// before one logarithm is taken without underflow: 64 times fewer logarithms, equal to the
 /// sample-by-sample sum ([`posterior_mean_profile_exact`]) to rounding.
-pub fn posterior_mean_profile_with(
-    a: &[f64],
-    noise: &[f64],
-    density: SampleDensity,
-) -> Option<ChannelProfile> {
+pub fn grid_likelihood(a: &[f64], noise: &[f64], density: SampleDensity) -> Option<GridLikelihood> {
     let (mut u, mut v) = (vec![0.0; a.len()], vec![0.0; a.len()]);
-    posterior_with(a, noise, density, |l0, l1, column| {
+    grid_with(a, noise, density, |l0, l1, column| {
         // Normalise each sample's two densities by the larger (one `exp` per sample: the
         // larger's factor is exactly 1).
         let mut base = 0.0;
@@ -156,7 +163,7 @@ pub fn posterior_mean_profile_exact(
     noise: &[f64],
     density: SampleDensity,
 ) -> Option<ChannelProfile> {
-    posterior_with(a, noise, density, |l0, l1, column| {
+    grid_with(a, noise, density, |l0, l1, column| {
         for lam in column.iter_mut() {
             let l = *lam;
             *lam = l0
@@ -169,16 +176,17 @@ pub fn posterior_mean_profile_exact(
                 .sum();
         }
     })
+    .map(|g| g.posterior_mean())
 }
 
-/// The grid posterior of both. `column(ln p₀, ln p₁, λs)` replaces each λ of one σ² column by
-/// the log-likelihood `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)` (up to a constant).
-fn posterior_with(
+/// The grid of both. `column(ln p₀, ln p₁, λs)` replaces each λ of one σ² column by the
+/// log-likelihood `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)` (up to a constant).
+fn grid_with(
     a: &[f64],
     noise: &[f64],
     density: SampleDensity,
     mut column: impl FnMut(&[f64], &[f64], &mut [f64]),
-) -> Option<ChannelProfile> {
+) -> Option<GridLikelihood> {
     if a.len() < 10 {
         return None;
     }
@@ -188,36 +196,124 @@ fn posterior_with(
         .map(|(&x, &n)| density.ln_density(x, n))
         .collect();
     let mut slab = vec![0.0; a.len()];
-    let mut values = vec![0.0; LOGIT_GRID.2];
-    let mut grid = Vec::with_capacity(LOGIT_GRID.2 * LN_VARIANCE_GRID.2);
+    let mut values = vec![0.0; N_LOGIT];
+    let mut ln = Vec::with_capacity(GRID_POINTS);
     for j in 0..LN_VARIANCE_GRID.2 {
-        let ln_var = LN_VARIANCE_GRID.0 + LN_VARIANCE_GRID.1 * j as f64;
-        let var = ln_var.exp();
+        let var = ln_variance_at(j).exp();
         for ((s, &x), &n) in slab.iter_mut().zip(a).zip(noise) {
             *s = density.ln_density(x, var + n);
         }
         for (i, v) in values.iter_mut().enumerate() {
-            let logit = LOGIT_GRID.0 + LOGIT_GRID.1 * i as f64;
-            *v = 1.0 / (1.0 + (-logit).exp());
+            *v = 1.0 / (1.0 + (-logit_at(i)).exp());
         }
         column(&noise_only, &slab, &mut values);
-        for (i, &ll) in values.iter().enumerate() {
-            grid.push((LOGIT_GRID.0 + LOGIT_GRID.1 * i as f64, ln_var, ll));
+        ln.extend_from_slice(&values);
+    }
+    Some(GridLikelihood { ln })
+}
+
+/// Number of grid points (`57 × 61`).
+pub const GRID_POINTS: usize = N_LOGIT * LN_VARIANCE_GRID.2;
+
+/// `logit λ` at column `i` of the grid.
+fn logit_at(i: usize) -> f64 {
+    LOGIT_GRID.0 + LOGIT_GRID.1 * i as f64
+}
+
+/// `ln σ²` at row `j` of the grid.
+fn ln_variance_at(j: usize) -> f64 {
+    LN_VARIANCE_GRID.0 + LN_VARIANCE_GRID.1 * j as f64
+}
+
+/// One channel's log-likelihood of `(logit λ, ln σ²)` on the grid (μ = 0), up to a constant
+/// that depends on the samples only: what [`posterior_mean_profile_with`] averages over, and
+/// what [`GridLikelihood::ln_marginal`] integrates against a class prior.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridLikelihood {
+    /// `ln L` at grid point `j · 57 + i` (row `j` of `ln σ²`, column `i` of `logit λ`).
+    ln: Vec<f64>,
+}
+
+impl GridLikelihood {
+    /// The posterior mean of `(logit λ, ln σ²)` under the flat prior on the box, as a profile.
+    pub fn posterior_mean(&self) -> ChannelProfile {
+        let best = self.ln.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (mut logit, mut ln_var, mut total) = (0.0, 0.0, 0.0);
+        for (g, &ll) in self.ln.iter().enumerate() {
+            let w = (ll - best).exp();
+            logit += w * logit_at(g % N_LOGIT);
+            ln_var += w * ln_variance_at(g / N_LOGIT);
+            total += w;
+        }
+        ChannelProfile {
+            rate: 1.0 / (1.0 + (-logit / total).exp()),
+            mean: 0.0,
+            variance: (ln_var / total).exp(),
         }
     }
-    let best = grid.iter().map(|g| g.2).fold(f64::NEG_INFINITY, f64::max);
-    let (mut logit, mut ln_var, mut total) = (0.0, 0.0, 0.0);
-    for (l, v, ll) in grid {
-        let w = (ll - best).exp();
-        logit += w * l;
-        ln_var += w * v;
-        total += w;
+
+    /// `ln ∫ L(λ, σ²) P(λ, σ² | Ψ) dλ dσ²` on the grid, up to the same constant as the
+    /// likelihood: the object's marginal likelihood under a class prior (eq. 4's Beta on λ and
+    /// Gamma on the precision, with μ held at 0, [`PriorOnGrid`]). The constant is common to
+    /// every prior, so differences between classes are exact log Bayes factors (on the grid).
+    pub fn ln_marginal(&self, prior: &PriorOnGrid) -> f64 {
+        let best = self
+            .ln
+            .iter()
+            .zip(&prior.ln)
+            .map(|(l, p)| l + p)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if best == f64::NEG_INFINITY {
+            return best;
+        }
+        let sum: f64 = self
+            .ln
+            .iter()
+            .zip(&prior.ln)
+            .map(|(l, p)| (l + p - best).exp())
+            .sum();
+        best + sum.ln()
     }
-    Some(ChannelProfile {
-        rate: 1.0 / (1.0 + (-logit / total).exp()),
-        mean: 0.0,
-        variance: (ln_var / total).exp(),
-    })
+}
+
+/// A channel prior of eq. (4) as log probabilities of the grid's cells: `λ ~ Beta(a, b)` and
+/// the precision `1/σ² ~ Gamma(α, β)` (β read by `gamma`), their densities taken in the
+/// grid's coordinates `(logit λ, ln σ²)` (Jacobians `λ(1 − λ)` and `1/σ²`) times the cell
+/// area, and normalised over the box (the prior restricted to the box; the pulse mean μ is
+/// held at 0, as in the grid likelihood).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PriorOnGrid {
+    ln: Vec<f64>,
+}
+
+impl PriorOnGrid {
+    /// The grid version of `prior`.
+    pub fn new(prior: &ChannelPrior, gamma: GammaParameterisation) -> Self {
+        use statrs::function::{beta::ln_beta, gamma::ln_gamma};
+        let [a, b] = prior.beta;
+        let (shape, scale) = (prior.gamma[0], gamma.scale(prior.gamma[1]));
+        let ln_beta_ab = ln_beta(a, b);
+        let ln_gamma_norm = ln_gamma(shape) + shape * scale.ln();
+        let mut ln = Vec::with_capacity(GRID_POINTS);
+        for j in 0..LN_VARIANCE_GRID.2 {
+            // ln τ = −ln σ²; density of ln τ: τ^α e^{−τ/s} / (Γ(α) s^α).
+            let ln_tau = -ln_variance_at(j);
+            let lp_var = shape * ln_tau - ln_tau.exp() / scale - ln_gamma_norm;
+            for i in 0..N_LOGIT {
+                // Density of logit λ: λ^a (1 − λ)^b / B(a, b).
+                let u = logit_at(i);
+                let ln_lam = -(-u).exp().ln_1p();
+                let ln_one_minus = -u.exp().ln_1p();
+                ln.push(lp_var + a * ln_lam + b * ln_one_minus - ln_beta_ab);
+            }
+        }
+        let best = ln.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let total = best + ln.iter().map(|l| (l - best).exp()).sum::<f64>().ln();
+        for l in &mut ln {
+            *l -= total;
+        }
+        PriorOnGrid { ln }
+    }
 }
 
 #[cfg(test)]
@@ -241,6 +337,72 @@ mod tests {
                 p + noise.sample(&mut rng)
             })
             .collect()
+    }
+
+    /// The grid prior is a distribution, and for priors well inside the box its means of
+    /// `logit λ` and `ln τ` are the closed forms `ψ(a) − ψ(b)` and `ψ(α) + ln β` (shape/scale)
+    /// to within the grid's quadrature error (a small fraction of a step).
+    #[test]
+    fn prior_on_grid_has_the_prior_moments() {
+        use statrs::function::gamma::digamma;
+        for (beta, gamma) in [([4.0, 4.0], [10.0, 1.0]), ([4.5, 45.5], [10.0, 0.0207])] {
+            let prior = ChannelPrior {
+                beta,
+                gamma,
+                mean: 0.0,
+                shrinkage: 1.0,
+            };
+            let g = PriorOnGrid::new(&prior, GammaParameterisation::ShapeScale);
+            let p: Vec<f64> = g.ln.iter().map(|l| l.exp()).collect();
+            assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            let mean_logit: f64 = p
+                .iter()
+                .enumerate()
+                .map(|(k, w)| w * logit_at(k % N_LOGIT))
+                .sum();
+            let mean_ln_tau: f64 = p
+                .iter()
+                .enumerate()
+                .map(|(k, w)| -w * ln_variance_at(k / N_LOGIT))
+                .sum();
+            assert!((mean_logit - (digamma(beta[0]) - digamma(beta[1]))).abs() < 0.01);
+            assert!((mean_ln_tau - (digamma(gamma[0]) + gamma[1].ln())).abs() < 0.01);
+        }
+    }
+
+    /// A flat likelihood carries no evidence: its marginal is 0 (the likelihood's constant)
+    /// under every prior. And 300 samples of Table 1's class 1 (rare small pulses) and class 3
+    /// (frequent large ones) are each given the higher marginal likelihood by their own
+    /// class's prior, for every one of 20 seeded objects per class.
+    #[test]
+    fn marginal_likelihood_favours_the_generating_class() {
+        let classes = crate::mobility::table1_classes();
+        let gamma = GammaParameterisation::ShapeScale;
+        let priors: Vec<PriorOnGrid> = [&classes[0], &classes[2]]
+            .iter()
+            .map(|c| PriorOnGrid::new(&c.heading, gamma))
+            .collect();
+        let flat = GridLikelihood {
+            ln: vec![-3.0; GRID_POINTS],
+        };
+        for p in &priors {
+            assert!((flat.ln_marginal(p) + 3.0).abs() < 1e-12);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for (own, class) in [(0, &classes[0]), (1, &classes[2])] {
+            for k in 0..20 {
+                let profile = class.heading.sample(gamma, &mut rng);
+                let a = samples(profile.rate, profile.variance.sqrt(), 0.1, 300, 100 + k);
+                let noise = vec![0.01; a.len()];
+                let g = grid_likelihood(&a, &noise, SampleDensity::Gaussian).unwrap();
+                let own_ll = g.ln_marginal(&priors[own]);
+                let other = g.ln_marginal(&priors[1 - own]);
+                assert!(
+                    own_ll > other,
+                    "class {own}, object {k}: {own_ll} vs {other}"
+                );
+            }
+        }
     }
 
     /// The block products equal the sample-by-sample logarithms to rounding, also with an

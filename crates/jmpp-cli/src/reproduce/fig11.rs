@@ -10,8 +10,11 @@ use clap::{Args, ValueEnum};
 use jmpp_core::acceleration::extract;
 use jmpp_core::mobility::MotionProfile;
 use jmpp_core::model::{LinearModel, MeasurementNoise};
+use jmpp_core::novelty_test::{self, ln_ratio, new_class_statistic};
 use jmpp_core::profile_fit::{fit_channel, FitOptions};
-use jmpp_core::profile_posterior::{posterior_mean_profile_with, SampleDensity};
+use jmpp_core::profile_posterior::{
+    grid_likelihood, posterior_mean_profile_with, PriorOnGrid, SampleDensity,
+};
 use jmpp_core::profiling::START_UP_STATES;
 use jmpp_core::recognition::{Criterion, RecognitionSettings, Recognizer};
 use jmpp_core::simulation::{simulate, Scenario};
@@ -78,6 +81,14 @@ pub struct Fig11Args {
     /// `jmpp_core::profile_posterior::SampleDensity`).
     #[arg(long, value_enum, default_value_t = HeadingDensityArg::Gaussian)]
     pub heading_density: HeadingDensityArg,
+    /// The ceiling instead of a recogniser: the likelihood-ratio test for "a new class is
+    /// present" told every class's true prior (`jmpp_core::novelty_test`), on each object's
+    /// grid likelihood of its heading changes (`--heading-density` applies); its threshold is
+    /// the statistic's 95% point over the repetitions before any new object, so its false-birth
+    /// rate is at most 5% by construction. Writes `OUT/fig11_oracle.csv` (the statistic per
+    /// repetition and n) instead of `fig11_counts.csv`.
+    #[arg(long, conflicts_with_all = ["true_profiles", "save_features"])]
+    pub oracle: bool,
     /// Scenario file: the last class is the new one (default: the shipped fig11 scenario).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
@@ -106,6 +117,22 @@ enum ProfileSource {
     PosteriorMean,
 }
 
+/// The settled heading changes of a track and their noise variances (Steps 1–2).
+fn heading_changes(
+    model: &LinearModel,
+    noise: &jmpp_core::acceleration::EstimationNoise,
+    rows: &[jmpp_core::observation::Observation],
+) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+    let e = estimate_track(model, rows, false)?;
+    let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+    let a = extract(&e.states, &times);
+    let settled = START_UP_STATES.min(a.len());
+    let n: Vec<f64> = (settled..a.len())
+        .map(|k| noise.heading(a.horizontal_speed[k], a.dt[k]))
+        .collect();
+    Ok((a.heading[settled..].to_vec(), n))
+}
+
 /// The heading profile of every track, from `source` (the clustering features use only it).
 fn profiles(
     scenario: &Scenario,
@@ -122,17 +149,18 @@ fn profiles(
             let h = if source == ProfileSource::Truth {
                 t.profile.heading
             } else {
-                let e = estimate_track(model, &t.rows, false)?;
-                let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
-                let a = extract(&e.states, &times);
-                let n: Vec<f64> = (0..a.len())
-                    .map(|k| noise.heading(a.horizontal_speed[k], a.dt[k]))
-                    .collect();
-                let settled = START_UP_STATES.min(a.len());
                 let fit = if source == ProfileSource::Em {
+                    // The EM fit sees the start-up samples too (as since session 3).
+                    let e = estimate_track(model, &t.rows, false)?;
+                    let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
+                    let a = extract(&e.states, &times);
+                    let n: Vec<f64> = (0..a.len())
+                        .map(|k| noise.heading(a.horizontal_speed[k], a.dt[k]))
+                        .collect();
                     fit_channel(&a.heading, &n, &FitOptions::default()).map(|f| f.profile)
                 } else {
-                    posterior_mean_profile_with(&a.heading[settled..], &n[settled..], density)
+                    let (a, n) = heading_changes(model, noise, &t.rows)?;
+                    posterior_mean_profile_with(&a, &n, density)
                 };
                 fit.ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?
             };
@@ -180,6 +208,9 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         HeadingDensityArg::Gaussian => SampleDensity::Gaussian,
         HeadingDensityArg::Angular => SampleDensity::Angular { dt: scenario.dt },
     };
+    if args.oracle {
+        return run_oracle(&args, &scenario, &model, &noise, density);
+    }
     let bar = progress(args.repetitions as u64, "fig11");
     let runs: Vec<Repetition> = (0..args.repetitions)
         .into_par_iter()
@@ -250,6 +281,45 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         .map(|n| counts.iter().filter(|c| c[n] == target).count() as f64 / reps)
         .collect();
     let false_birth = counts.iter().filter(|c| c[0] >= target).count() as f64 / reps;
+    let name = match args.criterion {
+        CriterionArg::Default => "default",
+        CriterionArg::Bic => "bic",
+        CriterionArg::Paper => "paper",
+    };
+    report(
+        &args,
+        Curve {
+            name,
+            repetitions: counts.len(),
+            p_detect,
+            false_birth,
+        },
+        serde_json::json!({
+            "true_profiles": args.true_profiles,
+            "evidence": args.evidence,
+        }),
+    )
+}
+
+/// A detection curve to report.
+struct Curve {
+    /// Criterion name (`default`, `bic`, `paper`, `oracle`).
+    name: &'static str,
+    repetitions: usize,
+    /// P(new class reported) after 1, 2, .. new objects.
+    p_detect: Vec<f64>,
+    false_birth: f64,
+}
+
+/// Write `fig11.csv` and `fig11.svg` and print the table or JSON (with `extra`'s fields).
+fn report(args: &Fig11Args, curve: Curve, extra: serde_json::Value) -> anyhow::Result<()> {
+    let Curve {
+        name,
+        repetitions,
+        p_detect,
+        false_birth,
+    } = curve;
+    let max_new = p_detect.len();
     let n_new: Vec<usize> = (1..=max_new).collect();
     let first_at = |p: f64| {
         n_new
@@ -258,7 +328,6 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
             .find(|(_, &d)| d >= p)
             .map(|(n, _)| *n)
     };
-
     let mut csv = create_file(&args.output.out.join("fig11.csv"))?;
     writeln!(csv, "n_new,p_detect")?;
     for (n, p) in n_new.iter().zip(&p_detect) {
@@ -276,11 +345,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
             legend_outside: false,
         },
         &[Series {
-            name: format!(
-                "{:?} criterion, {} repetitions",
-                args.criterion,
-                counts.len()
-            ),
+            name: format!("{name} criterion, {repetitions} repetitions"),
             points: n_new
                 .iter()
                 .zip(&p_detect)
@@ -290,26 +355,29 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
             colour: 0,
         }],
     )?;
-    let name = match args.criterion {
-        CriterionArg::Default => "default",
-        CriterionArg::Bic => "bic",
-        CriterionArg::Paper => "paper",
+    let per_repetition = if name == "oracle" {
+        "fig11_oracle.csv"
+    } else {
+        "fig11_counts.csv"
     };
     match args.output.format {
-        Format::Json => print_json(&serde_json::json!({
-            "criterion": name,
-            "true_profiles": args.true_profiles,
-            "heading_density": format!("{:?}", args.heading_density).to_lowercase(),
-            "evidence": args.evidence,
-            "repetitions": counts.len(),
-            "n_new": n_new,
-            "p_detect": p_detect,
-            "false_birth_rate": false_birth,
-        })),
+        Format::Json => {
+            let mut json = serde_json::json!({
+                "criterion": name,
+                "heading_density": format!("{:?}", args.heading_density).to_lowercase(),
+                "repetitions": repetitions,
+                "n_new": n_new,
+                "p_detect": p_detect,
+                "false_birth_rate": false_birth,
+            });
+            if let (Some(j), serde_json::Value::Object(e)) = (json.as_object_mut(), extra) {
+                j.extend(e);
+            }
+            print_json(&json)
+        }
         Format::Table => {
             println!(
-                "Fig. 11 ({name} criterion, {} repetitions from seed {}): P(5 classes) after n new objects",
-                counts.len(),
+                "Fig. 11 ({name} criterion, {repetitions} repetitions from seed {}): P(5 classes) after n new objects",
                 args.seed
             );
             for n in [1, 5, 10, 15, 20, 25, 30, 40, 44, 50, 55, 60] {
@@ -323,11 +391,110 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
                 first_at(0.8),
                 first_at(0.99)
             );
-            println!(
-                "files: {0}/fig11.csv, {0}/fig11_counts.csv, {0}/fig11.svg",
-                args.output.out.display()
-            );
+            let out = args.output.out.display();
+            println!("files: {out}/fig11.csv, {out}/{per_repetition}, {out}/fig11.svg");
         }
     }
     Ok(())
 }
+
+/// `--oracle`: the likelihood-ratio test of [`jmpp_core::novelty_test`] with every class's
+/// true heading prior, over the same repetitions, tracks and Steps 1–2 as the recognisers.
+fn run_oracle(
+    args: &Fig11Args,
+    scenario: &Scenario,
+    model: &LinearModel,
+    noise: &jmpp_core::acceleration::EstimationNoise,
+    density: SampleDensity,
+) -> anyhow::Result<()> {
+    let new_class = scenario.classes.len() - 1;
+    let max_new = scenario.classes[new_class].objects;
+    let priors: Vec<PriorOnGrid> = scenario
+        .classes
+        .iter()
+        .map(|c| PriorOnGrid::new(&c.prior.heading, scenario.gamma))
+        .collect();
+    let known_total: usize = scenario.classes[..new_class]
+        .iter()
+        .map(|c| c.objects)
+        .sum();
+    let weights: Vec<f64> = scenario.classes[..new_class]
+        .iter()
+        .map(|c| c.objects as f64 / known_total as f64)
+        .collect();
+    let bar = progress(args.repetitions as u64, "fig11 oracle");
+    // statistics[rep][n]: T after n new objects.
+    let statistics: Vec<(u64, Vec<f64>)> = (0..args.repetitions)
+        .into_par_iter()
+        .map(|rep| {
+            let seed = args.seed.wrapping_add(rep as u64);
+            let tracks = simulate(scenario, seed)?;
+            let ratios: Vec<(usize, f64)> = tracks
+                .par_iter()
+                .map(|t| {
+                    let (a, n) = heading_changes(model, noise, &t.rows)?;
+                    let g = grid_likelihood(&a, &n, density)
+                        .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
+                    let known: Vec<(f64, f64)> = weights
+                        .iter()
+                        .zip(&priors)
+                        .map(|(&w, p)| (w, g.ln_marginal(p)))
+                        .collect();
+                    Ok((t.class, ln_ratio(g.ln_marginal(&priors[new_class]), &known)))
+                })
+                .collect::<anyhow::Result<_>>()?;
+            let mut pool: Vec<f64> = ratios
+                .iter()
+                .filter(|(c, _)| *c != new_class)
+                .map(|&(_, r)| r)
+                .collect();
+            let mut out = Vec::with_capacity(max_new + 1);
+            out.push(new_class_statistic(&pool).0);
+            for &(_, r) in ratios.iter().filter(|(c, _)| *c == new_class) {
+                pool.push(r);
+                out.push(new_class_statistic(&pool).0);
+            }
+            bar.inc(1);
+            Ok((seed, out))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    bar.finish_and_clear();
+    create_dir(&args.output.out)?;
+    let mut f = create_file(&args.output.out.join("fig11_oracle.csv"))?;
+    writeln!(f, "repetition,seed,n_new,statistic")?;
+    for (rep, (seed, t)) in statistics.iter().enumerate() {
+        for (n, x) in t.iter().enumerate() {
+            writeln!(f, "{rep},{seed},{n},{x}")?;
+        }
+    }
+    f.flush()?;
+    let null: Vec<f64> = statistics.iter().map(|(_, t)| t[0]).collect();
+    let threshold = novelty_test::threshold(&null, ORACLE_FALSE_ALARM)
+        .ok_or_else(|| anyhow::anyhow!("--oracle needs at least one repetition"))?;
+    let reps = statistics.len() as f64;
+    let p_detect: Vec<f64> = (1..=max_new)
+        .map(|n| statistics.iter().filter(|(_, t)| t[n] > threshold).count() as f64 / reps)
+        .collect();
+    let false_birth = null.iter().filter(|&&t| t > threshold).count() as f64 / reps;
+    if args.output.format == Format::Table {
+        println!(
+            "oracle: likelihood-ratio statistic's threshold {threshold:.2} (its 95% point before any new object)"
+        );
+    }
+    report(
+        args,
+        Curve {
+            name: "oracle",
+            repetitions: statistics.len(),
+            p_detect,
+            false_birth,
+        },
+        serde_json::json!({
+            "threshold": threshold,
+            "false_alarm_target": ORACLE_FALSE_ALARM,
+        }),
+    )
+}
+
+/// The oracle's false-alarm rate: the issue's false-birth target.
+const ORACLE_FALSE_ALARM: f64 = 0.05;
