@@ -51,7 +51,7 @@ fn fig10_reports_every_segment_of_every_length() {
 #[test]
 fn fig11_reports_detection_curve_and_false_births_for_every_criterion() {
     let dir = tempfile::tempdir().unwrap();
-    for criterion in ["default", "bic", "paper"] {
+    for criterion in ["default", "bic-background", "bic", "paper"] {
         let v = json(&jmpp(
             &[
                 "reproduce",
@@ -183,5 +183,9 @@ fn fig11_oracle_detects_within_its_false_alarm_rate() {
         .filter(|r| r[2] == 0.0)
         .map(|r| r[3])
         .fold(0.0, f64::max);
-    assert_eq!(threshold, null_max);
+    // serde_json's parser may be one unit in the last place off.
+    assert!(
+        (threshold - null_max).abs() <= 1e-12 * null_max.abs(),
+        "{threshold} vs {null_max}"
+    );
 }

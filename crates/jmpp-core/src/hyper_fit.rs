@@ -45,23 +45,58 @@ pub fn fit_beta(samples: &[f64]) -> [f64; 2] {
     let n = x.len() as f64;
     let mean = x.iter().sum::<f64>() / n.max(1.0);
     let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n.max(1.0);
-    if x.len() < MIN_MEMBERS || var <= 1e-12 {
+    if x.len() < MIN_MEMBERS {
         return [10.0 * mean, 10.0 * (1.0 - mean)];
     }
-    let common = (mean * (1.0 - mean) / var - 1.0).max(1e-3);
-    let (mut a, mut b) = (mean * common, (1.0 - mean) * common);
     let sl = x.iter().map(|v| v.ln()).sum::<f64>() / n;
     let sl1 = x.iter().map(|v| (1.0 - v).ln()).sum::<f64>() / n;
+    fit_beta_moments(BetaMoments {
+        mean,
+        variance: var,
+        mean_ln: sl,
+        mean_ln_complement: sl1,
+    })
+}
+
+/// What a Beta fit needs of a sample or of a distribution over λ: `E λ`, `Var λ` (for the
+/// method-of-moments start) and the sufficient statistics `E ln λ`, `E ln(1 − λ)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BetaMoments {
+    /// `E λ`.
+    pub mean: f64,
+    /// `Var λ`.
+    pub variance: f64,
+    /// `E ln λ`.
+    pub mean_ln: f64,
+    /// `E ln(1 − λ)`.
+    pub mean_ln_complement: f64,
+}
+
+/// Beta `(a, b)` maximising the expected log density under the given moments (for a sample's
+/// own moments, its maximum-likelihood fit; for the expected moments of an E-step, the
+/// M-step): Newton's method from the method-of-moments start, as [`fit_beta`]. No spread
+/// (`variance` ≈ 0) gives the mean with concentration `a + b = 10`.
+pub fn fit_beta_moments(m: BetaMoments) -> [f64; 2] {
+    let mean = m.mean;
+    if m.variance <= 1e-12 {
+        return [10.0 * mean, 10.0 * (1.0 - mean)];
+    }
+    let common = (mean * (1.0 - mean) / m.variance - 1.0).max(1e-3);
+    let (mut a, mut b) = (mean * common, (1.0 - mean) * common);
+    let (sl, sl1) = (m.mean_ln, m.mean_ln_complement);
     for _ in 0..100 {
         let ab = digamma(a + b);
         let (ga, gb) = (ab - digamma(a) + sl, ab - digamma(b) + sl1);
         let tab = trigamma(a + b);
         let (haa, hbb, hab) = (tab - trigamma(a), tab - trigamma(b), tab);
         let det = haa * hbb - hab * hab;
-        if det.abs() < 1e-300 {
+        if det.abs() < 1e-300 || !det.is_finite() {
             break;
         }
         let (da, db) = ((hbb * ga - hab * gb) / det, (haa * gb - hab * ga) / det);
+        if !(da.is_finite() && db.is_finite()) {
+            break;
+        }
         let mut t = 1.0;
         while a - t * da <= 0.0 || b - t * db <= 0.0 {
             t *= 0.5;
@@ -80,8 +115,19 @@ pub fn fit_gamma(samples: &[f64]) -> (f64, f64) {
     let x: Vec<f64> = samples.iter().map(|v| v.max(1e-300)).collect();
     let n = x.len() as f64;
     let mean = x.iter().sum::<f64>() / n.max(1.0);
-    let s = mean.ln() - x.iter().map(|v| v.ln()).sum::<f64>() / n.max(1.0);
-    if x.len() < MIN_MEMBERS || s <= 1e-12 {
+    if x.len() < MIN_MEMBERS {
+        return (2.0, mean / 2.0);
+    }
+    fit_gamma_moments(mean, x.iter().map(|v| v.ln()).sum::<f64>() / n)
+}
+
+/// Gamma `(shape, scale)` maximising the expected log density under `E τ = mean` and
+/// `E ln τ = mean_ln` (the sufficient statistics; see [`fit_beta_moments`]): the shape solves
+/// `ln α − ψ(α) = ln E τ − E ln τ` by Newton's method from Minka's start. No spread gives
+/// shape 2.
+pub fn fit_gamma_moments(mean: f64, mean_ln: f64) -> (f64, f64) {
+    let s = mean.ln() - mean_ln;
+    if s <= 1e-12 || !s.is_finite() {
         return (2.0, mean / 2.0);
     }
     let mut alpha = (3.0 - s + ((s - 3.0).powi(2) + 24.0 * s).sqrt()) / (12.0 * s);

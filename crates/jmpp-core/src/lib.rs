@@ -25,6 +25,7 @@
 //! | [`clustering`] | sec. IV step 4 | seeded k-means++ |
 //! | [`assignment`] | — | Hungarian method for identities and label maps |
 //! | [`recognition`] | sec. IV step 4 | re-clustering (BIC or the paper's criterion), stable ids, births and deaths, refit |
+//! | [`class_mixture`] | sec. IV step 4, eqs. (3)–(4) | classes as a mixture of class priors over the objects' grid likelihoods (EM); births by a likelihood-ratio test |
 //! | [`novelty_test`] | Fig. 11 | the likelihood-ratio test for a new class with every class prior known: Fig. 11's ceiling |
 //! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
 //! | [`track_cleaning`] | — | duplicates, duplicate times, repeated positions, gap splits of recorded tracks, counted
@@ -51,6 +52,7 @@ pub mod acceleration;
 pub mod assignment;
 pub mod class_aware;
 pub mod class_estimate;
+pub mod class_mixture;
 pub mod classify;
 pub mod cluster_agreement;
 pub mod clustering;

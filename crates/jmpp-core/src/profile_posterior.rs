@@ -215,6 +215,12 @@ fn grid_with(
 /// Number of grid points (`57 × 61`).
 pub const GRID_POINTS: usize = N_LOGIT * LN_VARIANCE_GRID.2;
 
+/// `(logit λ, ln σ²)` of grid point `g` (row `g / 57` of `ln σ²`, column `g % 57` of
+/// `logit λ`), `g < GRID_POINTS`.
+pub fn grid_point(g: usize) -> (f64, f64) {
+    (logit_at(g % N_LOGIT), ln_variance_at(g / N_LOGIT))
+}
+
 /// `logit λ` at column `i` of the grid.
 fn logit_at(i: usize) -> f64 {
     LOGIT_GRID.0 + LOGIT_GRID.1 * i as f64
@@ -235,6 +241,11 @@ pub struct GridLikelihood {
 }
 
 impl GridLikelihood {
+    /// `ln L` at every grid point, in the order of [`grid_point`].
+    pub fn ln_values(&self) -> &[f64] {
+        &self.ln
+    }
+
     /// The posterior mean of `(logit λ, ln σ²)` under the flat prior on the box, as a profile.
     pub fn posterior_mean(&self) -> ChannelProfile {
         let best = self.ln.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -284,35 +295,58 @@ impl GridLikelihood {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PriorOnGrid {
     ln: Vec<f64>,
+    rows: Vec<f64>,
+    columns: Vec<f64>,
 }
 
 impl PriorOnGrid {
-    /// The grid version of `prior`.
+    /// The log probability of every grid cell, in the order of [`grid_point`].
+    pub fn ln_cells(&self) -> &[f64] {
+        &self.ln
+    }
+
+    /// The grid version of `prior`. The density is a product of a `σ²` factor and a `λ`
+    /// factor, so it is built from 61 + 57 values, each factor normalised on its axis.
     pub fn new(prior: &ChannelPrior, gamma: GammaParameterisation) -> Self {
         use statrs::function::{beta::ln_beta, gamma::ln_gamma};
         let [a, b] = prior.beta;
         let (shape, scale) = (prior.gamma[0], gamma.scale(prior.gamma[1]));
         let ln_beta_ab = ln_beta(a, b);
         let ln_gamma_norm = ln_gamma(shape) + shape * scale.ln();
-        let mut ln = Vec::with_capacity(GRID_POINTS);
-        for j in 0..LN_VARIANCE_GRID.2 {
-            // ln τ = −ln σ²; density of ln τ: τ^α e^{−τ/s} / (Γ(α) s^α).
-            let ln_tau = -ln_variance_at(j);
-            let lp_var = shape * ln_tau - ln_tau.exp() / scale - ln_gamma_norm;
-            for i in 0..N_LOGIT {
-                // Density of logit λ: λ^a (1 − λ)^b / B(a, b).
+        // ln τ = −ln σ²; density of ln τ: τ^α e^{−τ/s} / (Γ(α) s^α).
+        let mut rows: Vec<f64> = (0..LN_VARIANCE_GRID.2)
+            .map(|j| {
+                let ln_tau = -ln_variance_at(j);
+                shape * ln_tau - ln_tau.exp() / scale - ln_gamma_norm
+            })
+            .collect();
+        // Density of logit λ: λ^a (1 − λ)^b / B(a, b).
+        let mut columns: Vec<f64> = (0..N_LOGIT)
+            .map(|i| {
                 let u = logit_at(i);
                 let ln_lam = -(-u).exp().ln_1p();
                 let ln_one_minus = -u.exp().ln_1p();
-                ln.push(lp_var + a * ln_lam + b * ln_one_minus - ln_beta_ab);
+                a * ln_lam + b * ln_one_minus - ln_beta_ab
+            })
+            .collect();
+        for axis in [&mut rows, &mut columns] {
+            let best = axis.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let total = best + axis.iter().map(|l| (l - best).exp()).sum::<f64>().ln();
+            for l in axis.iter_mut() {
+                *l -= total;
             }
         }
-        let best = ln.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let total = best + ln.iter().map(|l| (l - best).exp()).sum::<f64>().ln();
-        for l in &mut ln {
-            *l -= total;
+        let mut ln = Vec::with_capacity(GRID_POINTS);
+        for r in &rows {
+            ln.extend(columns.iter().map(|c| r + c));
         }
-        PriorOnGrid { ln }
+        PriorOnGrid { ln, rows, columns }
+    }
+
+    /// The log `σ²` factor of each row and the log `λ` factor of each column
+    /// (`ln_cells()[j · 57 + i] = rows[j] + columns[i]`).
+    pub fn factors(&self) -> (&[f64], &[f64]) {
+        (&self.rows, &self.columns)
     }
 }
 

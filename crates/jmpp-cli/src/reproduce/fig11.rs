@@ -8,15 +8,16 @@ use super::classes::calibration;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::{Args, ValueEnum};
 use jmpp_core::acceleration::extract;
+use jmpp_core::class_mixture::{MixtureRecognizer, MixtureSettings, Population};
 use jmpp_core::mobility::MotionProfile;
 use jmpp_core::model::{LinearModel, MeasurementNoise};
 use jmpp_core::novelty_test::{self, ln_ratio, new_class_statistic};
 use jmpp_core::profile_fit::{fit_channel, FitOptions};
 use jmpp_core::profile_posterior::{
-    grid_likelihood, posterior_mean_profile_with, PriorOnGrid, SampleDensity,
+    grid_likelihood, posterior_mean_profile_with, GridLikelihood, PriorOnGrid, SampleDensity,
 };
 use jmpp_core::profiling::START_UP_STATES;
-use jmpp_core::recognition::{Criterion, RecognitionSettings, Recognizer};
+use jmpp_core::recognition::{natural_features, Criterion, RecognitionSettings, Recognizer};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::estimate_track;
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -30,9 +31,16 @@ pub const FIG11_SCENARIO: &str = include_str!("../../../../scenarios/fig11.toml"
 /// Which cluster-count criterion.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum CriterionArg {
-    /// BIC over full-covariance Gaussian mixtures with a uniform background component, on
-    /// posterior-mean heading profiles (`jmpp_core::profile_posterior`); no free scale.
+    /// A mixture of the paper's class priors (Beta on λ, Gamma on the precision) over each
+    /// object's grid likelihood of its heading changes, fitted by EM; a class is born when a
+    /// likelihood-ratio test with the current classes held beats the BIC's price of its 5
+    /// parameters (`jmpp_core::class_mixture`); no free scale. Heading law: angular unless
+    /// `--heading-density` says otherwise.
     Default,
+    /// BIC over full-covariance Gaussian mixtures with a uniform background component, on
+    /// posterior-mean heading profiles (`jmpp_core::profile_posterior`); no free scale. The
+    /// default of sessions 4–6.
+    BicBackground,
     /// BIC over full-covariance Gaussian mixtures on the EM profiles (session 3's default).
     Bic,
     /// The paper's α Σw + (1 − α) β n_C with α = 0.2, β = 10 and the notes' feature scale 35.
@@ -75,12 +83,13 @@ pub struct Fig11Args {
     /// `bic` and `paper`), for study of the criterion outside this command.
     #[arg(long)]
     pub save_features: bool,
-    /// Density of a heading change in the posterior-mean profiles of the default criterion:
-    /// `gaussian` (eq. 2 with Gaussian estimation noise) or `angular` (the projected normal
-    /// law, which wraps and has the heavy tails of a heading measured at low speed; see
-    /// `jmpp_core::profile_posterior::SampleDensity`).
-    #[arg(long, value_enum, default_value_t = HeadingDensityArg::Gaussian)]
-    pub heading_density: HeadingDensityArg,
+    /// Density of a heading change in the grid likelihoods (criteria `default`,
+    /// `bic-background` and `--oracle`): `gaussian` (eq. 2 with Gaussian estimation noise) or
+    /// `angular` (the projected normal law, which wraps and has the heavy tails of a heading
+    /// measured at low speed; see `jmpp_core::profile_posterior::SampleDensity`). Unset:
+    /// angular for `default`, Gaussian otherwise.
+    #[arg(long, value_enum)]
+    pub heading_density: Option<HeadingDensityArg>,
     /// The ceiling instead of a recogniser: the likelihood-ratio test for "a new class is
     /// present" told every class's true prior (`jmpp_core::novelty_test`), on each object's
     /// grid likelihood of its heading changes (`--heading-density` applies); its threshold is
@@ -194,17 +203,24 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         ..LinearModel::paper(10.0)
     };
     let noise = calibration(&scenario, &model, false, args.seed);
+    let mixture = args.criterion == CriterionArg::Default && !args.oracle;
+    anyhow::ensure!(
+        !(mixture && args.true_profiles),
+        "--true-profiles needs a criterion on point profiles (bic-background, bic, paper): the default clusters grid likelihoods"
+    );
     let source = match (args.true_profiles, args.criterion) {
         (true, _) => ProfileSource::Truth,
-        (false, CriterionArg::Default) => ProfileSource::PosteriorMean,
+        (false, CriterionArg::Default | CriterionArg::BicBackground) => {
+            ProfileSource::PosteriorMean
+        }
         (false, _) => ProfileSource::Em,
     };
     let criterion = match args.criterion {
-        CriterionArg::Default => Criterion::BicWithBackground,
+        CriterionArg::Default | CriterionArg::BicBackground => Criterion::BicWithBackground,
         CriterionArg::Bic => Criterion::Bic,
         CriterionArg::Paper => Criterion::PAPER,
     };
-    let density = match args.heading_density {
+    let density = match heading_density(&args) {
         HeadingDensityArg::Gaussian => SampleDensity::Gaussian,
         HeadingDensityArg::Angular => SampleDensity::Angular { dt: scenario.dt },
     };
@@ -212,46 +228,58 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         return run_oracle(&args, &scenario, &model, &noise, density);
     }
     let bar = progress(args.repetitions as u64, "fig11");
-    let runs: Vec<Repetition> = (0..args.repetitions)
-        .into_par_iter()
-        .map(|rep| {
-            let seed = args.seed.wrapping_add(rep as u64);
-            let all = profiles(&scenario, &model, &noise, seed, source, density)?;
-            let known: Vec<MotionProfile> = all
-                .iter()
-                .filter(|(c, _)| *c != new_class)
-                .map(|(_, p)| *p)
-                .collect();
-            let new: Vec<MotionProfile> = all
-                .iter()
-                .filter(|(c, _)| *c == new_class)
-                .map(|(_, p)| *p)
-                .collect();
-            let mut r = Recognizer::new(RecognitionSettings {
-                criterion,
-                delta: 3,
-                initial_classes: new_class,
-                gamma: scenario.gamma,
-                seed,
-                evidence: args.evidence,
-            });
-            let mut seen = known.clone();
-            let mut out = Vec::with_capacity(max_new + 1);
-            r.recluster(&seen);
-            out.push(r.classes.len());
-            for p in &new {
-                seen.push(*p);
+    let runs: Vec<Repetition> = if mixture {
+        (0..args.repetitions)
+            .into_par_iter()
+            .map(|rep| {
+                let seed = args.seed.wrapping_add(rep as u64);
+                let r = mixture_repetition(&scenario, &model, &noise, seed, density, &args);
+                bar.inc(1);
+                r
+            })
+            .collect::<anyhow::Result<_>>()?
+    } else {
+        (0..args.repetitions)
+            .into_par_iter()
+            .map(|rep| {
+                let seed = args.seed.wrapping_add(rep as u64);
+                let all = profiles(&scenario, &model, &noise, seed, source, density)?;
+                let known: Vec<MotionProfile> = all
+                    .iter()
+                    .filter(|(c, _)| *c != new_class)
+                    .map(|(_, p)| *p)
+                    .collect();
+                let new: Vec<MotionProfile> = all
+                    .iter()
+                    .filter(|(c, _)| *c == new_class)
+                    .map(|(_, p)| *p)
+                    .collect();
+                let mut r = Recognizer::new(RecognitionSettings {
+                    criterion,
+                    delta: 3,
+                    initial_classes: new_class,
+                    gamma: scenario.gamma,
+                    seed,
+                    evidence: args.evidence,
+                });
+                let mut seen = known.clone();
+                let mut out = Vec::with_capacity(max_new + 1);
                 r.recluster(&seen);
                 out.push(r.classes.len());
-            }
-            bar.inc(1);
-            Ok(Repetition {
-                seed,
-                counts: out,
-                objects: if args.save_features { all } else { Vec::new() },
+                for p in &new {
+                    seen.push(*p);
+                    r.recluster(&seen);
+                    out.push(r.classes.len());
+                }
+                bar.inc(1);
+                Ok(Repetition {
+                    seed,
+                    counts: out,
+                    objects: if args.save_features { all } else { Vec::new() },
+                })
             })
-        })
-        .collect::<anyhow::Result<_>>()?;
+            .collect::<anyhow::Result<_>>()?
+    };
     bar.finish_and_clear();
     create_dir(&args.output.out)?;
     if args.save_features {
@@ -283,6 +311,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
     let false_birth = counts.iter().filter(|c| c[0] >= target).count() as f64 / reps;
     let name = match args.criterion {
         CriterionArg::Default => "default",
+        CriterionArg::BicBackground => "bic-background",
         CriterionArg::Bic => "bic",
         CriterionArg::Paper => "paper",
     };
@@ -364,7 +393,7 @@ fn report(args: &Fig11Args, curve: Curve, extra: serde_json::Value) -> anyhow::R
         Format::Json => {
             let mut json = serde_json::json!({
                 "criterion": name,
-                "heading_density": format!("{:?}", args.heading_density).to_lowercase(),
+                "heading_density": format!("{:?}", heading_density(args)).to_lowercase(),
                 "repetitions": repetitions,
                 "n_new": n_new,
                 "p_detect": p_detect,
@@ -396,6 +425,82 @@ fn report(args: &Fig11Args, curve: Curve, extra: serde_json::Value) -> anyhow::R
         }
     }
     Ok(())
+}
+
+/// The heading law: `--heading-density`, else angular for the default criterion (not with
+/// `--oracle`) and Gaussian for the others.
+fn heading_density(args: &Fig11Args) -> HeadingDensityArg {
+    args.heading_density
+        .unwrap_or(if args.criterion == CriterionArg::Default && !args.oracle {
+            HeadingDensityArg::Angular
+        } else {
+            HeadingDensityArg::Gaussian
+        })
+}
+
+/// One repetition of the default criterion: every object's grid likelihood of its heading
+/// changes; the known objects first (the first round), then one new object per round, each
+/// round a [`MixtureRecognizer::round`].
+fn mixture_repetition(
+    scenario: &Scenario,
+    model: &LinearModel,
+    noise: &jmpp_core::acceleration::EstimationNoise,
+    seed: u64,
+    density: SampleDensity,
+    args: &Fig11Args,
+) -> anyhow::Result<Repetition> {
+    let new_class = scenario.classes.len() - 1;
+    let tracks = simulate(scenario, seed)?;
+    let grids: Vec<(usize, GridLikelihood)> = tracks
+        .par_iter()
+        .map(|t| {
+            let (a, n) = heading_changes(model, noise, &t.rows)?;
+            let g = grid_likelihood(&a, &n, density)
+                .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
+            Ok((t.class, g))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let profiles: Vec<(usize, MotionProfile)> = grids
+        .iter()
+        .map(|(c, g)| {
+            let h = g.posterior_mean();
+            (
+                *c,
+                MotionProfile {
+                    speed: h,
+                    heading: h,
+                    vertical: h,
+                },
+            )
+        })
+        .collect();
+    let mut pop = Population::new();
+    let mut start = Vec::new();
+    for ((c, g), (_, p)) in grids.iter().zip(&profiles) {
+        if *c != new_class {
+            pop.push(g);
+            start.push(natural_features(p).to_vec());
+        }
+    }
+    let mut r = MixtureRecognizer::new(MixtureSettings {
+        initial_classes: new_class,
+        gamma: scenario.gamma,
+        seed,
+    });
+    let mut counts = vec![r.round(&pop, &start)];
+    for (_, g) in grids.iter().filter(|(c, _)| *c == new_class) {
+        pop.push(g);
+        counts.push(r.round(&pop, &start));
+    }
+    Ok(Repetition {
+        seed,
+        counts,
+        objects: if args.save_features {
+            profiles
+        } else {
+            Vec::new()
+        },
+    })
 }
 
 /// `--oracle`: the likelihood-ratio test of [`jmpp_core::novelty_test`] with every class's
