@@ -189,3 +189,32 @@ fn fig11_oracle_detects_within_its_false_alarm_rate() {
         "{threshold} vs {null_max}"
     );
 }
+
+/// The default criterion on seeds 1–3: no class before any new object, five classes after the
+/// 60th, and the class born after the first round holds mostly new objects. (Over 100
+/// repetitions, docs/REPRODUCING.md: false births 0, P(5 classes) 1.00 from n = 44 on, about
+/// 95% of the new objects in the born class and 98% of its members new.)
+#[test]
+fn fig11_default_births_a_class_of_the_new_objects() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&jmpp(
+        &[
+            "reproduce",
+            "fig11",
+            "--repetitions",
+            "3",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    ));
+    assert_eq!(v["criterion"], "default");
+    assert_eq!(v["heading_density"], "angular");
+    assert_eq!(v["false_birth_rate"], 0.0);
+    assert_eq!(v["p_detect"][59], 1.0, "{v}");
+    assert!(
+        v["new_objects_in_born_classes"].as_f64().unwrap() > 0.8,
+        "{v}"
+    );
+    assert!(v["born_class_purity"].as_f64().unwrap() > 0.8, "{v}");
+}

@@ -600,7 +600,7 @@ pub struct MixtureSettings {
 ///   count) and the mixture is fitted by EM from there ([`fit_mixture`]).
 /// * **Every round**, the first included: the **youngest** class (the last born after the
 ///   first round, if any) is refitted by EM on all objects so far with the other classes
-///   held ([`fit_extra`] from where it was), and it dies if its weight falls below one object;
+///   held (EM from where it was, at most 3 steps), and it dies if its weight falls below one object;
 ///   then one [`birth_test`] runs against the whole mixture. On a birth the youngest class
 ///   joins the held ones and the new class becomes the youngest.
 ///
@@ -750,6 +750,22 @@ impl MixtureRecognizer {
         self.classes()
     }
 
+    /// Every object's current class, as an index into [`Self::ids`] (the held classes, then
+    /// the youngest): the one of highest `w_c p_ic`.
+    pub fn assignment(&self, pop: &Population) -> Vec<usize> {
+        let gamma = self.settings.gamma;
+        let mut best = vec![(f64::NEG_INFINITY, 0usize); pop.len()];
+        for (c, class) in self.held.iter().chain(&self.youngest).enumerate() {
+            for (b, l) in best.iter_mut().zip(ln_marginals(pop, class, gamma)) {
+                let v = class.weight.ln() + l;
+                if v > b.0 {
+                    *b = (v, c);
+                }
+            }
+        }
+        best.into_iter().map(|(_, c)| c).collect()
+    }
+
     fn born(&mut self) {
         self.ids.push(self.next_id);
         self.events.push(ClassEvent::Born {
@@ -777,8 +793,15 @@ mod tests {
         }
     }
 
-    /// Objects of a class: profiles drawn from `p`, 300 samples each with noise variance 0.01.
-    fn objects(p: &ChannelPrior, count: usize, rng: &mut ChaCha8Rng, pop: &mut Population) {
+    /// Objects of a class: profiles drawn from `p`, 300 samples each with noise variance 0.01;
+    /// returns each one's `(logit λ, ln σ²)` posterior mean.
+    fn objects(
+        p: &ChannelPrior,
+        count: usize,
+        rng: &mut ChaCha8Rng,
+        pop: &mut Population,
+    ) -> Vec<Vec<f64>> {
+        let mut features = Vec::new();
         let noise = Normal::new(0.0, 0.1).unwrap();
         for _ in 0..count {
             let profile = p.sample(GammaParameterisation::ShapeScale, rng);
@@ -794,8 +817,51 @@ mod tests {
                 })
                 .collect();
             let n = vec![0.01; a.len()];
-            pop.push(&grid_likelihood(&a, &n, SampleDensity::Gaussian).unwrap());
+            let g = grid_likelihood(&a, &n, SampleDensity::Gaussian).unwrap();
+            let m = g.posterior_mean();
+            features.push(vec![(m.rate / (1.0 - m.rate)).ln(), m.variance.ln()]);
+            pop.push(&g);
         }
+        features
+    }
+
+    /// The recogniser on a world of two classes (60 objects each), then objects of a third
+    /// kind one per round: two classes at the first round (no false birth), the third born
+    /// within 20 new objects and no class after it, and the log says so; at the end at least
+    /// 80% of the new objects sit in the born class (in this seeded run it is born with the
+    /// third new object and holds all 20).
+    #[test]
+    fn recogniser_keeps_the_known_world_and_births_the_new_kind() {
+        let gamma = GammaParameterisation::ShapeScale;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut pop = Population::new();
+        let mut start = objects(&prior(2.0, 38.0, 10.0, 0.1), 60, &mut rng, &mut pop);
+        start.extend(objects(
+            &prior(30.0, 10.0, 10.0, 10.0),
+            60,
+            &mut rng,
+            &mut pop,
+        ));
+        let mut r = MixtureRecognizer::new(MixtureSettings {
+            initial_classes: 2,
+            gamma,
+            seed: 1,
+        });
+        assert_eq!(r.round(&pop, &start), 2);
+        let mut counts = Vec::new();
+        for _ in 0..20 {
+            objects(&prior(40.0, 60.0, 10.0, 0.1), 1, &mut rng, &mut pop);
+            counts.push(r.round(&pop, &start));
+        }
+        let born = counts.iter().position(|&k| k == 3).expect("a third class");
+        assert!(counts[born..].iter().all(|&k| k == 3), "{counts:?}");
+        assert!(r.events.contains(&ClassEvent::Born {
+            id: 2,
+            round: born + 2
+        }));
+        let assignment = r.assignment(&pop);
+        let in_new = assignment[120..].iter().filter(|&&c| r.ids[c] == 2).count();
+        assert!(in_new >= 16, "{in_new} of 20");
     }
 
     /// Two well-separated classes (rare large pulses; frequent small ones), 60 objects each:

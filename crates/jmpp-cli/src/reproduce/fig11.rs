@@ -17,7 +17,9 @@ use jmpp_core::profile_posterior::{
     grid_likelihood, posterior_mean_profile_with, GridLikelihood, PriorOnGrid, SampleDensity,
 };
 use jmpp_core::profiling::START_UP_STATES;
-use jmpp_core::recognition::{natural_features, Criterion, RecognitionSettings, Recognizer};
+use jmpp_core::recognition::{
+    natural_features, ClassEvent, Criterion, RecognitionSettings, Recognizer,
+};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::estimate_track;
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -113,6 +115,10 @@ struct Repetition {
     counts: Vec<usize>,
     /// Every object's true class and profile (empty unless `--save-features`).
     objects: Vec<(usize, MotionProfile)>,
+    /// Default criterion, after the last object: the share of the new objects assigned to a
+    /// class born after the first round, and the share of the new class's objects among that
+    /// class's members (`None` if no class was born).
+    composition: Option<(f64, Option<f64>)>,
 }
 
 /// Where each object's heading profile comes from.
@@ -276,6 +282,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
                     seed,
                     counts: out,
                     objects: if args.save_features { all } else { Vec::new() },
+                    composition: None,
                 })
             })
             .collect::<anyhow::Result<_>>()?
@@ -301,6 +308,10 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         }
     }
     f.flush()?;
+    let composition: Vec<(f64, Option<f64>)> = runs.iter().filter_map(|r| r.composition).collect();
+    let mean = |x: Vec<f64>| (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64);
+    let new_assigned = mean(composition.iter().map(|c| c.0).collect());
+    let purity = mean(composition.iter().filter_map(|c| c.1).collect());
     // counts[rep][n] = classes reported after n new objects (n = 0 before any).
     let counts: Vec<Vec<usize>> = runs.into_iter().map(|r| r.counts).collect();
     let reps = counts.len() as f64;
@@ -326,8 +337,20 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         serde_json::json!({
             "true_profiles": args.true_profiles,
             "evidence": args.evidence,
+            "new_objects_in_born_classes": new_assigned,
+            "born_class_purity": purity,
         }),
-    )
+    )?;
+    if args.output.format == Format::Table {
+        if let (Some(a), Some(p)) = (new_assigned, purity) {
+            println!(
+                "after the last object: {:.1}% of the new objects are in a class born after the first round, whose members are {:.1}% new objects (means over repetitions)",
+                100.0 * a,
+                100.0 * p
+            );
+        }
+    }
+    Ok(())
 }
 
 /// A detection curve to report.
@@ -488,10 +511,33 @@ fn mixture_repetition(
         seed,
     });
     let mut counts = vec![r.round(&pop, &start)];
-    for (_, g) in grids.iter().filter(|(c, _)| *c == new_class) {
+    let mut order: Vec<usize> = grids
+        .iter()
+        .map(|(c, _)| *c)
+        .filter(|c| *c != new_class)
+        .collect();
+    for (c, g) in grids.iter().filter(|(c, _)| *c == new_class) {
         pop.push(g);
+        order.push(*c);
         counts.push(r.round(&pop, &start));
     }
+    // Which objects the classes born after the first round hold.
+    let first_round = r
+        .events
+        .iter()
+        .filter(|e| matches!(e, ClassEvent::Born { round: 1, .. }))
+        .count();
+    let (mut new_in_born, mut born_members, mut new_objects) = (0usize, 0usize, 0usize);
+    for (c, k) in r.assignment(&pop).into_iter().zip(&order) {
+        let born_later = r.ids[c] >= first_round;
+        new_objects += usize::from(*k == new_class);
+        born_members += usize::from(born_later);
+        new_in_born += usize::from(born_later && *k == new_class);
+    }
+    let composition = Some((
+        new_in_born as f64 / new_objects.max(1) as f64,
+        (born_members > 0).then(|| new_in_born as f64 / born_members as f64),
+    ));
     Ok(Repetition {
         seed,
         counts,
@@ -500,6 +546,7 @@ fn mixture_repetition(
         } else {
             Vec::new()
         },
+        composition,
     })
 }
 
