@@ -468,15 +468,20 @@ fn ln_marginals(pop: &Population, class: &MixtureClass, gamma: GammaParameterisa
     lnp
 }
 
-/// `ln((1 − π) e^{known} + π e^{extra})`.
+/// `ln(e^a + e^b)`.
 #[inline]
-fn ln_mix(known: f64, extra: f64, pi: f64) -> f64 {
-    let (a, b) = ((1.0 - pi).ln() + known, pi.ln() + extra);
+fn ln_add(a: f64, b: f64) -> f64 {
     let m = a.max(b);
     if m == f64::NEG_INFINITY {
         return m;
     }
     m + ((a - m).exp() + (b - m).exp()).ln()
+}
+
+/// `ln((1 − π) e^{known} + π e^{extra})`.
+#[inline]
+fn ln_mix(known: f64, extra: f64, pi: f64) -> f64 {
+    ln_add((1.0 - pi).ln() + known, pi.ln() + extra)
 }
 
 /// EM (at most `iterations` steps) for one class added, with weight `π`, to a fixed mixture
@@ -572,11 +577,7 @@ pub fn ln_mixture_density(
     let mut out = vec![f64::NEG_INFINITY; pop.len()];
     for class in classes {
         for (o, l) in out.iter_mut().zip(ln_marginals(pop, class, gamma)) {
-            let t = class.weight.ln() + l;
-            let m = o.max(t);
-            if m > f64::NEG_INFINITY {
-                *o = m + ((*o - m).exp() + (t - m).exp()).ln();
-            }
+            *o = ln_add(*o, class.weight.ln() + l);
         }
     }
     out
@@ -793,36 +794,44 @@ mod tests {
         }
     }
 
-    /// Objects of a class: profiles drawn from `p`, 300 samples each with noise variance 0.01;
-    /// returns each one's `(logit λ, ln σ²)` posterior mean.
+    /// Grid likelihoods of objects of a class: profiles drawn from `p`, 300 samples each with
+    /// noise variance 0.01.
+    fn draw(p: &ChannelPrior, count: usize, rng: &mut ChaCha8Rng) -> Vec<GridLikelihood> {
+        let noise = Normal::new(0.0, 0.1).unwrap();
+        (0..count)
+            .map(|_| {
+                let profile = p.sample(GammaParameterisation::ShapeScale, rng);
+                let pulse = Normal::new(0.0, profile.variance.sqrt()).unwrap();
+                let a: Vec<f64> = (0..300)
+                    .map(|_| {
+                        let x = if rand::Rng::gen::<f64>(rng) < profile.rate {
+                            pulse.sample(rng)
+                        } else {
+                            0.0
+                        };
+                        x + noise.sample(rng)
+                    })
+                    .collect();
+                grid_likelihood(&a, &vec![0.01; a.len()], SampleDensity::Gaussian).unwrap()
+            })
+            .collect()
+    }
+
+    /// [`draw`] added to `pop`; returns each object's `(logit λ, ln σ²)` posterior mean.
     fn objects(
         p: &ChannelPrior,
         count: usize,
         rng: &mut ChaCha8Rng,
         pop: &mut Population,
     ) -> Vec<Vec<f64>> {
-        let mut features = Vec::new();
-        let noise = Normal::new(0.0, 0.1).unwrap();
-        for _ in 0..count {
-            let profile = p.sample(GammaParameterisation::ShapeScale, rng);
-            let pulse = Normal::new(0.0, profile.variance.sqrt()).unwrap();
-            let a: Vec<f64> = (0..300)
-                .map(|_| {
-                    let x = if rand::Rng::gen::<f64>(rng) < profile.rate {
-                        pulse.sample(rng)
-                    } else {
-                        0.0
-                    };
-                    x + noise.sample(rng)
-                })
-                .collect();
-            let n = vec![0.01; a.len()];
-            let g = grid_likelihood(&a, &n, SampleDensity::Gaussian).unwrap();
-            let m = g.posterior_mean();
-            features.push(vec![(m.rate / (1.0 - m.rate)).ln(), m.variance.ln()]);
-            pop.push(&g);
-        }
-        features
+        draw(p, count, rng)
+            .iter()
+            .map(|g| {
+                pop.push(g);
+                let m = g.posterior_mean();
+                vec![(m.rate / (1.0 - m.rate)).ln(), m.variance.ln()]
+            })
+            .collect()
     }
 
     /// The recogniser on a world of two classes (60 objects each), then objects of a third
@@ -910,42 +919,20 @@ mod tests {
 
     #[test]
     fn sparse_rows_keep_the_sums() {
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let p = prior(4.0, 4.0, 2.0, 0.5);
+        let gamma = GammaParameterisation::ShapeScale;
+        let grids = draw(&p, 3, &mut ChaCha8Rng::seed_from_u64(3));
         let mut pop = Population::new();
-        objects(&prior(4.0, 4.0, 2.0, 0.5), 3, &mut rng, &mut pop);
+        grids.iter().for_each(|g| pop.push(g));
         assert_eq!(pop.len(), 3);
-        let p = PriorOnGrid::new(
-            &prior(4.0, 4.0, 2.0, 0.5),
-            GammaParameterisation::ShapeScale,
-        );
-        let cells = Cells::new(
-            &prior(4.0, 4.0, 2.0, 0.5),
-            GammaParameterisation::ShapeScale,
-        );
         let (mut s, mut l) = (vec![0.0; 3], vec![0.0; 3]);
-        marginals(&pop, &cells, &mut s, &mut l);
-        // Dense reference on a fresh draw of the same objects.
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let noise = Normal::new(0.0, 0.1).unwrap();
-        for (i, li) in l.iter().enumerate() {
-            let profile =
-                prior(4.0, 4.0, 2.0, 0.5).sample(GammaParameterisation::ShapeScale, &mut rng);
-            let pulse = Normal::new(0.0, profile.variance.sqrt()).unwrap();
-            let a: Vec<f64> = (0..300)
-                .map(|_| {
-                    let x = if rand::Rng::gen::<f64>(&mut rng) < profile.rate {
-                        pulse.sample(&mut rng)
-                    } else {
-                        0.0
-                    };
-                    x + noise.sample(&mut rng)
-                })
-                .collect();
-            let g = grid_likelihood(&a, &vec![0.01; 300], SampleDensity::Gaussian).unwrap();
-            let dense = g.ln_marginal(&p);
+        marginals(&pop, &Cells::new(&p, gamma), &mut s, &mut l);
+        let dense = PriorOnGrid::new(&p, gamma);
+        for (i, (li, g)) in l.iter().zip(&grids).enumerate() {
+            let d = g.ln_marginal(&dense);
             assert!(
-                (li - dense).abs() < 1e-10 * dense.abs().max(1.0),
-                "{i}: {li} vs {dense}"
+                (li - d).abs() < 1e-10 * d.abs().max(1.0),
+                "{i}: {li} vs {d}"
             );
         }
     }

@@ -461,6 +461,26 @@ fn heading_density(args: &Fig11Args) -> HeadingDensityArg {
         })
 }
 
+/// Every simulated track's class and grid likelihood of its heading changes (Steps 1–2), in
+/// track order.
+fn heading_grids(
+    scenario: &Scenario,
+    model: &LinearModel,
+    noise: &jmpp_core::acceleration::EstimationNoise,
+    seed: u64,
+    density: SampleDensity,
+) -> anyhow::Result<Vec<(usize, GridLikelihood)>> {
+    simulate(scenario, seed)?
+        .par_iter()
+        .map(|t| {
+            let (a, n) = heading_changes(model, noise, &t.rows)?;
+            let g = grid_likelihood(&a, &n, density)
+                .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
+            Ok((t.class, g))
+        })
+        .collect()
+}
+
 /// One repetition of the default criterion: every object's grid likelihood of its heading
 /// changes; the known objects first (the first round), then one new object per round, each
 /// round a [`MixtureRecognizer::round`].
@@ -473,16 +493,7 @@ fn mixture_repetition(
     args: &Fig11Args,
 ) -> anyhow::Result<Repetition> {
     let new_class = scenario.classes.len() - 1;
-    let tracks = simulate(scenario, seed)?;
-    let grids: Vec<(usize, GridLikelihood)> = tracks
-        .par_iter()
-        .map(|t| {
-            let (a, n) = heading_changes(model, noise, &t.rows)?;
-            let g = grid_likelihood(&a, &n, density)
-                .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
-            Ok((t.class, g))
-        })
-        .collect::<anyhow::Result<_>>()?;
+    let grids = heading_grids(scenario, model, noise, seed, density)?;
     let profiles: Vec<(usize, MotionProfile)> = grids
         .iter()
         .map(|(c, g)| {
@@ -580,21 +591,17 @@ fn run_oracle(
         .into_par_iter()
         .map(|rep| {
             let seed = args.seed.wrapping_add(rep as u64);
-            let tracks = simulate(scenario, seed)?;
-            let ratios: Vec<(usize, f64)> = tracks
+            let ratios: Vec<(usize, f64)> = heading_grids(scenario, model, noise, seed, density)?
                 .par_iter()
-                .map(|t| {
-                    let (a, n) = heading_changes(model, noise, &t.rows)?;
-                    let g = grid_likelihood(&a, &n, density)
-                        .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
+                .map(|(c, g)| {
                     let known: Vec<(f64, f64)> = weights
                         .iter()
                         .zip(&priors)
                         .map(|(&w, p)| (w, g.ln_marginal(p)))
                         .collect();
-                    Ok((t.class, ln_ratio(g.ln_marginal(&priors[new_class]), &known)))
+                    (*c, ln_ratio(g.ln_marginal(&priors[new_class]), &known))
                 })
-                .collect::<anyhow::Result<_>>()?;
+                .collect();
             let mut pool: Vec<f64> = ratios
                 .iter()
                 .filter(|(c, _)| *c != new_class)
