@@ -23,9 +23,19 @@
 //! `T = Σᵢ ln((1 − π) + π p_i,new / p_i,known)`, as in [`crate::novelty_test`] but with the new
 //! class learned, and the class is born when `T` exceeds the BIC's price of its 5 parameters,
 //! `(5/2) ln N` (Schwarz 1978): no free scale. Holding the current classes fixed is what keeps
-//! the test from splitting a known class whose spread the model does not fit exactly (a joint
-//! refit of 5 classes to the 4 known ones gains about 20 nats by splitting one, in our
-//! development runs; docs/REPRODUCING.md).
+//! the test from splitting a known class whose spread the model does not fit exactly. In our
+//! development runs a joint refit of 5 classes to Fig. 11's 4 known ones was preferred by
+//! ΔBIC 17–27 in 3 of 8 seeds, by splitting class 2 (docs/REPRODUCING.md).
+//!
+//! **Online** ([`MixtureRecognizer`]): the first round fits the mixture; every round runs one
+//! birth test, and the youngest class keeps being refitted with the older ones held.
+//!
+//! **Where we depart from the paper.** The paper re-clusters the running profiles Θ̂ with its
+//! penalised within-cluster variance and refits each Ψ_c on its members' profiles; here the
+//! classes are fitted to the objects' likelihoods directly (the profiles are integrated out),
+//! and the count changes by a test rather than a search over `[C − ΔC, C + ΔC]`: at most one
+//! birth a round. Only the youngest class can die (when its weight falls below one object);
+//! the held classes are not tested for death or merging.
 
 use crate::hyper_fit::{fit_beta_moments, fit_gamma_moments, BetaMoments};
 use crate::mobility::{ChannelPrior, GammaParameterisation};
