@@ -71,18 +71,21 @@ pub struct Fig11Args {
     #[arg(long, value_enum, default_value_t = CriterionArg::Default)]
     pub criterion: CriterionArg,
     /// Diagnostic: cluster the true profiles Θ_i of the simulated objects instead of their
-    /// estimates (the criterion's ceiling when Steps 1–2 are exact).
+    /// estimates (the criterion's ceiling when Steps 1–2 are exact). Point-profile criteria
+    /// only (`bic-background`, `bic`, `paper`).
     #[arg(long)]
     pub true_profiles: bool,
     /// Evidence (in units of 2 ln B ≈ ΔBIC) a change of the class count needs: the count stays
     /// at the previous round's unless another count's BIC is lower by more than this (0: the
     /// lowest BIC every round). Kass & Raftery (1995): 6 "strong", 10 "very strong".
+    /// Point-profile criteria only; the default's births have their own price.
     #[arg(long, default_value_t = 0.0)]
     pub evidence: f64,
     /// Also write every repetition's clustering features, object by object, to
     /// `OUT/fig11_features.csv` (repetition, seed, object, true class, then the features the
     /// criterion clusters: `logit λ` and `ln σ²` of the heading profile, `ln(σ² + 0.01)` for
-    /// `bic` and `paper`), for study of the criterion outside this command.
+    /// `bic` and `paper`; for `default`, the posterior means its first round splits), for
+    /// study of the criterion outside this command.
     #[arg(long)]
     pub save_features: bool,
     /// Density of a heading change in the grid likelihoods (criteria `default`,
