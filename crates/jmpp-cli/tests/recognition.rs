@@ -191,9 +191,9 @@ fn fig11_oracle_detects_within_its_false_alarm_rate() {
 }
 
 /// The default criterion on seeds 1–3: no class before any new object, five classes after the
-/// 60th, and the class born after the first round holds mostly new objects. (Over 100
-/// repetitions, docs/REPRODUCING.md: false births 0, P(5 classes) 1.00 from n = 44 on, about
-/// 95% of the new objects in the born class and 98% of its members new.)
+/// 60th, and the class born after the first round's fit holds mostly new objects. (Over 100
+/// repetitions, docs/REPRODUCING.md: false births 0, P(5 classes) 1.00 from n = 44 on, 95.4%
+/// of the new objects in the born class and 93.9% of its members new.)
 #[test]
 fn fig11_default_births_a_class_of_the_new_objects() {
     let dir = tempfile::tempdir().unwrap();

@@ -39,11 +39,10 @@
 
 use crate::hyper_fit::{fit_beta_moments, fit_gamma_moments, BetaMoments};
 use crate::mobility::{ChannelPrior, GammaParameterisation};
-use crate::profile_posterior::{grid_point, GridLikelihood, PriorOnGrid, GRID_POINTS};
+use crate::profile_posterior::{
+    grid_point, GridLikelihood, PriorOnGrid, GRID_POINTS, N_LOGIT as LOGIT_POINTS,
+};
 use crate::recognition::{score_counts, ClassEvent, Criterion};
-
-/// Points of the grid's `logit λ` axis (its rows are `ln σ²`).
-const LOGIT_POINTS: usize = 57;
 
 /// Relative size below which a grid likelihood's values are left out of an object's runs
 /// (`e⁻³⁴·⁵ ≈ 10⁻¹⁵` of its largest): sums over the grid change by less than 10⁻¹² relative.
@@ -129,9 +128,10 @@ impl Population {
             })
     }
 
-    /// `Σ_g L_i(g) · weights[g]` (scaled by `e^{−ln_scale_i}`) for every object.
-    fn dot_all(&self, weights: &[f64], out: &mut [f64]) {
-        for (i, o) in out.iter_mut().enumerate() {
+    /// `Σ_g L_i(g) · weights[g]` (scaled by `e^{−ln_scale_i}`) for the objects from `from` on
+    /// (`out[i − from]`).
+    fn dot_from(&self, from: usize, weights: &[f64], out: &mut [f64]) {
+        for (i, o) in (from..).zip(out.iter_mut()) {
             *o = self
                 .runs(i)
                 .map(|(first, values)| {
@@ -199,6 +199,14 @@ struct Cells {
 }
 
 impl Cells {
+    /// The flat prior on the box (unnormalised: every cell 1).
+    fn flat() -> Self {
+        Cells {
+            weights: vec![1.0; GRID_POINTS],
+            ln_scale: 0.0,
+        }
+    }
+
     fn new(prior: &ChannelPrior, gamma: GammaParameterisation) -> Self {
         let g = PriorOnGrid::new(prior, gamma);
         let (rows, columns) = g.factors();
@@ -222,10 +230,15 @@ impl Cells {
 }
 
 /// Per-object marginal sums `s_i = Σ_g L_i(g) P(g)` (scaled) and their logarithms
-/// `ln p_i = ln s_i + ln_scale_i + ln_scale_P`.
+/// `ln p_i = ln s_i + ln_scale_i + ln_scale_P`, for every object.
 fn marginals(pop: &Population, cells: &Cells, sums: &mut [f64], ln: &mut [f64]) {
-    pop.dot_all(&cells.weights, sums);
-    for ((l, &s), &scale) in ln.iter_mut().zip(sums.iter()).zip(&pop.ln_scale) {
+    marginals_from(pop, 0, cells, sums, ln);
+}
+
+/// [`marginals`] for the objects from `from` on (`sums[i − from]`, `ln[i − from]`).
+fn marginals_from(pop: &Population, from: usize, cells: &Cells, sums: &mut [f64], ln: &mut [f64]) {
+    pop.dot_from(from, &cells.weights, sums);
+    for ((l, &s), &scale) in ln.iter_mut().zip(sums.iter()).zip(&pop.ln_scale[from..]) {
         *l = s.ln() + scale + cells.ln_scale;
     }
 }
@@ -293,13 +306,9 @@ fn prior_from_posterior(agg: &[f64], gamma: GammaParameterisation) -> Option<Cha
         mean_ln_complement: m_ln1,
     });
     let (shape, scale) = fit_gamma_moments(m_tau, m_ln_tau);
-    let gamma_second = match gamma {
-        GammaParameterisation::ShapeScale => scale,
-        GammaParameterisation::ShapeRate => 1.0 / scale,
-    };
     let prior = ChannelPrior {
         beta,
-        gamma: [shape, gamma_second],
+        gamma: [shape, gamma.second_parameter(scale)],
         mean: 0.0,
         shrinkage: 1.0,
     };
@@ -324,9 +333,6 @@ pub struct Mixture {
     pub assignment: Vec<usize>,
     /// Its log-likelihood `Σᵢ ln Σ_c w_c p_ic`.
     pub log_likelihood: f64,
-    /// For each class, its index among the `k` classes of the start (classes that lost every
-    /// object are dropped).
-    pub origin: Vec<usize>,
 }
 
 /// [`fit_mixture`] stops when an iteration gains less than this log-likelihood (nats): a
@@ -348,37 +354,26 @@ pub fn fit_mixture(
 ) -> Mixture {
     let n = pop.len();
     let mut agg = vec![0.0; GRID_POINTS];
-    let flat = Cells {
-        weights: vec![1.0; GRID_POINTS],
-        ln_scale: 0.0,
-    };
-    let mut sums = vec![0.0; n];
-    let mut ln = vec![0.0; n];
-    marginals(pop, &flat, &mut sums, &mut ln);
-    let (start_index, mut classes): (Vec<usize>, Vec<MixtureClass>) = (0..k)
+    let flat = Cells::flat();
+    let mut classes: Vec<MixtureClass> = (0..k)
         .filter_map(|c| {
             let resp: Vec<f64> = labels
                 .iter()
                 .map(|&l| f64::from(u8::from(l == c)))
                 .collect();
             let members = resp.iter().sum::<f64>();
-            refit(pop, &flat, &sums, &resp, gamma, &mut agg).map(|prior| {
-                (
-                    c,
-                    MixtureClass {
-                        prior,
-                        weight: members / n as f64,
-                    },
-                )
+            refit(pop, &flat, &pop.flat, &resp, gamma, &mut agg).map(|prior| MixtureClass {
+                prior,
+                weight: members / n as f64,
             })
         })
-        .unzip();
+        .collect();
     let mut previous = f64::NEG_INFINITY;
     let mut lnp = vec![vec![0.0; n]; classes.len()];
     let mut s = vec![vec![0.0; n]; classes.len()];
     let mut log_likelihood = f64::NEG_INFINITY;
     let mut resp = vec![vec![0.0; n]; classes.len()];
-    for _it in 0..MAX_ITERATIONS {
+    for _ in 0..MAX_ITERATIONS {
         let cells: Vec<Cells> = classes
             .iter()
             .map(|c| Cells::new(&c.prior, gamma))
@@ -438,7 +433,6 @@ pub fn fit_mixture(
             .collect(),
         assignment: assignment.iter().map(|&c| index[c].unwrap_or(0)).collect(),
         log_likelihood,
-        origin: keep.iter().map(|&c| start_index[c]).collect(),
     }
 }
 
@@ -470,11 +464,22 @@ enum Start<'a> {
     From(&'a MixtureClass),
 }
 
-/// Every object's `ln p_i` under `class`'s prior alone.
-fn ln_marginals(pop: &Population, class: &MixtureClass, gamma: GammaParameterisation) -> Vec<f64> {
-    let n = pop.len();
+/// `ln p_i` under `class`'s prior alone, for the objects from `from` on.
+fn ln_marginals_from(
+    pop: &Population,
+    from: usize,
+    class: &MixtureClass,
+    gamma: GammaParameterisation,
+) -> Vec<f64> {
+    let n = pop.len() - from;
     let (mut sums, mut lnp) = (vec![0.0; n], vec![0.0; n]);
-    marginals(pop, &Cells::new(&class.prior, gamma), &mut sums, &mut lnp);
+    marginals_from(
+        pop,
+        from,
+        &Cells::new(&class.prior, gamma),
+        &mut sums,
+        &mut lnp,
+    );
     lnp
 }
 
@@ -494,17 +499,26 @@ fn ln_mix(known: f64, extra: f64, pi: f64) -> f64 {
     ln_add((1.0 - pi).ln() + known, pi.ln() + extra)
 }
 
+/// What [`fit_extra`] fitted.
+struct Extra {
+    class: MixtureClass,
+    /// `Σᵢ ln((1 − π) + π p_i / e^{known_i})`, at least 0.
+    gain: f64,
+    /// `ln p_i` of every object under the class's prior.
+    ln_density: Vec<f64>,
+}
+
 /// EM (at most `iterations` steps) for one class added, with weight `π`, to a fixed mixture
-/// whose log density at each object is `known[i]`: the extra class's Beta, Gamma and `π`. Returns it with the
-/// log-likelihood gain `Σᵢ ln((1 − π) + π p_i / e^{known_i})`. `None` when it cannot start
-/// (no objects, or a start with no weight).
+/// whose log density at each object is `known[i]`: the extra class's Beta, Gamma and `π`,
+/// with its log-likelihood gain. `None` when it cannot start (no objects, or a start with no
+/// weight).
 fn fit_extra(
     pop: &Population,
     known: &[f64],
     start: Start,
     gamma: GammaParameterisation,
     iterations: usize,
-) -> Option<(MixtureClass, f64)> {
+) -> Option<Extra> {
     let n = pop.len();
     if n == 0 {
         return None;
@@ -521,11 +535,10 @@ fn fit_extra(
             for &(_, i) in novelty.iter().take((n / 20).max(5).min(n)) {
                 resp[i] = 1.0;
             }
-            let flat = Cells {
-                weights: vec![1.0; GRID_POINTS],
-                ln_scale: 0.0,
-            };
-            (refit(pop, &flat, &pop.flat, &resp, gamma, &mut agg)?, 0.05)
+            (
+                refit(pop, &Cells::flat(), &pop.flat, &resp, gamma, &mut agg)?,
+                0.05,
+            )
         }
         Start::From(c) => (c.prior, c.weight.clamp(1e-6, 1.0 - 1e-6)),
     };
@@ -534,6 +547,7 @@ fn fit_extra(
     // unless one gains nothing.
     let mut gain = f64::NEG_INFINITY;
     let mut best = MixtureClass { prior, weight: pi };
+    let mut best_ln = Vec::new();
     for step in 0..=iterations {
         let cells = Cells::new(&prior, gamma);
         marginals(pop, &cells, &mut sums, &mut lnp);
@@ -546,6 +560,7 @@ fn fit_extra(
         if g >= gain {
             gain = g;
             best = MixtureClass { prior, weight: pi };
+            best_ln.clone_from(&lnp);
         }
         if step == iterations || gained <= 0.0 {
             break;
@@ -560,7 +575,11 @@ fn fit_extra(
             None => break,
         }
     }
-    Some((best, gain.max(0.0)))
+    Some(Extra {
+        class: best,
+        gain: gain.max(0.0),
+        ln_density: best_ln,
+    })
 }
 
 /// Test for one more class than the fixed mixture whose log density at each object is
@@ -568,13 +587,13 @@ fn fit_extra(
 /// explained by the mixture relative to the flat prior, and born when its gain exceeds the
 /// BIC's price `(5/2) ln N`. `None` for an empty population.
 pub fn birth_test(pop: &Population, known: &[f64], gamma: GammaParameterisation) -> Option<Birth> {
-    let (class, statistic) = fit_extra(pop, known, Start::Novel, gamma, BIRTH_ITERATIONS)?;
+    let extra = fit_extra(pop, known, Start::Novel, gamma, BIRTH_ITERATIONS)?;
     let penalty = 2.5 * (pop.len() as f64).ln();
     Some(Birth {
-        statistic,
+        statistic: extra.gain,
         penalty,
-        class,
-        born: statistic > penalty,
+        class: extra.class,
+        born: extra.gain > penalty,
     })
 }
 
@@ -584,9 +603,22 @@ pub fn ln_mixture_density(
     classes: &[MixtureClass],
     gamma: GammaParameterisation,
 ) -> Vec<f64> {
-    let mut out = vec![f64::NEG_INFINITY; pop.len()];
+    ln_mixture_density_from(pop, 0, classes, gamma)
+}
+
+/// [`ln_mixture_density`] for the objects from `from` on.
+fn ln_mixture_density_from(
+    pop: &Population,
+    from: usize,
+    classes: &[MixtureClass],
+    gamma: GammaParameterisation,
+) -> Vec<f64> {
+    let mut out = vec![f64::NEG_INFINITY; pop.len() - from];
     for class in classes {
-        for (o, l) in out.iter_mut().zip(ln_marginals(pop, class, gamma)) {
+        for (o, l) in out
+            .iter_mut()
+            .zip(ln_marginals_from(pop, from, class, gamma))
+        {
             *o = ln_add(*o, class.weight.ln() + l);
         }
     }
@@ -617,7 +649,7 @@ pub struct MixtureSettings {
 ///
 /// Why the older classes are held: refitting them jointly with a newcomer lets EM split a known
 /// class whose spread the Beta × Gamma family does not fit exactly and hand half of it to the
-/// new class (in development runs, a "fifth class" of 20–40 class-2 objects and 10 of class 5,
+/// new class (in development runs, a "fifth class" of 20–40 class-2 objects and 9–14 of class 5,
 /// with a pure class 5 born later as a sixth); the youngest class is the one estimated from
 /// the fewest objects, so it is the one that keeps learning. Births and deaths are logged with
 /// the round, with stable ids.
@@ -704,10 +736,9 @@ impl MixtureRecognizer {
         }
         // The held mixture's density at the objects added since the last round.
         if self.held_density.len() < n {
-            let held = self.held_normalised();
-            let all = ln_mixture_density(pop, &held, gamma);
-            self.held_density
-                .extend_from_slice(&all[self.held_density.len()..]);
+            let from = self.held_density.len();
+            let added = ln_mixture_density_from(pop, from, &self.held_normalised(), gamma);
+            self.held_density.extend(added);
         }
         // Refit the youngest class with the others held.
         let mut known = self.held_density.clone();
@@ -719,8 +750,10 @@ impl MixtureRecognizer {
                 gamma,
                 TRACKING_ITERATIONS,
             ) {
-                Some((class, _)) if class.weight * n as f64 >= 1.0 => {
-                    for (k, l) in known.iter_mut().zip(ln_marginals(pop, &class, gamma)) {
+                Some(Extra {
+                    class, ln_density, ..
+                }) if class.weight * n as f64 >= 1.0 => {
+                    for (k, &l) in known.iter_mut().zip(&ln_density) {
                         *k = ln_mix(*k, l, class.weight);
                     }
                     let scale =
@@ -767,7 +800,7 @@ impl MixtureRecognizer {
         let gamma = self.settings.gamma;
         let mut best = vec![(f64::NEG_INFINITY, 0usize); pop.len()];
         for (c, class) in self.held.iter().chain(&self.youngest).enumerate() {
-            for (b, l) in best.iter_mut().zip(ln_marginals(pop, class, gamma)) {
+            for (b, l) in best.iter_mut().zip(ln_marginals_from(pop, 0, class, gamma)) {
                 let v = class.weight.ln() + l;
                 if v > b.0 {
                     *b = (v, c);

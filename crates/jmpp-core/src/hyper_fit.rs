@@ -162,10 +162,7 @@ pub fn fit_channel_prior(members: &[ChannelProfile], gamma: GammaParameterisatio
             .map(|p| 1.0 / variance(p))
             .collect::<Vec<_>>(),
     );
-    let second = match gamma {
-        GammaParameterisation::ShapeScale => scale,
-        GammaParameterisation::ShapeRate => 1.0 / scale,
-    };
+    let second = gamma.second_parameter(scale);
     let n = members.len().max(1) as f64;
     let mean = members.iter().map(|p| p.mean).sum::<f64>() / n;
     let spread = members

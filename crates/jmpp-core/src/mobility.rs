@@ -38,6 +38,14 @@ impl GammaParameterisation {
             GammaParameterisation::ShapeRate => 1.0 / beta,
         }
     }
+
+    /// The paper's second parameter `β` for a fitted `scale` (the inverse of [`Self::scale`]).
+    pub fn second_parameter(&self, scale: f64) -> f64 {
+        match self {
+            GammaParameterisation::ShapeScale => scale,
+            GammaParameterisation::ShapeRate => 1.0 / scale,
+        }
+    }
 }
 
 /// Hyper-parameters of one channel of `Ψ_c`: `(a, b)`, `(α, β)`, `μ_c` and `n` of eq. (4).

@@ -15,8 +15,9 @@
 //! Each sample follows eq. (2)'s spike-and-slab law with a [`SampleDensity`]: Gaussian noise
 //! and slab (the paper's reading, [`posterior_mean_profile`]), or, for heading changes, the
 //! projected normal law on the circle ([`SampleDensity::Angular`]), which wraps and has the
-//! heavy tails of a heading measured at a speed comparable to the velocity error. Fig. 11
-//! uses the Gaussian by default; docs/REPRODUCING.md gives what each does there.
+//! heavy tails of a heading measured at a speed comparable to the velocity error. Fig. 11's
+//! default criterion ([`crate::class_mixture`]) uses the angular law, `bic-background` the
+//! Gaussian; docs/REPRODUCING.md gives what each does there.
 
 use crate::mobility::{ChannelPrior, ChannelProfile, GammaParameterisation};
 
@@ -147,8 +148,8 @@ pub fn grid_likelihood(a: &[f64], noise: &[f64], density: SampleDensity) -> Opti
     })
 }
 
-/// Number of `logit λ` grid points.
-const N_LOGIT: usize = LOGIT_GRID.2;
+/// Number of `logit λ` grid points (the length of a grid row).
+pub const N_LOGIT: usize = LOGIT_GRID.2;
 
 /// Samples whose normalised likelihood factors are multiplied before one logarithm
 /// ([`posterior_mean_profile_with`]): `(9·10⁻⁴)⁶⁴ ≈ 10⁻¹⁹⁵`, far from underflow
@@ -268,22 +269,21 @@ impl GridLikelihood {
     /// Gamma on the precision, with μ held at 0, [`PriorOnGrid`]). The constant is common to
     /// every prior, so differences between classes are exact log Bayes factors (on the grid).
     pub fn ln_marginal(&self, prior: &PriorOnGrid) -> f64 {
-        let best = self
-            .ln
-            .iter()
-            .zip(&prior.ln)
-            .map(|(l, p)| l + p)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let joint = || {
+            self.ln
+                .chunks(N_LOGIT)
+                .zip(&prior.rows)
+                .flat_map(|(row, r)| {
+                    row.iter()
+                        .zip(&prior.columns)
+                        .map(move |(l, c)| l + (r + c))
+                })
+        };
+        let best = joint().fold(f64::NEG_INFINITY, f64::max);
         if best == f64::NEG_INFINITY {
             return best;
         }
-        let sum: f64 = self
-            .ln
-            .iter()
-            .zip(&prior.ln)
-            .map(|(l, p)| (l + p - best).exp())
-            .sum();
-        best + sum.ln()
+        best + joint().map(|x| (x - best).exp()).sum::<f64>().ln()
     }
 }
 
@@ -294,17 +294,13 @@ impl GridLikelihood {
 /// held at 0, as in the grid likelihood).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PriorOnGrid {
-    ln: Vec<f64>,
+    /// The log `σ²` factor of each row.
     rows: Vec<f64>,
+    /// The log `λ` factor of each column.
     columns: Vec<f64>,
 }
 
 impl PriorOnGrid {
-    /// The log probability of every grid cell, in the order of [`grid_point`].
-    pub fn ln_cells(&self) -> &[f64] {
-        &self.ln
-    }
-
     /// The grid version of `prior`. The density is a product of a `σ²` factor and a `λ`
     /// factor, so it is built from 61 + 57 values, each factor normalised on its axis.
     pub fn new(prior: &ChannelPrior, gamma: GammaParameterisation) -> Self {
@@ -336,15 +332,11 @@ impl PriorOnGrid {
                 *l -= total;
             }
         }
-        let mut ln = Vec::with_capacity(GRID_POINTS);
-        for r in &rows {
-            ln.extend(columns.iter().map(|c| r + c));
-        }
-        PriorOnGrid { ln, rows, columns }
+        PriorOnGrid { rows, columns }
     }
 
-    /// The log `σ²` factor of each row and the log `λ` factor of each column
-    /// (`ln_cells()[j · 57 + i] = rows[j] + columns[i]`).
+    /// The log `σ²` factor of each row and the log `λ` factor of each column: cell
+    /// `j · 57 + i` has log probability `rows[j] + columns[i]`.
     pub fn factors(&self) -> (&[f64], &[f64]) {
         (&self.rows, &self.columns)
     }
@@ -387,7 +379,11 @@ mod tests {
                 shrinkage: 1.0,
             };
             let g = PriorOnGrid::new(&prior, GammaParameterisation::ShapeScale);
-            let p: Vec<f64> = g.ln.iter().map(|l| l.exp()).collect();
+            let (rows, columns) = g.factors();
+            let p: Vec<f64> = rows
+                .iter()
+                .flat_map(|r| columns.iter().map(move |c| (r + c).exp()))
+                .collect();
             assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
             let mean_logit: f64 = p
                 .iter()

@@ -9,7 +9,7 @@ use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::{Args, ValueEnum};
 use jmpp_core::acceleration::extract;
 use jmpp_core::class_mixture::{MixtureRecognizer, MixtureSettings, Population};
-use jmpp_core::mobility::MotionProfile;
+use jmpp_core::mobility::{ChannelProfile, MotionProfile};
 use jmpp_core::model::{LinearModel, MeasurementNoise};
 use jmpp_core::novelty_test::{self, ln_ratio, new_class_statistic};
 use jmpp_core::profile_fit::{fit_channel, FitOptions};
@@ -17,9 +17,7 @@ use jmpp_core::profile_posterior::{
     grid_likelihood, posterior_mean_profile_with, GridLikelihood, PriorOnGrid, SampleDensity,
 };
 use jmpp_core::profiling::START_UP_STATES;
-use jmpp_core::recognition::{
-    natural_features, ClassEvent, Criterion, RecognitionSettings, Recognizer,
-};
+use jmpp_core::recognition::{natural_features, Criterion, RecognitionSettings, Recognizer};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::estimate_track;
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -119,7 +117,7 @@ struct Repetition {
     /// Every object's true class and profile (empty unless `--save-features`).
     objects: Vec<(usize, MotionProfile)>,
     /// Default criterion, after the last object: the share of the new objects assigned to a
-    /// class born after the first round, and the share of the new class's objects among that
+    /// class born after the first round's fit, and the share of the new class's objects among that
     /// class's members (`None` if no class was born).
     composition: Option<(f64, Option<f64>)>,
 }
@@ -135,20 +133,31 @@ enum ProfileSource {
     PosteriorMean,
 }
 
-/// The settled heading changes of a track and their noise variances (Steps 1–2).
+/// A track's heading changes and their noise variances (Steps 1–2), from the `skip`-th on.
 fn heading_changes(
     model: &LinearModel,
     noise: &jmpp_core::acceleration::EstimationNoise,
     rows: &[jmpp_core::observation::Observation],
+    skip: usize,
 ) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
     let e = estimate_track(model, rows, false)?;
     let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
     let a = extract(&e.states, &times);
-    let settled = START_UP_STATES.min(a.len());
-    let n: Vec<f64> = (settled..a.len())
+    let first = skip.min(a.len());
+    let n: Vec<f64> = (first..a.len())
         .map(|k| noise.heading(a.horizontal_speed[k], a.dt[k]))
         .collect();
-    Ok((a.heading[settled..].to_vec(), n))
+    Ok((a.heading[first..].to_vec(), n))
+}
+
+/// A profile carrying `heading` on every channel: the clustering features read only the
+/// heading channel.
+fn heading_only(heading: ChannelProfile) -> MotionProfile {
+    MotionProfile {
+        speed: heading,
+        heading,
+        vertical: heading,
+    }
 }
 
 /// The heading profile of every track, from `source` (the clustering features use only it).
@@ -169,27 +178,15 @@ fn profiles(
             } else {
                 let fit = if source == ProfileSource::Em {
                     // The EM fit sees the start-up samples too (as since session 3).
-                    let e = estimate_track(model, &t.rows, false)?;
-                    let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
-                    let a = extract(&e.states, &times);
-                    let n: Vec<f64> = (0..a.len())
-                        .map(|k| noise.heading(a.horizontal_speed[k], a.dt[k]))
-                        .collect();
-                    fit_channel(&a.heading, &n, &FitOptions::default()).map(|f| f.profile)
+                    let (a, n) = heading_changes(model, noise, &t.rows, 0)?;
+                    fit_channel(&a, &n, &FitOptions::default()).map(|f| f.profile)
                 } else {
-                    let (a, n) = heading_changes(model, noise, &t.rows)?;
+                    let (a, n) = heading_changes(model, noise, &t.rows, START_UP_STATES)?;
                     posterior_mean_profile_with(&a, &n, density)
                 };
                 fit.ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?
             };
-            Ok((
-                t.class,
-                MotionProfile {
-                    speed: h,
-                    heading: h,
-                    vertical: h,
-                },
-            ))
+            Ok((t.class, heading_only(h)))
         })
         .collect()
 }
@@ -347,7 +344,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
     if args.output.format == Format::Table {
         if let (Some(a), Some(p)) = (new_assigned, purity) {
             println!(
-                "after the last object: {:.1}% of the new objects are in a class born after the first round, whose members are {:.1}% new objects (means over repetitions)",
+                "after the last object: {:.1}% of the new objects are in a class born after the first round's fit, whose members are {:.1}% new objects (means over repetitions)",
                 100.0 * a,
                 100.0 * p
             );
@@ -476,7 +473,7 @@ fn heading_grids(
     simulate(scenario, seed)?
         .par_iter()
         .map(|t| {
-            let (a, n) = heading_changes(model, noise, &t.rows)?;
+            let (a, n) = heading_changes(model, noise, &t.rows, START_UP_STATES)?;
             let g = grid_likelihood(&a, &n, density)
                 .ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?;
             Ok((t.class, g))
@@ -499,24 +496,17 @@ fn mixture_repetition(
     let grids = heading_grids(scenario, model, noise, seed, density)?;
     let profiles: Vec<(usize, MotionProfile)> = grids
         .iter()
-        .map(|(c, g)| {
-            let h = g.posterior_mean();
-            (
-                *c,
-                MotionProfile {
-                    speed: h,
-                    heading: h,
-                    vertical: h,
-                },
-            )
-        })
+        .map(|(c, g)| (*c, heading_only(g.posterior_mean())))
         .collect();
+    // The known objects in track order, then the new ones; `order` holds their true classes.
     let mut pop = Population::new();
     let mut start = Vec::new();
+    let mut order = Vec::with_capacity(grids.len());
     for ((c, g), (_, p)) in grids.iter().zip(&profiles) {
         if *c != new_class {
             pop.push(g);
             start.push(natural_features(p).to_vec());
+            order.push(*c);
         }
     }
     let mut r = MixtureRecognizer::new(MixtureSettings {
@@ -525,25 +515,18 @@ fn mixture_repetition(
         seed,
     });
     let mut counts = vec![r.round(&pop, &start)];
-    let mut order: Vec<usize> = grids
-        .iter()
-        .map(|(c, _)| *c)
-        .filter(|c| *c != new_class)
-        .collect();
+    // The classes of the first round's fit: held, with ids 0 .. (a birth at that round is
+    // the youngest, not held).
+    let fitted = r.held.len();
     for (c, g) in grids.iter().filter(|(c, _)| *c == new_class) {
         pop.push(g);
         order.push(*c);
         counts.push(r.round(&pop, &start));
     }
-    // Which objects the classes born after the first round hold.
-    let first_round = r
-        .events
-        .iter()
-        .filter(|e| matches!(e, ClassEvent::Born { round: 1, .. }))
-        .count();
+    // Which objects the classes born after the first fit hold.
     let (mut new_in_born, mut born_members, mut new_objects) = (0usize, 0usize, 0usize);
     for (c, k) in r.assignment(&pop).into_iter().zip(&order) {
-        let born_later = r.ids[c] >= first_round;
+        let born_later = r.ids[c] >= fitted;
         new_objects += usize::from(*k == new_class);
         born_members += usize::from(born_later);
         new_in_born += usize::from(born_later && *k == new_class);
