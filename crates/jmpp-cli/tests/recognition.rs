@@ -1,7 +1,7 @@
 //! End-to-end runs of the online-recognition figures (Figs. 10 and 11): every documented
 //! output is there and well formed. The figures' values are measured and discussed in
-//! docs/REPRODUCING.md; neither meets the paper's figure yet, so these tests check shape and
-//! ranges, not targets.
+//! docs/REPRODUCING.md; Fig. 10 cannot meet the paper's figure (the data do not identify
+//! every hyper-parameter), so its test checks shape and ranges, not targets.
 
 mod common;
 use common::{jmpp, stdout_json as json};
@@ -29,8 +29,10 @@ fn fig10_reports_every_segment_of_every_length() {
         assert!((1..=3).contains(&r["segments"].as_u64().unwrap()));
         for key in [
             "mse_ratio",
+            "mse_ratio_median",
             "mse_ratio_true_membership",
             "mse_ratio_true_profiles",
+            "mse_ratio_true_states",
         ] {
             let m = r[key].as_f64().unwrap();
             assert!(m.is_finite() && m >= 0.0, "{r}");
@@ -43,6 +45,14 @@ fn fig10_reports_every_segment_of_every_length() {
         );
     }
     assert_eq!(v["channels"].as_array().unwrap().len(), 3);
+    assert_eq!(v["refit"], "marginal");
+    // The breakdown at the last segment: 3 classes × 3 channels per segment length and seed.
+    let components = v["components"].as_array().unwrap();
+    assert_eq!(components.len(), 2 * 9, "{v}");
+    for c in components {
+        assert_eq!(c["truth"].as_array().unwrap().len(), 4);
+        assert!(c["ln_likelihood_gap"].as_f64().unwrap().is_finite(), "{c}");
+    }
     for f in ["fig10.csv", "fig10.svg"] {
         assert!(dir.path().join("jmpp-reproduce").join(f).exists());
     }

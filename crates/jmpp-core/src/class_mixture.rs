@@ -436,6 +436,28 @@ pub fn fit_mixture(
     }
 }
 
+/// One class's prior fitted to its members' grid likelihoods by marginal likelihood
+/// (type-II maximum likelihood, empirical Bayes): the Beta and Gamma that maximise
+/// `Σᵢ ln ∫ L_i(λ, σ²) P(λ, σ² | Ψ_c)`, by the EM of [`fit_mixture`] with one class. Unlike
+/// a fit to the members' point profiles ([`crate::hyper_fit::fit_class_prior`]), an object
+/// whose pulses are lost in the noise constrains the prior only as far as its data do (Bishop,
+/// *Pattern Recognition and Machine Learning*, 2006, §3.5). The pulse mean is held at 0 and
+/// the shrinkage at 1 (the grid has no μ axis). `None` for an empty population.
+///
+/// Where the data do not identify the profile (a flat likelihood over part of the box), the
+/// marginal likelihood is flat there too and the fit stops where EM's gain falls below
+/// 0.01 nats, which can be far from the generating prior: docs/REPRODUCING.md, Fig. 10.
+pub fn fit_class_prior_marginal(
+    pop: &Population,
+    gamma: GammaParameterisation,
+) -> Option<ChannelPrior> {
+    if pop.is_empty() {
+        return None;
+    }
+    let m = fit_mixture(pop, &vec![0; pop.len()], 1, gamma);
+    m.classes.first().map(|c| c.prior)
+}
+
 /// What [`birth_test`] found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Birth {
@@ -958,6 +980,29 @@ mod tests {
         assert!(some.born, "{some:?}");
         let p = &some.class.prior;
         assert!((mean_rate(p) - 0.4).abs() < 0.1, "{p:?}");
+    }
+
+    /// Where the data identify the profiles, the marginal-likelihood fit of one class finds the
+    /// generating prior's mean rate and mean precision within their sampling error.
+    #[test]
+    fn marginal_fit_recovers_an_identified_class_prior() {
+        let gamma = GammaParameterisation::ShapeScale;
+        let truth = prior(8.0, 24.0, 10.0, 0.1); // E λ = 0.25, E τ = 1
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut pop = Population::new();
+        let n = 200.0;
+        objects(&truth, n as usize, &mut rng, &mut pop);
+        let p = fit_class_prior_marginal(&pop, gamma).unwrap();
+        let rate = p.beta[0] / (p.beta[0] + p.beta[1]);
+        let tau = p.gamma[0] * p.gamma[1];
+        // Standard errors: the spread of the objects' λ and τ over `n` objects, plus each
+        // object's own estimation error (about 75 pulses in 300 samples: λ to ±0.025, σ² to
+        // ±sqrt(2/75)), both over sqrt(n).
+        let se_rate = ((0.25 * 0.75 / 33.0 + 0.025f64.powi(2)) / n).sqrt();
+        let se_tau = ((10.0 * 0.01 + 2.0 / 75.0) / n).sqrt();
+        assert!((rate - 0.25).abs() < 4.0 * se_rate, "{p:?}");
+        assert!((tau - 1.0).abs() < 4.0 * se_tau, "{p:?}");
+        assert!(fit_class_prior_marginal(&Population::new(), gamma).is_none());
     }
 
     #[test]

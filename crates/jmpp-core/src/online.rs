@@ -13,7 +13,16 @@
 //! per channel, where `s` counts that channel's fitted segments (a segment too short to fit a
 //! channel leaves it unchanged). History is never reprocessed: a track keeps its filter state,
 //! the current segment's estimates and the running sums. Consecutive segments share their
-//! boundary estimate, so no velocity change is lost between them.
+//! boundary estimate, so no velocity change is lost between them. A track's first
+//! [`START_UP_STATES`] filter states are left out (the batch profiler's rule: the velocity is
+//! the filter's prior until it has seen a few fixes).
+//!
+//! **Grid likelihoods** ([`OnlineSettings::grid_laws`]). Beside the point profile, a track can
+//! keep, per channel, the running sum of its segments' log-likelihoods of `(logit λ, ln σ²)` on
+//! the grid of [`crate::profile_posterior`]. The samples of different segments are independent
+//! given the profile, so the sum is exactly the likelihood of the whole history, again updated
+//! from the newest segment alone: the online form of what a class prior is fitted to by
+//! marginal likelihood ([`crate::class_mixture::fit_class_prior_marginal`]).
 
 use crate::acceleration::{extract, EstimationNoise};
 use crate::classify::object_evidence;
@@ -21,6 +30,8 @@ use crate::filter::{Filter, Gaussian};
 use crate::mobility::{ChannelProfile, MotionProfile};
 use crate::observation::Observation;
 use crate::profile_fit::{ChannelFit, FitOptions};
+use crate::profile_posterior::{grid_likelihood, GridLikelihood, SampleDensity};
+use crate::profiling::START_UP_STATES;
 use std::collections::HashMap;
 
 /// Settings of the online profiler.
@@ -32,6 +43,9 @@ pub struct OnlineSettings {
     pub noise: EstimationNoise,
     /// EM settings.
     pub fit: FitOptions,
+    /// When set, the sample law of each channel (speed, heading, vertical) for the running
+    /// grid likelihoods ([`OnlineProfiler::grids`]); `None` keeps point profiles only.
+    pub grid_laws: Option<[SampleDensity; 3]>,
 }
 
 /// What the profiler reports when a track's segment closes.
@@ -56,8 +70,12 @@ struct TrackState<S> {
     times: Vec<f64>,
     states: Vec<(usize, Gaussian)>,
     segments: usize,
+    /// Filter states made so far (the first [`START_UP_STATES`] are not profiled).
+    filtered: usize,
     /// Per channel: sum of fitted (λ, μ, σ²) and the number of fitted segments.
     sums: [([f64; 3], usize); 3],
+    /// Per channel: the running grid log-likelihood (with [`OnlineSettings::grid_laws`]).
+    grids: [Option<GridLikelihood>; 3],
 }
 
 /// The online profiler over any [`Filter`].
@@ -94,6 +112,14 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
             .filter_map(|(k, s)| running_profile(s).map(|p| (k, p)))
     }
 
+    /// The running grid likelihoods of a track per channel (speed, heading, vertical), once
+    /// every channel has had a segment of at least 10 samples; `None` without
+    /// [`OnlineSettings::grid_laws`].
+    pub fn grids(&self, track: &K) -> Option<[&GridLikelihood; 3]> {
+        let g = &self.tracks.get(track)?.grids;
+        Some([g[0].as_ref()?, g[1].as_ref()?, g[2].as_ref()?])
+    }
+
     /// Feed one observation of `track`. Returns the update when it closed a segment.
     /// Time must increase within a track (rows out of order are the reader's to reject).
     pub fn push(&mut self, track: &K, row: &Observation) -> Option<ProfileUpdate<K>> {
@@ -107,7 +133,9 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
                 times: Vec::new(),
                 states: Vec::new(),
                 segments: 0,
+                filtered: 0,
                 sums: [([0.0; 3], 0); 3],
+                grids: [None, None, None],
             });
         match (&mut entry.filter, &row.measurement) {
             (None, None) => return None,
@@ -127,7 +155,10 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
             .filter
             .gaussian(entry.filter.as_ref().expect("initiated"));
         entry.times.push(row.t);
-        entry.states.push((entry.times.len() - 1, g));
+        entry.filtered += 1;
+        if entry.filtered > START_UP_STATES {
+            entry.states.push((entry.times.len() - 1, g));
+        }
         if row.t - entry.segment_start < self.settings.segment_duration {
             return None;
         }
@@ -144,12 +175,28 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
                 *n += 1;
             }
         }
+        if let Some(laws) = self.settings.grid_laws {
+            let channels = [
+                &evidence.series.speed,
+                &evidence.series.heading,
+                &evidence.series.vertical,
+            ];
+            for (c, running) in entry.grids.iter_mut().enumerate() {
+                if let Some(g) = grid_likelihood(channels[c], &evidence.noise[c], laws[c]) {
+                    match running {
+                        Some(r) => r.add(&g),
+                        None => *running = Some(g),
+                    }
+                }
+            }
+        }
         // The boundary estimate starts the next segment.
-        let last = *entry.states.last().expect("non-empty");
         entry.times.clear();
         entry.states.clear();
         entry.times.push(row.t);
-        entry.states.push((0, last.1));
+        if entry.filtered > START_UP_STATES {
+            entry.states.push((0, g));
+        }
         entry.segment_start = row.t;
         Some(ProfileUpdate {
             track: track.clone(),
@@ -201,6 +248,7 @@ mod tests {
             segment_duration: 80.0,
             noise,
             fit: FitOptions::default(),
+            grid_laws: Some([SampleDensity::Gaussian; 3]),
         };
         let filter = AxisKalman::new(model).unwrap();
         // Track after track.
@@ -225,10 +273,10 @@ mod tests {
             let b = interleaved.profile(&t.id).unwrap();
             assert_eq!(a, b);
         }
-        // Segment 1 of track 0 is the batch fit of rows 0..=80.
+        // Segment 1 of track 0 is the batch fit of rows 0..=80 without the start-up states.
         let filt = crate::tracking::filter_track(&filter, &tracks[0].rows[..=80]);
         let times: Vec<f64> = tracks[0].rows.iter().map(|r| r.t).collect();
-        let series = extract(&filt, &times);
+        let series = extract(&filt[START_UP_STATES..], &times);
         let heading_noise: Vec<f64> = (0..series.len())
             .map(|k| noise.heading(series.horizontal_speed[k], series.dt[k]))
             .collect();
@@ -247,5 +295,18 @@ mod tests {
             * (online.segment_fits[1].unwrap().profile.rate
                 + second.segment_fits[1].unwrap().profile.rate);
         assert!((second.profile.unwrap().heading.rate - mean).abs() < 1e-15);
+        // The running grid likelihood after both segments is that of the whole series: the
+        // segments share their boundary estimate, so together they hold every sample once.
+        let whole = crate::tracking::filter_track(&filter, &tracks[0].rows);
+        let series = extract(&whole[START_UP_STATES..], &times);
+        let heading_noise: Vec<f64> = (0..series.len())
+            .map(|k| noise.heading(series.horizontal_speed[k], series.dt[k]))
+            .collect();
+        let batch =
+            grid_likelihood(&series.heading, &heading_noise, SampleDensity::Gaussian).unwrap();
+        let running = sequential.grids(&tracks[0].id).unwrap()[1];
+        for (a, b) in running.ln_values().iter().zip(batch.ln_values()) {
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} against {b}");
+        }
     }
 }

@@ -247,6 +247,14 @@ impl GridLikelihood {
         &self.ln
     }
 
+    /// Add the log-likelihood of further samples (independent of these given the profile, e.g.
+    /// a later segment of the same track): the grid likelihood of both sets together.
+    pub fn add(&mut self, other: &GridLikelihood) {
+        for (a, b) in self.ln.iter_mut().zip(&other.ln) {
+            *a += b;
+        }
+    }
+
     /// The posterior mean of `(logit λ, ln σ²)` under the flat prior on the box, as a profile.
     pub fn posterior_mean(&self) -> ChannelProfile {
         let best = self.ln.iter().copied().fold(f64::NEG_INFINITY, f64::max);

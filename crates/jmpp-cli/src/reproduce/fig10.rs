@@ -1,33 +1,60 @@
-//! Fig. 10: learning the classes' hyper-parameters online. The Table 1 scenario is fed to the
-//! online profiler ([`jmpp_core::online::OnlineProfiler`]) one time step at a time, every
-//! track interleaved; each track is cut into segments of `L` points and its running profile
-//! updated by eq. (9) from the newest segment alone. After every segment round the running
-//! profiles are re-clustered ([`jmpp_core::recognition::Recognizer`], plain BIC criterion) and
-//! each class's Ψ_c refitted on its members; the figure is the MSE ratio
+//! Fig. 10: learning the classes' hyper-parameters online. The scenario (Table 1 unless
+//! `--scenario` says otherwise) is fed to the online profiler
+//! ([`jmpp_core::online::OnlineProfiler`]) one time step at a time, every track interleaved;
+//! each track is cut into segments of `L` points and its running profile updated by eq. (9)
+//! from the newest segment alone, and, beside it, its running grid likelihood per channel
+//! (the sum of its segments' log-likelihoods of `(logit λ, ln σ²)`). After every segment round
+//! the running profiles are re-clustered ([`jmpp_core::recognition::Recognizer`], plain BIC
+//! criterion) and each class's Ψ_c refitted on its members; the figure is the MSE ratio
 //! `|Ψ − Ψ'|² / |Ψ|²` of the learned against the true hyper-parameters against the number of
 //! segments received, for several `L`.
+//!
+//! **The refit** (`--refit`). `marginal` (the default): each channel's Beta and Gamma by
+//! marginal likelihood of the members' grid likelihoods
+//! ([`jmpp_core::class_mixture::fit_class_prior_marginal`], heading changes under the
+//! projected normal law), the class mean and shrinkage by maximum likelihood on the members'
+//! point profiles (the grid has no μ axis). `profiles`: everything by maximum likelihood on the
+//! point profiles ([`jmpp_core::hyper_fit::fit_class_prior`]), the paper's wording.
 //!
 //! **Ψ, the vector.** Per class and channel `(a, b)` of the Beta prior, `(α, β)` of the Gamma
 //! prior, the class mean `μ_c` and the shrinkage `n`: 6 × 3 channels × 3 classes = 54 numbers.
 //! Learned classes are matched to the true ones by the Hungarian method on `|Ψ_c − Ψ'_c'|²`;
 //! a true class with no learned match contributes `|Ψ_c|²` (as if learned as zero), a learned
 //! class with no true match adds nothing (the clustering's error shows in the classes count).
-//! Beside it, the same refit with the true memberships (`mse_ratio_true_membership`): the
-//! error of the profiles and of the refit alone; and the refit on the true memberships'
-//! **true** profiles Θ_i (`mse_ratio_true_profiles`, the same at every segment count): the
-//! floor that no profile estimator can go below with this many objects per class, the
-//! sampling error of Ψ's maximum-likelihood fit itself.
+//!
+//! **Beside it, three references:**
+//! - `mse_ratio_true_membership`: the same refit with the true memberships (the error of the
+//!   profiles and of the refit alone);
+//! - `mse_ratio_true_profiles`: Ψ refitted by maximum likelihood on each class's **true**
+//!   profiles Θ_i (the same at every segment count), the sampling error of Ψ itself with this
+//!   many objects per class;
+//! - `mse_ratio_true_states`: the marginal refit, true memberships, on the changes of the
+//!   **true** states (no tracking error; only the simulator's process noise, whose variance
+//!   the fit is told), segment by segment: what the trajectories themselves say about Ψ.
+//!
+//! At the last segment the JSON's `components` give, per class and channel, the truth, the
+//! true-states fit, the true-membership fit, and `ln_likelihood_gap`, the true states' log
+//! marginal likelihood under the true-states fit minus under the truth: a gap near 0 with
+//! numbers far apart means the data cannot tell the two priors apart (docs/REPRODUCING.md).
 
 use super::classes::calibration;
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
+use jmpp_core::acceleration::{extract, EstimationNoise};
+use jmpp_core::class_mixture::{
+    fit_class_prior_marginal, ln_mixture_density, MixtureClass, Population,
+};
+use jmpp_core::classify::{object_evidence, ObjectEvidence};
 use jmpp_core::clustering::dist2;
+use jmpp_core::filter::Gaussian;
 use jmpp_core::hyper_fit::fit_class_prior;
+use jmpp_core::mobility::GammaParameterisation;
 use jmpp_core::mobility::{ChannelPrior, ClassPrior, MotionProfile};
 use jmpp_core::model::LinearModel;
 use jmpp_core::online::{OnlineProfiler, OnlineSettings};
 use jmpp_core::profile_fit::FitOptions;
+use jmpp_core::profile_posterior::{grid_likelihood, GridLikelihood, SampleDensity};
 use jmpp_core::recognition::{match_identities, Criterion, RecognitionSettings, Recognizer};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::predictor_for;
@@ -46,9 +73,19 @@ pub struct Fig10Args {
     /// Segments per track.
     #[arg(long, default_value_t = 15)]
     pub segments: usize,
+    /// The scenario: `paper` (Table 1, the paper's noises) or a scenario TOML file (`jmpp
+    /// simulate --print-scenario` gives a template). Its `steps` are replaced by
+    /// `L × segments + 1`.
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
     /// Channels whose hyper-parameters make up Ψ (the paper: all).
     #[arg(long, value_delimiter = ',', default_value = "speed,heading,vertical")]
     pub channels: Vec<ChannelArg>,
+    /// How each class's Beta and Gamma are refitted: by marginal likelihood of its members'
+    /// data (`marginal`), or by maximum likelihood on their point profiles (`profiles`, the
+    /// paper's wording and the default of sessions 2–7).
+    #[arg(long, value_enum, default_value_t = RefitArg::Marginal)]
+    pub refit: RefitArg,
     #[command(flatten)]
     pub output: super::OutputArgs,
     #[command(flatten)]
@@ -73,6 +110,18 @@ impl ChannelArg {
     }
 }
 
+/// How a class's hyper-parameters are refitted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RefitArg {
+    /// Type-II maximum likelihood on the members' running grid likelihoods
+    /// (`jmpp_core::class_mixture::fit_class_prior_marginal`) for the Beta and Gamma; the
+    /// class mean and shrinkage from the point profiles.
+    Marginal,
+    /// Maximum likelihood on the members' running point profiles
+    /// (`jmpp_core::hyper_fit::fit_class_prior`).
+    Profiles,
+}
+
 /// One point of the figure, for one seed.
 #[derive(Clone, Copy, Debug)]
 pub struct Fig10Row {
@@ -81,7 +130,46 @@ pub struct Fig10Row {
     pub mse_ratio: f64,
     pub mse_ratio_true_membership: f64,
     pub mse_ratio_true_profiles: f64,
+    pub mse_ratio_true_states: f64,
     pub classes_found: usize,
+}
+
+/// What one segment length and seed give: the curve, and at the last segment the
+/// per-class, per-channel breakdown.
+#[derive(Clone, Debug)]
+pub struct Fig10Run {
+    pub rows: Vec<Fig10Row>,
+    pub components: Vec<Component>,
+}
+
+/// One class's prior on one channel after the last segment: the truth, the marginal fit on
+/// the true states, the refit with the true memberships, and how far apart the truth and the
+/// true-states fit are in the data's eyes: `ln L(fit) − ln L(truth)`, the log marginal
+/// likelihood of the true states' grid likelihoods under each (μ held at 0). A gap of a few
+/// nats means the data cannot tell the two priors apart, however far apart their numbers are.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Component {
+    pub seed: u64,
+    pub segment_length: usize,
+    pub class: usize,
+    pub channel: &'static str,
+    /// `[a, b, α, β]`.
+    pub truth: [f64; 4],
+    pub true_states: [f64; 4],
+    pub true_membership: [f64; 4],
+    pub ln_likelihood_gap: f64,
+}
+
+/// The channels by name.
+const CHANNELS: [(&str, ChannelArg); 3] = [
+    ("speed", ChannelArg::Speed),
+    ("heading", ChannelArg::Heading),
+    ("vertical", ChannelArg::Vertical),
+];
+
+/// A prior's Beta and Gamma.
+fn beta_gamma(p: &ChannelPrior) -> [f64; 4] {
+    [p.beta[0], p.beta[1], p.gamma[0], p.gamma[1]]
 }
 
 /// The 6 numbers of one channel's prior.
@@ -127,6 +215,61 @@ pub fn mse_ratio(truth: &[ClassPrior], learned: &[ClassPrior], channels: &[Chann
     err / t.iter().map(|v| squared(v)).sum::<f64>()
 }
 
+/// The sample law of each channel's grid likelihood (speed, heading, vertical): Gaussian, and
+/// the projected normal for heading changes (as Fig. 11's default).
+fn grid_laws(scenario: &Scenario) -> [SampleDensity; 3] {
+    [
+        SampleDensity::Gaussian,
+        SampleDensity::Angular { dt: scenario.dt },
+        SampleDensity::Gaussian,
+    ]
+}
+
+/// The noise in the changes of the **true** velocities: the simulator's process noise alone
+/// (variance `q_v` per axis per step, so `q_v / dt²` on a change per second, and `/ v²` on a
+/// heading change at speed `v`, capped below a speed of `√q_v`).
+fn process_noise_only(scenario: &Scenario) -> EstimationNoise {
+    let v = scenario.process_noise_velocity / (scenario.dt * scenario.dt);
+    EstimationNoise {
+        speed: v,
+        heading_coefficient: v,
+        vertical: v,
+        min_speed: scenario.process_noise_velocity.sqrt(),
+    }
+}
+
+/// Per channel, one Population of the grids of the objects `members` picks out.
+fn populations<'a>(grids: impl Iterator<Item = [&'a GridLikelihood; 3]>) -> [Population; 3] {
+    let mut pops = [Population::new(), Population::new(), Population::new()];
+    for g in grids {
+        for (p, g) in pops.iter_mut().zip(g) {
+            p.push(g);
+        }
+    }
+    pops
+}
+
+/// `fallback` with each channel's Beta and Gamma refitted by marginal likelihood on `pops`
+/// ([`fit_class_prior_marginal`]); the class mean and shrinkage stay `fallback`'s (the grid
+/// has no μ axis), as does a channel with no fit.
+fn marginal_prior(
+    pops: &[Population; 3],
+    fallback: ClassPrior,
+    gamma: GammaParameterisation,
+) -> ClassPrior {
+    let mut p = fallback;
+    for (channel, pop) in [&mut p.speed, &mut p.heading, &mut p.vertical]
+        .into_iter()
+        .zip(pops)
+    {
+        if let Some(fit) = fit_class_prior_marginal(pop, gamma) {
+            channel.beta = fit.beta;
+            channel.gamma = fit.gamma;
+        }
+    }
+    p
+}
+
 /// The curve for one segment length and seed.
 pub fn compute(
     scenario: &Scenario,
@@ -134,13 +277,15 @@ pub fn compute(
     segment_length: usize,
     segments: usize,
     channels: &[ChannelArg],
+    refit: RefitArg,
     seed: u64,
-) -> anyhow::Result<Vec<Fig10Row>> {
+) -> anyhow::Result<Fig10Run> {
     let mut s = scenario.clone();
     s.steps = segment_length * segments + 1;
     let tracks = simulate(&s, seed)?;
     let truth: Vec<ClassPrior> = s.classes.iter().map(|c| c.prior).collect();
-    // The floor: Ψ refitted on each class's true Θ_i.
+    let laws = grid_laws(&s);
+    // The sampling floor: Ψ refitted on each class's true Θ_i.
     let oracle: Vec<ClassPrior> = (0..truth.len())
         .map(|c| {
             let members: Vec<MotionProfile> = tracks
@@ -152,10 +297,40 @@ pub fn compute(
         })
         .collect();
     let oracle_ratio = mse_ratio(&truth, &oracle, channels);
+    // The information floor's inputs: the changes of every track's true states, cut into the
+    // same segments, and their running grid likelihoods.
+    let truth_noise = process_noise_only(&s);
+    let truth_series: Vec<ObjectEvidence> = tracks
+        .iter()
+        .map(|t| {
+            let states: Vec<(usize, Gaussian)> = t
+                .truth
+                .iter()
+                .enumerate()
+                .map(|(k, x)| {
+                    (
+                        k,
+                        Gaussian {
+                            mean: *x,
+                            cov: Default::default(),
+                        },
+                    )
+                })
+                .collect();
+            let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
+            object_evidence(
+                extract(&states, &times),
+                &truth_noise,
+                &FitOptions::default(),
+            )
+        })
+        .collect();
+    let mut truth_grids: Vec<[Option<GridLikelihood>; 3]> = vec![[None, None, None]; tracks.len()];
     let settings = OnlineSettings {
         segment_duration: segment_length as f64 * s.dt,
         noise: calibration(&s, model, false, seed),
         fit: FitOptions::default(),
+        grid_laws: (refit == RefitArg::Marginal).then_some(laws),
     };
     let mut profiler = OnlineProfiler::new(predictor_for(model), settings);
     let mut recognizer = Recognizer::new(RecognitionSettings {
@@ -167,6 +342,7 @@ pub fn compute(
         evidence: 0.0,
     });
     let mut rows = Vec::with_capacity(segments);
+    let mut components = Vec::new();
     let mut round = 0;
     for k in 0..s.steps {
         let mut closed = 0;
@@ -177,33 +353,133 @@ pub fn compute(
             continue;
         }
         round += 1;
-        let with_profile: Vec<(usize, MotionProfile)> = tracks
-            .iter()
-            .filter_map(|t| profiler.profile(&t.id).map(|p| (t.class, p)))
+        // The true states' newest segment: samples (round − 1)·L .. round·L.
+        let samples = (round - 1) * segment_length..round * segment_length;
+        for (e, running) in truth_series.iter().zip(truth_grids.iter_mut()) {
+            let channels = [&e.series.speed, &e.series.heading, &e.series.vertical];
+            for (c, r) in running.iter_mut().enumerate() {
+                let a = &channels[c][samples.clone()];
+                if let Some(g) = grid_likelihood(a, &e.noise[c][samples.clone()], laws[c]) {
+                    match r {
+                        Some(r) => r.add(&g),
+                        None => *r = Some(g),
+                    }
+                }
+            }
+        }
+        let truth_pops = |c: usize| {
+            populations(
+                tracks
+                    .iter()
+                    .zip(&truth_grids)
+                    .filter(|(t, _)| t.class == c)
+                    .filter_map(|(_, g)| Some([g[0].as_ref()?, g[1].as_ref()?, g[2].as_ref()?])),
+            )
+        };
+        let states_floor: Vec<ClassPrior> = (0..truth.len())
+            .map(|c| marginal_prior(&truth_pops(c), oracle[c], s.gamma))
             .collect();
-        let profiles: Vec<MotionProfile> = with_profile.iter().map(|(_, p)| *p).collect();
-        recognizer.recluster(&profiles);
-        let learned: Vec<ClassPrior> = recognizer.classes.iter().map(|c| c.prior).collect();
-        let by_truth: Vec<ClassPrior> = (0..truth.len())
+        let with_profile: Vec<(usize, usize, MotionProfile)> = tracks
+            .iter()
+            .filter_map(|t| profiler.profile(&t.id).map(|p| (t.id, t.class, p)))
+            .collect();
+        let profiles: Vec<MotionProfile> = with_profile.iter().map(|(_, _, p)| *p).collect();
+        let ids = recognizer.recluster(&profiles);
+        let by_truth_profiles: Vec<ClassPrior> = (0..truth.len())
             .map(|c| {
                 let members: Vec<MotionProfile> = with_profile
                     .iter()
-                    .filter(|(l, _)| *l == c)
-                    .map(|(_, p)| *p)
+                    .filter(|(_, l, _)| *l == c)
+                    .map(|(_, _, p)| *p)
                     .collect();
                 fit_class_prior(&members, s.gamma)
             })
             .collect();
+        let (learned, by_truth): (Vec<ClassPrior>, Vec<ClassPrior>) = match refit {
+            RefitArg::Profiles => (
+                recognizer.classes.iter().map(|c| c.prior).collect(),
+                by_truth_profiles,
+            ),
+            RefitArg::Marginal => {
+                let grids_of = |keep: &dyn Fn(usize) -> bool| {
+                    populations(
+                        with_profile
+                            .iter()
+                            .enumerate()
+                            .filter(|&(i, _)| keep(i))
+                            .filter_map(|(_, (id, _, _))| profiler.grids(id)),
+                    )
+                };
+                (
+                    recognizer
+                        .classes
+                        .iter()
+                        .map(|c| marginal_prior(&grids_of(&|i| ids[i] == c.id), c.prior, s.gamma))
+                        .collect(),
+                    (0..truth.len())
+                        .map(|c| {
+                            let pops = grids_of(&|i| with_profile[i].1 == c);
+                            marginal_prior(&pops, by_truth_profiles[c], s.gamma)
+                        })
+                        .collect(),
+                )
+            }
+        };
+        if round == segments {
+            for c in 0..truth.len() {
+                let pops = truth_pops(c);
+                for (k, (name, ch)) in CHANNELS.iter().enumerate() {
+                    let t = ch.prior(&truth[c]);
+                    let states = ch.prior(&states_floor[c]);
+                    let ln_l = |p: &ChannelPrior| -> f64 {
+                        let class = MixtureClass {
+                            prior: ChannelPrior {
+                                mean: 0.0,
+                                shrinkage: 1.0,
+                                ..*p
+                            },
+                            weight: 1.0,
+                        };
+                        ln_mixture_density(&pops[k], &[class], s.gamma).iter().sum()
+                    };
+                    components.push(Component {
+                        seed,
+                        segment_length,
+                        class: c,
+                        channel: name,
+                        truth: beta_gamma(t),
+                        true_states: beta_gamma(states),
+                        true_membership: beta_gamma(ch.prior(&by_truth[c])),
+                        ln_likelihood_gap: ln_l(states) - ln_l(t),
+                    });
+                }
+            }
+        }
         rows.push(Fig10Row {
             segment_length,
             segments: round,
             mse_ratio: mse_ratio(&truth, &learned, channels),
             mse_ratio_true_membership: mse_ratio(&truth, &by_truth, channels),
             mse_ratio_true_profiles: oracle_ratio,
+            mse_ratio_true_states: mse_ratio(&truth, &states_floor, channels),
             classes_found: learned.len(),
         });
     }
-    Ok(rows)
+    Ok(Fig10Run { rows, components })
+}
+
+/// The median (the mean of the middle two for an even count).
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
 }
 
 /// One point over seeds.
@@ -213,11 +489,13 @@ struct Cell {
     mse: Vec<f64>,
     mse_true: Vec<f64>,
     mse_floor: Vec<f64>,
+    mse_states: Vec<f64>,
     classes: Vec<f64>,
 }
 
 pub fn run(args: Fig10Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
+    let scenario = crate::simulate::load_scenario(&args.scenario)?;
     let seeds = args.seeds.list();
     anyhow::ensure!(
         args.segment_lengths.iter().all(|&l| l >= 10),
@@ -229,15 +507,16 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
         .flat_map(|&l| seeds.iter().map(move |&s| (l, s)))
         .collect();
     let bar = progress(jobs.len() as u64, "fig10");
-    let runs: Vec<Vec<Fig10Row>> = jobs
+    let runs: Vec<Fig10Run> = jobs
         .par_iter()
         .map(|&(l, seed)| {
             let r = compute(
-                &Scenario::paper(),
+                &scenario,
                 &model,
                 l,
                 args.segments,
                 &args.channels,
+                args.refit,
                 seed,
             );
             bar.inc(1);
@@ -246,7 +525,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
         .collect::<anyhow::Result<_>>()?;
     bar.finish_and_clear();
     let mut cells: Vec<Cell> = Vec::new();
-    for r in runs.iter().flatten() {
+    for r in runs.iter().flat_map(|r| &r.rows) {
         let i = cells
             .iter()
             .position(|c| c.segment_length == r.segment_length && c.segments == r.segments)
@@ -257,6 +536,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                     mse: vec![],
                     mse_true: vec![],
                     mse_floor: vec![],
+                    mse_states: vec![],
                     classes: vec![],
                 });
                 cells.len() - 1
@@ -264,24 +544,26 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
         cells[i].mse.push(r.mse_ratio);
         cells[i].mse_true.push(r.mse_ratio_true_membership);
         cells[i].mse_floor.push(r.mse_ratio_true_profiles);
+        cells[i].mse_states.push(r.mse_ratio_true_states);
         cells[i].classes.push(r.classes_found as f64);
     }
     create_dir(&args.output.out)?;
     let mut csv = create_file(&args.output.out.join("fig10.csv"))?;
     writeln!(
         csv,
-        "segment_length,segments,mse_ratio,mse_ratio_std,mse_ratio_true_membership,mse_ratio_true_profiles,classes_found,seeds"
+        "segment_length,segments,mse_ratio,mse_ratio_std,mse_ratio_true_membership,mse_ratio_true_profiles,mse_ratio_true_states,classes_found,seeds"
     )?;
     for c in &cells {
         writeln!(
             csv,
-            "{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{}",
             c.segment_length,
             c.segments,
             super::mean_std(&c.mse).0,
             super::mean_std(&c.mse).1,
             super::mean_std(&c.mse_true).0,
             super::mean_std(&c.mse_floor).0,
+            super::mean_std(&c.mse_states).0,
             super::mean_std(&c.classes).0,
             c.mse.len()
         )?;
@@ -305,6 +587,12 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
         series.push(Series {
             name: format!("L = {l}, true memberships"),
             points: points(|c| &c.mse_true),
+            style: Style::Dashed,
+            colour: i,
+        });
+        series.push(Series {
+            name: format!("L = {l}, from the true states"),
+            points: points(|c| &c.mse_states),
             style: Style::Dashed,
             colour: i,
         });
@@ -336,6 +624,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
     match args.output.format {
         Format::Json => print_json(&serde_json::json!({
             "seeds": seeds,
+            "refit": format!("{:?}", args.refit).to_lowercase(),
             "channels": args.channels.iter().map(|c| format!("{c:?}").to_lowercase()).collect::<Vec<_>>(),
             "rows": cells.iter().map(|c| serde_json::json!({
                 "segment_length": c.segment_length, "segments": c.segments,
@@ -343,25 +632,37 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                 "mse_ratio_true_membership": super::mean_std(&c.mse_true).0,
                 "mse_ratio_true_profiles": super::mean_std(&c.mse_floor).0,
                 "mse_ratio_true_profiles_std": super::mean_std(&c.mse_floor).1,
+                "mse_ratio_true_states": super::mean_std(&c.mse_states).0,
+                "mse_ratio_true_states_std": super::mean_std(&c.mse_states).1,
+                "mse_ratio_median": median(&c.mse),
+                "mse_ratio_true_states_median": median(&c.mse_states),
                 "classes_found": super::mean_std(&c.classes).0,
             })).collect::<Vec<_>>(),
+            "components": runs.iter().flat_map(|r| &r.components).collect::<Vec<_>>(),
         })),
         Format::Table => {
             println!(
                 "Fig. 10 (seeds {seeds:?}): MSE ratio |Ψ − Ψ'|²/|Ψ|² of the learned hyper-parameters"
             );
             println!(
-                "{:>4} {:>9} {:>10} {:>16} {:>14} {:>8}",
-                "L", "segments", "mse ratio", "true membership", "true profiles", "classes"
+                "{:>4} {:>9} {:>10} {:>16} {:>14} {:>12} {:>8}",
+                "L",
+                "segments",
+                "mse ratio",
+                "true membership",
+                "true profiles",
+                "true states",
+                "classes"
             );
             for c in &cells {
                 println!(
-                    "{:>4} {:>9} {:>10.4} {:>16.4} {:>14.4} {:>8.1}",
+                    "{:>4} {:>9} {:>10.4} {:>16.4} {:>14.4} {:>12.4} {:>8.1}",
                     c.segment_length,
                     c.segments,
                     super::mean_std(&c.mse).0,
                     super::mean_std(&c.mse_true).0,
                     super::mean_std(&c.mse_floor).0,
+                    super::mean_std(&c.mse_states).0,
                     super::mean_std(&c.classes).0
                 );
             }
