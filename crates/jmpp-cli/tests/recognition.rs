@@ -50,7 +50,7 @@ fn fig10_reports_every_segment_of_every_length() {
     let components = v["components"].as_array().unwrap();
     assert_eq!(components.len(), 2 * 9, "{v}");
     for c in components {
-        assert_eq!(c["truth"].as_array().unwrap().len(), 4);
+        assert_eq!(c["truth"].as_array().unwrap().len(), 6);
         assert!(c["ln_likelihood_gap"].as_f64().unwrap().is_finite(), "{c}");
     }
     for f in ["fig10.csv", "fig10.svg"] {

@@ -94,4 +94,18 @@ mod shipped_file {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper.toml");
         assert_eq!(read_scenario(&path).unwrap(), Scenario::paper());
     }
+
+    /// `scenarios/fig10-low-noise.toml` is the built-in `paper` scenario with every noise
+    /// divided by 10⁴ (docs/REPRODUCING.md, Fig. 10).
+    #[test]
+    fn shipped_low_noise_scenario_is_paper_with_smaller_noises() {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/fig10-low-noise.toml");
+        let mut expected = Scenario::paper();
+        expected.name = "fig10-low-noise".into();
+        expected.process_noise_position = 1e-4;
+        expected.process_noise_velocity = 1e-4;
+        expected.measurement_noise = 1e-4;
+        assert_eq!(read_scenario(&path).unwrap(), expected);
+    }
 }

@@ -153,10 +153,11 @@ pub struct Component {
     pub segment_length: usize,
     pub class: usize,
     pub channel: &'static str,
-    /// `[a, b, α, β]`.
-    pub truth: [f64; 4],
-    pub true_states: [f64; 4],
-    pub true_membership: [f64; 4],
+    /// `[a, b, α, β, μ_c, n]`.
+    pub truth: [f64; 6],
+    /// The true-states fit (its μ_c and n are those of the true-profiles fit).
+    pub true_states: [f64; 6],
+    pub true_membership: [f64; 6],
     pub ln_likelihood_gap: f64,
 }
 
@@ -166,11 +167,6 @@ const CHANNELS: [(&str, ChannelArg); 3] = [
     ("heading", ChannelArg::Heading),
     ("vertical", ChannelArg::Vertical),
 ];
-
-/// A prior's Beta and Gamma.
-fn beta_gamma(p: &ChannelPrior) -> [f64; 4] {
-    [p.beta[0], p.beta[1], p.gamma[0], p.gamma[1]]
-}
 
 /// The 6 numbers of one channel's prior.
 fn channel_vector(p: &ChannelPrior) -> [f64; 6] {
@@ -447,9 +443,9 @@ pub fn compute(
                         segment_length,
                         class: c,
                         channel: name,
-                        truth: beta_gamma(t),
-                        true_states: beta_gamma(states),
-                        true_membership: beta_gamma(ch.prior(&by_truth[c])),
+                        truth: channel_vector(t),
+                        true_states: channel_vector(states),
+                        true_membership: channel_vector(ch.prior(&by_truth[c])),
                         ln_likelihood_gap: ln_l(states) - ln_l(t),
                     });
                 }
