@@ -8,6 +8,7 @@ mod demo;
 mod discover;
 mod input;
 mod model_args;
+mod online_profile;
 mod profile;
 mod report;
 mod reproduce;

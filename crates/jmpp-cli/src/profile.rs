@@ -61,6 +61,13 @@ pub struct ProfileArgs {
     /// With --discover: SVG of the profile features coloured by class.
     #[arg(long, requires = "discover")]
     pub scatter: Option<PathBuf>,
+    /// Replay the rows in the order they arrived (by time, tracks interleaved) through the
+    /// online profiler with segments of this many seconds; at every segment's end each track's
+    /// history so far is classified by the class-marginal likelihood of its heading changes
+    /// (and, beside it, by the paper's eqs. (7)–(8) on its running profile, eq. 9); `--out`
+    /// then holds one row per closed segment.
+    #[arg(long, value_name = "SECONDS", conflicts_with_all = ["discover", "method"])]
+    pub online: Option<f64>,
     /// Class library: `paper` (Table 1) or a class library JSON file.
     #[arg(long, default_value = "paper")]
     pub classes: String,
@@ -91,6 +98,14 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     } else {
         jmpp_io::library::read_library_file(std::path::Path::new(&args.classes))?
     };
+    anyhow::ensure!(
+        args.online.is_none() || record.is_none(),
+        "{}: its classes were learned by --discover from rate-invariant profiles (velocity \
+         changes over windows of at least {} s), which --online does not compute; --online \
+         classifies with a per-step library (`paper`, or one written with --print-classes)",
+        args.classes,
+        jmpp_core::reference_step::PROFILE_SPACING
+    );
     if args.print_classes {
         println!("{}", jmpp_io::library::library_to_json(&library, None));
         return Ok(());
@@ -169,6 +184,18 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     } else {
         Channel::ALL.to_vec()
     };
+    if let Some(seconds) = args.online {
+        return crate::online_profile::run(
+            &tracks,
+            &model,
+            noise,
+            &library,
+            seconds,
+            scenario.dt,
+            &args.out,
+            args.format,
+        );
+    }
     let needs_training = matches!(args.method.as_str(), "jmpp-qda" | "jmpp-ensemble");
     let train = if needs_training {
         Some(labelled_set(

@@ -168,3 +168,75 @@ fn fig8_class_aware_coverage_over_seeds_1_to_5() {
     assert_eq!(accuracy.len(), 4);
     assert_eq!(v["region_scales"].as_array().unwrap().len(), 5 * 4 * 3 * 3);
 }
+
+/// `profile --online`: the rows replayed in arrival order, one event per closed segment of
+/// every track, each track's class settling from its history so far. On the paper's scenario
+/// (seed 5, 400 steps, segments of 80 s: 4 per track) the class at the last segment was right
+/// for 0.96 of the 300 tracks in development; the bound is that less three binomial standard
+/// errors (√(0.96·0.04/300) ≈ 0.011), so it fails on a regression, not on noise.
+#[test]
+fn profile_online_classifies_every_segment_from_the_history_so_far() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = jmpp(&["simulate", "--seed", "5", "--steps", "400"], dir.path());
+    assert!(out.status.success());
+    let v = json(&jmpp(
+        &[
+            "profile",
+            "observations.csv",
+            "--online",
+            "80",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    ));
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("truth.json")).unwrap())
+            .unwrap();
+    let class_of: std::collections::HashMap<String, String> = truth["tracks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| {
+            (
+                t["track_id"].to_string().trim_matches('"').to_string(),
+                format!("class {}", t["class"]),
+            )
+        })
+        .collect();
+    let events = v["events"].as_array().unwrap();
+    assert_eq!(events.len(), 4 * 300);
+    let mut last_t = f64::NEG_INFINITY;
+    let mut right = [0usize; 4];
+    for e in events {
+        let t = e["t"].as_f64().unwrap();
+        assert!(t >= last_t, "events in arrival order");
+        last_t = t;
+        for key in ["posterior", "posterior_profile"] {
+            let p: f64 = e[key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .sum();
+            assert!((p - 1.0).abs() < 1e-9, "{e}");
+        }
+        let s = e["segment"].as_u64().unwrap() as usize;
+        right[s - 1] += usize::from(e["class"] == class_of[e["track_id"].as_str().unwrap()]);
+    }
+    println!("tracks classified right after segment 1, 2, 3, 4 (of 300): {right:?}");
+    assert!(
+        right[3] as f64 / 300.0 >= 0.96 - 3.0 * 0.011,
+        "{right:?} of 300"
+    );
+    assert_eq!(v["tracks_unclassified"], 0);
+    let csv = std::fs::read_to_string(dir.path().join("profiles.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4 * 300);
+    // A segment length that is not a positive number of seconds is an error, not a panic.
+    let bad = jmpp(
+        &["profile", "observations.csv", "--online", "0"],
+        dir.path(),
+    );
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--online"));
+}

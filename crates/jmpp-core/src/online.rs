@@ -120,6 +120,12 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
         Some([g[0].as_ref()?, g[1].as_ref()?, g[2].as_ref()?])
     }
 
+    /// The running grid likelihood of a track's heading channel alone (with
+    /// [`OnlineSettings::grid_laws`], once it has had a segment of at least 10 samples).
+    pub fn heading_grid(&self, track: &K) -> Option<&GridLikelihood> {
+        self.tracks.get(track)?.grids[1].as_ref()
+    }
+
     /// Feed one observation of `track`. Returns the update when it closed a segment.
     /// Time must increase within a track (rows out of order are the reader's to reject).
     pub fn push(&mut self, track: &K, row: &Observation) -> Option<ProfileUpdate<K>> {
