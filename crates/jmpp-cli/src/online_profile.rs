@@ -78,16 +78,30 @@ fn arrival_order(tracks: &[(String, Track)]) -> Vec<(usize, usize)> {
     order
 }
 
-/// Replay `tracks` through the online profiler with segments of `segment_duration` seconds;
-/// `dt` is the data's typical step (the projected-normal law's interval).
-pub fn replay(
-    tracks: &[(String, Track)],
-    model: &LinearModel,
-    noise: EstimationNoise,
-    library: &ClassLibrary,
-    segment_duration: f64,
-    dt: f64,
-) -> Vec<SegmentEvent> {
+/// How to replay.
+#[derive(Clone, Copy, Debug)]
+pub struct Replay<'a> {
+    /// Step 1's model.
+    pub model: &'a LinearModel,
+    /// The estimation noise of the accelerations.
+    pub noise: EstimationNoise,
+    /// The classes.
+    pub library: &'a ClassLibrary,
+    /// Segment duration T (s).
+    pub segment_duration: f64,
+    /// The data's typical step (s): the projected-normal law's interval.
+    pub dt: f64,
+}
+
+/// Replay `tracks` through the online profiler.
+pub fn replay(tracks: &[(String, Track)], how: &Replay) -> Vec<SegmentEvent> {
+    let Replay {
+        model,
+        noise,
+        library,
+        segment_duration,
+        dt,
+    } = *how;
     let settings = OnlineSettings {
         segment_duration,
         noise,
@@ -141,22 +155,18 @@ pub fn replay(
 
 /// Run the replay and report: the events as CSV (`out`), and a summary (per track its last
 /// event; per class how many tracks end in it) as a table or JSON with every event.
-#[allow(clippy::too_many_arguments)]
 pub fn run(
     tracks: &[(String, Track)],
-    model: &LinearModel,
-    noise: EstimationNoise,
-    library: &ClassLibrary,
-    segment_duration: f64,
-    dt: f64,
+    how: &Replay,
     out: &Path,
     format: Format,
 ) -> anyhow::Result<()> {
+    let (library, segment_duration) = (how.library, how.segment_duration);
     anyhow::ensure!(
         segment_duration.is_finite() && segment_duration > 0.0,
         "--online must be a positive number of seconds, got {segment_duration}"
     );
-    let events = replay(tracks, model, noise, library, segment_duration, dt);
+    let events = replay(tracks, how);
     let mut csv = create_file(out)?;
     write!(csv, "t,file,track_id,segment,class")?;
     for n in &library.names {
@@ -223,7 +233,7 @@ pub fn run(
         Format::Json => print_json(&serde_json::json!({
             "segment_duration": segment_duration,
             "classes": library.names,
-            "estimation_noise": noise,
+            "estimation_noise": how.noise,
             "final_counts": library.names.iter().zip(&counts)
                 .map(|(n, c)| (n.clone(), serde_json::json!(c)))
                 .collect::<serde_json::Map<_, _>>(),

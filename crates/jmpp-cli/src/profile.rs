@@ -185,16 +185,14 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         Channel::ALL.to_vec()
     };
     if let Some(seconds) = args.online {
-        return crate::online_profile::run(
-            &tracks,
-            &model,
+        let how = crate::online_profile::Replay {
+            model: &model,
             noise,
-            &library,
-            seconds,
-            scenario.dt,
-            &args.out,
-            args.format,
-        );
+            library: &library,
+            segment_duration: seconds,
+            dt: scenario.dt,
+        };
+        return crate::online_profile::run(&tracks, &how, &args.out, args.format);
     }
     let needs_training = matches!(args.method.as_str(), "jmpp-qda" | "jmpp-ensemble");
     let train = if needs_training {

@@ -6,6 +6,11 @@
 mod common;
 use common::{jmpp, stdout_json as json};
 
+/// The `truth.json` that `jmpp simulate` wrote in `dir`.
+fn simulated_truth(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap()
+}
+
 #[test]
 fn table3_has_every_method_and_jmpp_beats_the_paper() {
     let dir = tempfile::tempdir().unwrap();
@@ -88,9 +93,7 @@ fn profile_classifies_a_simulated_file_with_a_saved_library() {
         ],
         dir.path(),
     ));
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("truth.json")).unwrap())
-            .unwrap();
+    let truth = simulated_truth(dir.path());
     let tracks = v["tracks"].as_array().unwrap();
     assert_eq!(tracks.len(), 300);
     let correct = tracks
@@ -190,9 +193,7 @@ fn profile_online_classifies_every_segment_from_the_history_so_far() {
         ],
         dir.path(),
     ));
-    let truth: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("truth.json")).unwrap())
-            .unwrap();
+    let truth = simulated_truth(dir.path());
     let class_of: std::collections::HashMap<String, String> = truth["tracks"]
         .as_array()
         .unwrap()

@@ -46,6 +46,11 @@ fn fig10_reports_every_segment_of_every_length() {
     }
     assert_eq!(v["channels"].as_array().unwrap().len(), 3);
     assert_eq!(v["refit"], "marginal");
+    assert_eq!(v["classes_by"], "recognizer");
+    for r in rows {
+        let ari = r["membership_ari"].as_f64().unwrap();
+        assert!((-1.0..=1.0).contains(&ari), "{r}");
+    }
     // The breakdown at the last segment: 3 classes × 3 channels per segment length and seed.
     let components = v["components"].as_array().unwrap();
     assert_eq!(components.len(), 2 * 9, "{v}");

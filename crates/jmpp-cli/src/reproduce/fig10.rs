@@ -4,10 +4,16 @@
 //! each track is cut into segments of `L` points and its running profile updated by eq. (9)
 //! from the newest segment alone, and, beside it, its running grid likelihood per channel
 //! (the sum of its segments' log-likelihoods of `(logit λ, ln σ²)`). After every segment round
-//! the running profiles are re-clustered ([`jmpp_core::recognition::Recognizer`], plain BIC
-//! criterion) and each class's Ψ_c refitted on its members; the figure is the MSE ratio
-//! `|Ψ − Ψ'|² / |Ψ|²` of the learned against the true hyper-parameters against the number of
-//! segments received, for several `L`.
+//! the objects are grouped into classes again and each class's Ψ_c refitted on its members;
+//! the figure is the MSE ratio `|Ψ − Ψ'|² / |Ψ|²` of the learned against the true
+//! hyper-parameters against the number of segments received, for several `L`.
+//!
+//! **The classes** (`--classes-by`). `recognizer` (the default): the running point profiles
+//! re-clustered by [`jmpp_core::recognition::Recognizer`] (plain BIC, C(1) = 3, ΔC = 3).
+//! `mixture`: Fig. 11's class-prior mixture ([`jmpp_core::class_mixture`]) on the running
+//! heading grid likelihoods, fitted by EM from the last round's classes (the first round from
+//! a split of the posterior means into C(1) = 3 groups), then one birth test with the fitted
+//! classes held. `membership_ari` scores either against the true classes.
 //!
 //! **The refit** (`--refit`). `marginal` (the default): each channel's Beta and Gamma by
 //! marginal likelihood of the members' grid likelihoods
@@ -43,9 +49,10 @@ use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
 use jmpp_core::acceleration::{extract, EstimationNoise};
 use jmpp_core::class_mixture::{
-    fit_class_prior_marginal, ln_mixture_density, MixtureClass, Population,
+    birth_test, fit_class_prior_marginal, fit_mixture, ln_mixture_density, MixtureClass, Population,
 };
 use jmpp_core::classify::{object_evidence, ObjectEvidence};
+use jmpp_core::cluster_agreement::adjusted_rand_index;
 use jmpp_core::clustering::dist2;
 use jmpp_core::filter::Gaussian;
 use jmpp_core::hyper_fit::fit_class_prior;
@@ -55,7 +62,9 @@ use jmpp_core::model::LinearModel;
 use jmpp_core::online::{OnlineProfiler, OnlineSettings};
 use jmpp_core::profile_fit::FitOptions;
 use jmpp_core::profile_posterior::{grid_likelihood, GridLikelihood, SampleDensity};
-use jmpp_core::recognition::{match_identities, Criterion, RecognitionSettings, Recognizer};
+use jmpp_core::recognition::{
+    match_identities, natural_features, score_counts, Criterion, RecognitionSettings, Recognizer,
+};
 use jmpp_core::simulation::{simulate, Scenario};
 use jmpp_core::tracking::predictor_for;
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -86,6 +95,14 @@ pub struct Fig10Args {
     /// paper's wording and the default of sessions 2–7).
     #[arg(long, value_enum, default_value_t = RefitArg::Marginal)]
     pub refit: RefitArg,
+    /// How the objects are grouped into classes each round: by the recognizer on the running
+    /// point profiles (`recognizer`, BIC over Gaussian mixtures), or by the class-prior
+    /// mixture on the running heading grid likelihoods (`mixture`, Fig. 11's model, refitted
+    /// every round from the last round's classes, with one birth test a round; needs `--refit
+    /// marginal`): it finds the 3 classes with a higher agreement, but its misassigned
+    /// objects make the Ψ refit worse (docs/REPRODUCING.md).
+    #[arg(long, value_enum, default_value_t = ClassesBy::Recognizer)]
+    pub classes_by: ClassesBy,
     #[command(flatten)]
     pub output: super::OutputArgs,
     #[command(flatten)]
@@ -122,6 +139,67 @@ pub enum RefitArg {
     Profiles,
 }
 
+/// How objects are grouped into classes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ClassesBy {
+    /// [`Recognizer`] on the running point profiles.
+    Recognizer,
+    /// The class-prior mixture on the running heading grid likelihoods.
+    Mixture,
+}
+
+/// The class-prior mixture's grouping of one round: EM from `previous` (or, at the first
+/// round, from a split of the objects' posterior means into `initial` groups), then one birth
+/// test with the fitted classes held; a born class is then refitted with the rest. Returns
+/// each object's class.
+fn mixture_classes(
+    pop: &Population,
+    start: &[Vec<f64>],
+    previous: Option<&[usize]>,
+    initial: usize,
+    gamma: GammaParameterisation,
+    seed: u64,
+) -> Vec<usize> {
+    let labels = match previous {
+        Some(p) if p.len() == pop.len() => p.to_vec(),
+        _ => score_counts(start, initial..=initial, Criterion::BicWithBackground, seed)
+            .pop()
+            .map(|(_, c)| c.assignment)
+            .filter(|a| a.len() == pop.len())
+            .unwrap_or_else(|| vec![0; pop.len()]),
+    };
+    let k = labels.iter().max().map_or(1, |m| m + 1);
+    let fit = fit_mixture(pop, &labels, k, gamma);
+    let known = ln_mixture_density(pop, &fit.classes, gamma);
+    match birth_test(pop, &known, gamma) {
+        Some(b) if b.born => {
+            let extra = ln_mixture_density(
+                pop,
+                &[MixtureClass {
+                    prior: b.class.prior,
+                    weight: 1.0,
+                }],
+                gamma,
+            );
+            let pi = b.class.weight;
+            let labels: Vec<usize> = fit
+                .assignment
+                .iter()
+                .zip(known.iter().zip(&extra))
+                .map(|(&a, (&kn, &ex))| {
+                    if pi.ln() + ex > (1.0 - pi).ln() + kn {
+                        fit.classes.len()
+                    } else {
+                        a
+                    }
+                })
+                .collect();
+            fit_mixture(pop, &labels, fit.classes.len() + 1, gamma).assignment
+        }
+        _ => fit.assignment,
+    }
+}
+
 /// One point of the figure, for one seed.
 #[derive(Clone, Copy, Debug)]
 pub struct Fig10Row {
@@ -132,6 +210,8 @@ pub struct Fig10Row {
     pub mse_ratio_true_profiles: f64,
     pub mse_ratio_true_states: f64,
     pub classes_found: usize,
+    /// Adjusted Rand index of the round's classes against the true ones.
+    pub membership_ari: f64,
 }
 
 /// What one segment length and seed give: the curve, and at the last segment the
@@ -266,16 +346,35 @@ fn marginal_prior(
     p
 }
 
+/// What one curve is learned with.
+#[derive(Clone, Copy, Debug)]
+pub struct Learning<'a> {
+    /// Channels whose hyper-parameters make up Ψ.
+    pub channels: &'a [ChannelArg],
+    /// How Ψ_c is refitted.
+    pub refit: RefitArg,
+    /// How objects are grouped into classes.
+    pub classes_by: ClassesBy,
+}
+
 /// The curve for one segment length and seed.
 pub fn compute(
     scenario: &Scenario,
     model: &LinearModel,
     segment_length: usize,
     segments: usize,
-    channels: &[ChannelArg],
-    refit: RefitArg,
+    learning: Learning,
     seed: u64,
 ) -> anyhow::Result<Fig10Run> {
+    let Learning {
+        channels,
+        refit,
+        classes_by,
+    } = learning;
+    anyhow::ensure!(
+        classes_by == ClassesBy::Recognizer || refit == RefitArg::Marginal,
+        "--classes-by mixture needs --refit marginal (the grid likelihoods)"
+    );
     let mut s = scenario.clone();
     s.steps = segment_length * segments + 1;
     let tracks = simulate(&s, seed)?;
@@ -339,6 +438,7 @@ pub fn compute(
     });
     let mut rows = Vec::with_capacity(segments);
     let mut components = Vec::new();
+    let mut mixture_labels: Option<Vec<usize>> = None;
     let mut round = 0;
     for k in 0..s.steps {
         let mut closed = 0;
@@ -406,12 +506,64 @@ pub fn compute(
                             .filter_map(|(_, (id, _, _))| profiler.grids(id)),
                     )
                 };
-                (
-                    recognizer
+                let learned = match classes_by {
+                    ClassesBy::Recognizer => recognizer
                         .classes
                         .iter()
                         .map(|c| marginal_prior(&grids_of(&|i| ids[i] == c.id), c.prior, s.gamma))
                         .collect(),
+                    ClassesBy::Mixture => {
+                        let heading: Vec<&GridLikelihood> = with_profile
+                            .iter()
+                            .map(|(id, _, _)| profiler.heading_grid(id).expect("a heading grid"))
+                            .collect();
+                        let mut pop = Population::new();
+                        for g in &heading {
+                            pop.push(g);
+                        }
+                        let start: Vec<Vec<f64>> = heading
+                            .iter()
+                            .map(|g| {
+                                let h = g.posterior_mean();
+                                natural_features(&MotionProfile {
+                                    speed: h,
+                                    heading: h,
+                                    vertical: h,
+                                })
+                                .to_vec()
+                            })
+                            .collect();
+                        let labels = mixture_classes(
+                            &pop,
+                            &start,
+                            mixture_labels.as_deref(),
+                            truth.len(),
+                            s.gamma,
+                            seed,
+                        );
+                        let k = labels.iter().max().map_or(0, |m| m + 1);
+                        let learned = (0..k)
+                            .filter(|c| labels.contains(c))
+                            .map(|c| {
+                                let members: Vec<MotionProfile> = with_profile
+                                    .iter()
+                                    .zip(&labels)
+                                    .filter(|(_, &l)| l == c)
+                                    .map(|((_, _, p), _)| *p)
+                                    .collect();
+                                marginal_prior(
+                                    &grids_of(&|i| labels[i] == c),
+                                    fit_class_prior(&members, s.gamma),
+                                    s.gamma,
+                                )
+                            })
+                            .collect();
+                        mixture_labels = Some(labels);
+                        learned
+                    }
+                };
+                (
+                    learned,
                     (0..truth.len())
                         .map(|c| {
                             let pops = grids_of(&|i| with_profile[i].1 == c);
@@ -421,6 +573,14 @@ pub fn compute(
                 )
             }
         };
+        // How well the round's classes agree with the true ones (adjusted Rand index).
+        let groups = match classes_by {
+            ClassesBy::Recognizer => ids.clone(),
+            ClassesBy::Mixture => mixture_labels.clone().unwrap_or_default(),
+        };
+        let true_names: Vec<String> = with_profile.iter().map(|(_, c, _)| c.to_string()).collect();
+        let true_names: Vec<&str> = true_names.iter().map(String::as_str).collect();
+        let membership_ari = adjusted_rand_index(&groups, &true_names).unwrap_or(f64::NAN);
         if round == segments {
             for c in 0..truth.len() {
                 let pops = truth_pops(c);
@@ -459,6 +619,7 @@ pub fn compute(
             mse_ratio_true_profiles: oracle_ratio,
             mse_ratio_true_states: mse_ratio(&truth, &states_floor, channels),
             classes_found: learned.len(),
+            membership_ari,
         });
     }
     Ok(Fig10Run { rows, components })
@@ -487,11 +648,13 @@ struct Cell {
     mse_floor: Vec<f64>,
     mse_states: Vec<f64>,
     classes: Vec<f64>,
+    ari: Vec<f64>,
 }
 
 pub fn run(args: Fig10Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
     let scenario = crate::simulate::load_scenario(&args.scenario)?;
+    let classes_by = args.classes_by;
     let seeds = args.seeds.list();
     anyhow::ensure!(
         args.segment_lengths.iter().all(|&l| l >= 10),
@@ -511,8 +674,11 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                 &model,
                 l,
                 args.segments,
-                &args.channels,
-                args.refit,
+                Learning {
+                    channels: &args.channels,
+                    refit: args.refit,
+                    classes_by,
+                },
                 seed,
             );
             bar.inc(1);
@@ -534,6 +700,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                     mse_floor: vec![],
                     mse_states: vec![],
                     classes: vec![],
+                    ari: vec![],
                 });
                 cells.len() - 1
             });
@@ -542,17 +709,18 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
         cells[i].mse_floor.push(r.mse_ratio_true_profiles);
         cells[i].mse_states.push(r.mse_ratio_true_states);
         cells[i].classes.push(r.classes_found as f64);
+        cells[i].ari.push(r.membership_ari);
     }
     create_dir(&args.output.out)?;
     let mut csv = create_file(&args.output.out.join("fig10.csv"))?;
     writeln!(
         csv,
-        "segment_length,segments,mse_ratio,mse_ratio_std,mse_ratio_true_membership,mse_ratio_true_profiles,mse_ratio_true_states,classes_found,seeds"
+        "segment_length,segments,mse_ratio,mse_ratio_std,mse_ratio_true_membership,mse_ratio_true_profiles,mse_ratio_true_states,classes_found,membership_ari,seeds"
     )?;
     for c in &cells {
         writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{}",
             c.segment_length,
             c.segments,
             super::mean_std(&c.mse).0,
@@ -561,6 +729,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             super::mean_std(&c.mse_floor).0,
             super::mean_std(&c.mse_states).0,
             super::mean_std(&c.classes).0,
+            super::mean_std(&c.ari).0,
             c.mse.len()
         )?;
     }
@@ -621,6 +790,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
         Format::Json => print_json(&serde_json::json!({
             "seeds": seeds,
             "refit": format!("{:?}", args.refit).to_lowercase(),
+            "classes_by": format!("{classes_by:?}").to_lowercase(),
             "channels": args.channels.iter().map(|c| format!("{c:?}").to_lowercase()).collect::<Vec<_>>(),
             "rows": cells.iter().map(|c| serde_json::json!({
                 "segment_length": c.segment_length, "segments": c.segments,
@@ -633,6 +803,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                 "mse_ratio_median": median(&c.mse),
                 "mse_ratio_true_states_median": median(&c.mse_states),
                 "classes_found": super::mean_std(&c.classes).0,
+                "membership_ari": super::mean_std(&c.ari).0,
             })).collect::<Vec<_>>(),
             "components": runs.iter().flat_map(|r| &r.components).collect::<Vec<_>>(),
         })),
@@ -652,14 +823,15 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             );
             for c in &cells {
                 println!(
-                    "{:>4} {:>9} {:>10.4} {:>16.4} {:>14.4} {:>12.4} {:>8.1}",
+                    "{:>4} {:>9} {:>10.4} {:>16.4} {:>14.4} {:>12.4} {:>8.1} {:>6.3}",
                     c.segment_length,
                     c.segments,
                     super::mean_std(&c.mse).0,
                     super::mean_std(&c.mse_true).0,
                     super::mean_std(&c.mse_floor).0,
                     super::mean_std(&c.mse_states).0,
-                    super::mean_std(&c.classes).0
+                    super::mean_std(&c.classes).0,
+                    super::mean_std(&c.ari).0
                 );
             }
             println!(
