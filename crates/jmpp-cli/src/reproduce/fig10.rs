@@ -47,11 +47,10 @@ use super::classes::calibration;
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
-use jmpp_core::acceleration::{extract, EstimationNoise};
+use jmpp_core::acceleration::{extract, AccelerationSeries, EstimationNoise};
 use jmpp_core::class_mixture::{
     birth_test, fit_class_prior_marginal, fit_mixture, ln_mixture_density, MixtureClass, Population,
 };
-use jmpp_core::classify::{object_evidence, ObjectEvidence};
 use jmpp_core::cluster_agreement::adjusted_rand_index;
 use jmpp_core::clustering::dist2;
 use jmpp_core::filter::Gaussian;
@@ -395,7 +394,7 @@ pub fn compute(
     // The information floor's inputs: the changes of every track's true states, cut into the
     // same segments, and their running grid likelihoods.
     let truth_noise = process_noise_only(&s);
-    let truth_series: Vec<ObjectEvidence> = tracks
+    let truth_series: Vec<(AccelerationSeries, [Vec<f64>; 3])> = tracks
         .iter()
         .map(|t| {
             let states: Vec<(usize, Gaussian)> = t
@@ -413,11 +412,17 @@ pub fn compute(
                 })
                 .collect();
             let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
-            object_evidence(
-                extract(&states, &times),
-                &truth_noise,
-                &FitOptions::default(),
-            )
+            let series = extract(&states, &times);
+            let heading = (0..series.len())
+                .map(|k| truth_noise.heading(series.horizontal_speed[k], series.dt[k]))
+                .collect();
+            let n = series.len();
+            let noise = [
+                vec![truth_noise.speed; n],
+                heading,
+                vec![truth_noise.vertical; n],
+            ];
+            (series, noise)
         })
         .collect();
     let mut truth_grids: Vec<[Option<GridLikelihood>; 3]> = vec![[None, None, None]; tracks.len()];
@@ -451,11 +456,11 @@ pub fn compute(
         round += 1;
         // The true states' newest segment: samples (round − 1)·L .. round·L.
         let samples = (round - 1) * segment_length..round * segment_length;
-        for (e, running) in truth_series.iter().zip(truth_grids.iter_mut()) {
-            let channels = [&e.series.speed, &e.series.heading, &e.series.vertical];
+        for ((series, noise), running) in truth_series.iter().zip(truth_grids.iter_mut()) {
+            let channels = [&series.speed, &series.heading, &series.vertical];
             for (c, r) in running.iter_mut().enumerate() {
                 let a = &channels[c][samples.clone()];
-                if let Some(g) = grid_likelihood(a, &e.noise[c][samples.clone()], laws[c]) {
+                if let Some(g) = grid_likelihood(a, &noise[c][samples.clone()], laws[c]) {
                     match r {
                         Some(r) => r.add(&g),
                         None => *r = Some(g),
