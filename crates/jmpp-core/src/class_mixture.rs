@@ -14,8 +14,14 @@
 //! M-step refits each class's Beta and Gamma to the expected sufficient statistics
 //! (`E ln λ`, `E ln(1 − λ)`, `E τ`, `E ln τ`) of the objects' posteriors under that class,
 //! weighted by `r_ic` ([`crate::hyper_fit::fit_beta_moments`],
-//! [`crate::hyper_fit::fit_gamma_moments`]): the exact EM of the hierarchical model on the
-//! grid (Dempster, Laird & Rubin 1977).
+//! [`crate::hyper_fit::fit_gamma_moments`]): the EM of the hierarchical model on the grid
+//! (Dempster, Laird & Rubin 1977), with one departure. The priors are used restricted to the
+//! grid's box, but the M-step fits the unrestricted Beta and Gamma to the moments, ignoring the
+//! mass the box cuts off; the two agree wherever a class's posteriors stay inside the box. The
+//! exact M-step of the restricted priors (a two-parameter exponential family per axis on the
+//! grid, fitted by Newton's method) was tried in session 8 and made both figures worse: Fig. 11's
+//! P(5 classes) plateaued at 0.90, and Fig. 10's ratio after 10 × 80 points went from 201 to
+//! 300 (docs/REPRODUCING.md).
 //!
 //! **Birth** ([`birth_test`]): with the current classes held fixed, one more class is fitted by
 //! EM (its Beta, Gamma and weight `π`), started on the objects the current classes explain
