@@ -12,6 +12,7 @@ use crate::report::{create_file, print_json, Format};
 use jmpp_core::acceleration::{calibrate_noise_spaced, EstimationNoise};
 use jmpp_core::classify::ClassLibrary;
 use jmpp_core::cluster_agreement::{adjusted_rand_index, purity};
+use jmpp_core::clustering::dist2;
 use jmpp_core::hyper_fit::fit_class_prior;
 use jmpp_core::mobility::GammaParameterisation;
 use jmpp_core::mobility::{ChannelProfile, ClassPrior};
@@ -95,13 +96,17 @@ fn interval_key(rows: &[jmpp_core::observation::Observation]) -> u64 {
     ((dt / digits).round() * digits * 1e3).round() as u64
 }
 
-/// Run discovery on cleaned tracks.
-pub fn run(
+/// Every track's rate-invariant profile ([`track_profile_gated`]) with one noise calibration
+/// per (sampling interval, dimensionality), `None` where a track cannot be profiled or has
+/// fewer than `min_samples` acceleration samples; and what the gate did over every track.
+pub fn rate_invariant_profiles(
     tracks: &[Track],
     model: &LinearModel,
     base: &Scenario,
-    settings: &DiscoverSettings,
-) -> anyhow::Result<()> {
+    gate: Option<&Gate>,
+    seed: u64,
+    min_samples: usize,
+) -> (Vec<Option<TrackProfile>>, GateReport) {
     // One noise calibration per (sampling interval, dimensionality).
     let keys: Vec<(u64, bool)> = tracks
         .iter()
@@ -119,7 +124,7 @@ pub fn run(
             } else {
                 Dimensions::Spatial
             };
-            calibrate_noise_spaced(&s, model, false, 20, settings.seed, PROFILE_SPACING)
+            calibrate_noise_spaced(&s, model, false, 20, seed, PROFILE_SPACING)
         })
         .collect();
     let calibrations: BTreeMap<(u64, bool), EstimationNoise> =
@@ -128,16 +133,7 @@ pub fn run(
     let results: Vec<Option<(TrackProfile, GateReport)>> = tracks
         .par_iter()
         .zip(&keys)
-        .map(|(t, k)| {
-            track_profile_gated(
-                &t.rows,
-                model,
-                &calibrations[k],
-                &options,
-                settings.gate.as_ref(),
-            )
-            .ok()
-        })
+        .map(|(t, k)| track_profile_gated(&t.rows, model, &calibrations[k], &options, gate).ok())
         .collect();
     // What the gate did, over every track profiled or not.
     let mut gated = GateReport::default();
@@ -146,11 +142,26 @@ pub fn run(
     }
     let profiles: Vec<Option<TrackProfile>> = results
         .into_iter()
-        .map(|r| {
-            r.map(|(p, _)| p)
-                .filter(|p| p.samples >= settings.min_samples)
-        })
+        .map(|r| r.map(|(p, _)| p).filter(|p| p.samples >= min_samples))
         .collect();
+    (profiles, gated)
+}
+
+/// Run discovery on cleaned tracks.
+pub fn run(
+    tracks: &[Track],
+    model: &LinearModel,
+    base: &Scenario,
+    settings: &DiscoverSettings,
+) -> anyhow::Result<()> {
+    let (profiles, gated) = rate_invariant_profiles(
+        tracks,
+        model,
+        base,
+        settings.gate.as_ref(),
+        settings.seed,
+        settings.min_samples,
+    );
     let used: Vec<usize> = (0..tracks.len())
         .filter(|&i| profiles[i].is_some())
         .collect();
@@ -599,4 +610,167 @@ fn saved_library(
         record.surface.push(surface[c]);
     }
     (library, record)
+}
+
+/// One track classified by a discovered library.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LibraryClass {
+    /// The track's rate-invariant profile's samples.
+    pub samples: usize,
+    /// Its clustering features ([`features`]).
+    pub features: Vec<f64>,
+    /// Its class: the library class of its group (air or surface) whose discovery centre is
+    /// nearest in the features; `None` when the library has no class of that group.
+    pub class: Option<usize>,
+    /// Squared distance to every class's centre (`None` for a class of the other group).
+    pub squared_distances: Vec<Option<f64>>,
+}
+
+/// Classify tracks with a library written by `--discover --save-classes` the way that
+/// discovery grouped its own tracks: each track's rate-invariant profile and clustering
+/// features, as discovery computes them, and the class of its group (air or surface) whose
+/// centre is nearest in those features. (Classifying by the library's Ψ_c instead would compare
+/// a per-step profile against priors fitted to 10 s-window profiles; on the development set it
+/// agreed with discovery's own classes for 19 of 80 tracks, the nearest centre for 72.)
+/// `None` for a track that cannot be profiled or has fewer than `min_samples` samples.
+pub fn classify_with_record(
+    tracks: &[Track],
+    model: &LinearModel,
+    base: &Scenario,
+    record: &DiscoveryRecord,
+    seed: u64,
+    min_samples: usize,
+) -> anyhow::Result<Vec<Option<LibraryClass>>> {
+    anyhow::ensure!(
+        record.features == FEATURE_NAMES,
+        "the library's features {:?} are not this version's {:?}",
+        record.features,
+        FEATURE_NAMES
+    );
+    let (profiles, _) = rate_invariant_profiles(tracks, model, base, None, seed, min_samples);
+    Ok(tracks
+        .iter()
+        .zip(profiles)
+        .map(|(t, p)| {
+            let p = p?;
+            let f = features(&p);
+            let surface = t.is_horizontal_only();
+            let squared_distances: Vec<Option<f64>> = record
+                .centres
+                .iter()
+                .enumerate()
+                .map(|(c, centre)| {
+                    (record.is_surface_class(c) == surface).then(|| dist2(&f, centre))
+                })
+                .collect();
+            let class = squared_distances
+                .iter()
+                .enumerate()
+                .filter_map(|(c, d)| d.map(|d| (c, d)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(c, _)| c);
+            Some(LibraryClass {
+                samples: p.samples,
+                features: f,
+                class,
+                squared_distances,
+            })
+        })
+        .collect())
+}
+
+/// `jmpp profile FILES --classes LIB.json` with a discovered library: [`classify_with_record`]
+/// on every track, a CSV row per track (`out`) and a summary (class counts, tracks left
+/// unclassified) as a table or JSON with every track.
+#[allow(clippy::too_many_arguments)]
+pub fn run_classify(
+    tracks: &[Track],
+    files: &[String],
+    model: &LinearModel,
+    base: &Scenario,
+    library: &ClassLibrary,
+    record: &DiscoveryRecord,
+    seed: u64,
+    min_samples: usize,
+    out: &std::path::Path,
+    format: Format,
+) -> anyhow::Result<()> {
+    let classes = classify_with_record(tracks, model, base, record, seed, min_samples)?;
+    let mut csv = create_file(out)?;
+    write!(csv, "file,track_id,rows,samples,class")?;
+    for n in FEATURE_NAMES {
+        write!(csv, ",{n}")?;
+    }
+    for n in &library.names {
+        write!(csv, ",d2[{n}]")?;
+    }
+    writeln!(csv)?;
+    let mut counts = vec![0usize; library.len()];
+    let mut unclassified = 0usize;
+    let mut json_tracks = Vec::with_capacity(tracks.len());
+    for ((t, file), c) in tracks.iter().zip(files).zip(&classes) {
+        let name = c
+            .as_ref()
+            .and_then(|c| c.class)
+            .map(|k| library.names[k].clone());
+        match c.as_ref().and_then(|c| c.class) {
+            Some(k) => counts[k] += 1,
+            None => unclassified += 1,
+        }
+        write!(
+            csv,
+            "{file},{},{},{},{}",
+            t.id,
+            t.rows.len(),
+            c.as_ref().map_or(0, |c| c.samples),
+            name.as_deref().unwrap_or("")
+        )?;
+        match c {
+            Some(c) => {
+                for f in &c.features {
+                    write!(csv, ",{f:?}")?;
+                }
+                for d in &c.squared_distances {
+                    match d {
+                        Some(d) => write!(csv, ",{d:?}")?,
+                        None => write!(csv, ",")?,
+                    }
+                }
+            }
+            None => write!(csv, "{}", ",".repeat(FEATURE_NAMES.len() + library.len()))?,
+        }
+        writeln!(csv)?;
+        json_tracks.push(serde_json::json!({
+            "file": file, "track_id": t.id, "rows": t.rows.len(), "class": name,
+            "samples": c.as_ref().map(|c| c.samples),
+            "features": c.as_ref().map(|c| &c.features),
+            "squared_distances": c.as_ref().map(|c| &c.squared_distances),
+        }));
+    }
+    csv.flush()?;
+    match format {
+        Format::Json => print_json(&serde_json::json!({
+            "rule": "nearest discovery centre",
+            "features": FEATURE_NAMES,
+            "classes": library.names,
+            "counts": library.names.iter().zip(&counts)
+                .map(|(n, c)| (n.clone(), serde_json::json!(c)))
+                .collect::<serde_json::Map<_, _>>(),
+            "unclassified": unclassified,
+            "tracks": json_tracks,
+        })),
+        Format::Table => {
+            println!(
+                "{} tracks classified by the discovered library's nearest centre ({} unclassified: \
+                 too few samples, or no class of their group):",
+                tracks.len() - unclassified,
+                unclassified
+            );
+            for (n, c) in library.names.iter().zip(&counts) {
+                println!("  {n:<16} {c}");
+            }
+            println!("per-track classes: {}", out.display());
+        }
+    }
+    Ok(())
 }

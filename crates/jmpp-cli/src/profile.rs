@@ -68,7 +68,10 @@ pub struct ProfileArgs {
     /// then holds one row per closed segment.
     #[arg(long, value_name = "SECONDS", conflicts_with_all = ["discover", "method"])]
     pub online: Option<f64>,
-    /// Class library: `paper` (Table 1) or a class library JSON file.
+    /// Class library: `paper` (Table 1) or a class library JSON file. A library written by
+    /// --discover --save-classes classifies each track as discovery grouped its own: by its
+    /// rate-invariant profile's features and the nearest class centre of its group (air or
+    /// surface); --method does not apply to it.
     #[arg(long, default_value = "paper")]
     pub classes: String,
     /// Classifier.
@@ -117,6 +120,26 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     base.measurement_noise = args.model.measurement_noise;
     base.process_noise_position = args.model.process_noise_position;
     base.process_noise_velocity = args.model.process_noise_velocity;
+    // A library that --discover wrote classifies the way discovery grouped its tracks.
+    if let (false, None, Some(record)) = (args.discover, args.online, &record) {
+        let files: Vec<String> = input
+            .track_file
+            .iter()
+            .map(|&f| input.files[f].0.display().to_string())
+            .collect();
+        return crate::discover::run_classify(
+            &input.tracks,
+            &files,
+            &model,
+            &base,
+            &library,
+            record,
+            args.seed,
+            args.min_samples,
+            &args.out,
+            args.format,
+        );
+    }
     if args.discover {
         // Discovery starts from a library given with --classes (one that --save-classes wrote).
         let start = match (args.classes.as_str(), record) {

@@ -103,11 +103,14 @@ fn discovers_two_movers_and_saves_a_library_that_loads() {
             .unwrap()
             .contains("<svg"));
     }
-    // The saved library classifies new data.
+    // The saved library classifies new data of the same kinds (another seed): each track in
+    // the class whose members are of its kind, by the nearest discovery centre.
+    let fresh = dir.path().join("fresh.csv");
+    write_movers(&fresh, false, 8);
     let out = jmpp(
         &[
             "profile",
-            data.to_str().unwrap(),
+            fresh.to_str().unwrap(),
             "--classes",
             "lib.json",
             "--method",
@@ -121,6 +124,24 @@ fn discovers_two_movers_and_saves_a_library_that_loads() {
     );
     let v = stdout_json(&out);
     assert_eq!(v["classes"].as_array().unwrap().len(), classes.len(), "{v}");
+    assert_eq!(v["rule"], "nearest discovery centre");
+    let kind_of = |name: &str| -> String {
+        let c = classes.iter().find(|c| c["name"] == name).unwrap();
+        c["members"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .next()
+            .unwrap()
+            .clone()
+    };
+    let tracks = v["tracks"].as_array().unwrap();
+    assert_eq!(tracks.len(), 24);
+    for t in tracks {
+        let id = t["track_id"].as_str().unwrap();
+        let class = t["class"].as_str().unwrap_or_else(|| panic!("{t}"));
+        assert!(id.starts_with(&kind_of(class)), "{id} in {class}");
+    }
 }
 
 /// Discovery from a saved library: on new data with the library's two kinds and a third one,
