@@ -45,7 +45,8 @@ pub struct ProfileArgs {
     /// With --discover: tracks with at least this many rows are scored against the truth column.
     #[arg(long, default_value_t = 100)]
     pub min_points: usize,
-    /// With --discover: tracks with fewer acceleration samples are not profiled (counted).
+    /// With --discover, or a discovered library: tracks with fewer acceleration samples are not
+    /// profiled (counted).
     #[arg(long, default_value_t = 10)]
     pub min_samples: usize,
     /// With --discover: the largest number of classes searched.
