@@ -176,12 +176,7 @@ pub fn run(
         .map(|&i| features(profiles[i].as_ref().unwrap()))
         .collect();
     if let Some((_, record)) = &settings.start {
-        anyhow::ensure!(
-            record.features == FEATURE_NAMES,
-            "the library's features {:?} are not this discovery's {:?}",
-            record.features,
-            FEATURE_NAMES
-        );
+        check_features(record)?;
     }
     // Air and surface movers (tracks with and without altitude) are clustered apart: a
     // surface track has no vertical channel, and no class holds both kinds. In each group:
@@ -612,6 +607,17 @@ fn saved_library(
     (library, record)
 }
 
+/// A discovery record's features must be this version's.
+fn check_features(record: &DiscoveryRecord) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        record.features == FEATURE_NAMES,
+        "the library's features {:?} are not this discovery's {:?}",
+        record.features,
+        FEATURE_NAMES
+    );
+    Ok(())
+}
+
 /// One track classified by a discovered library.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct LibraryClass {
@@ -641,12 +647,7 @@ pub fn classify_with_record(
     seed: u64,
     min_samples: usize,
 ) -> anyhow::Result<Vec<Option<LibraryClass>>> {
-    anyhow::ensure!(
-        record.features == FEATURE_NAMES,
-        "the library's features {:?} are not this version's {:?}",
-        record.features,
-        FEATURE_NAMES
-    );
+    check_features(record)?;
     let (profiles, _) = rate_invariant_profiles(tracks, model, base, None, seed, min_samples);
     Ok(tracks
         .iter()

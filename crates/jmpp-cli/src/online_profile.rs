@@ -106,11 +106,7 @@ pub fn replay(tracks: &[(String, Track)], how: &Replay) -> Vec<SegmentEvent> {
         segment_duration,
         noise,
         fit: FitOptions::default(),
-        grid_laws: Some([
-            SampleDensity::Gaussian,
-            SampleDensity::Angular { dt },
-            SampleDensity::Gaussian,
-        ]),
+        grid_laws: Some(SampleDensity::channel_laws(dt)),
     };
     let heading_priors: Vec<PriorOnGrid> = library
         .priors

@@ -115,6 +115,17 @@ impl EstimationNoise {
     }
 }
 
+/// Each sample's noise variance per channel (speed, heading, vertical) for `series`: the
+/// channel's variance, and for heading changes [`EstimationNoise::heading`] at the sample's
+/// speed and step.
+pub fn noise_variances(series: &AccelerationSeries, noise: &EstimationNoise) -> [Vec<f64>; 3] {
+    let n = series.len();
+    let heading = (0..n)
+        .map(|k| noise.heading(series.horizontal_speed[k], series.dt[k]))
+        .collect();
+    [vec![noise.speed; n], heading, vec![noise.vertical; n]]
+}
+
 /// Calibrate the estimation noise on `tracks` pulse-free tracks of `scenario` (its noises,
 /// dt, steps, speed, dimensions and observation rate) filtered with `model` — and RTS-smoothed
 /// when `smooth`, to match how the profiled states are made — seeded. The first 10 samples of

@@ -17,7 +17,7 @@
 //!   `(logit λ̂, μ̂, ln σ̂²)` per channel, trained on objects simulated from the library's own
 //!   `Ψ_c` (never on the objects it classifies).
 
-use crate::acceleration::{AccelerationSeries, EstimationNoise};
+use crate::acceleration::{noise_variances, AccelerationSeries, EstimationNoise};
 use crate::mobility::{ChannelPrior, ChannelProfile, ClassPrior, GammaParameterisation};
 use crate::profile_fit::{excess_log_likelihood, fit_channel, log_add, ChannelFit, FitOptions};
 use nalgebra::{DMatrix, DVector};
@@ -119,12 +119,7 @@ pub fn object_evidence(
     noise: &EstimationNoise,
     options: &FitOptions,
 ) -> ObjectEvidence {
-    let n = series.len();
-    let speed = vec![noise.speed; n];
-    let vertical = vec![noise.vertical; n];
-    let heading: Vec<f64> = (0..n)
-        .map(|k| noise.heading(series.horizontal_speed[k], series.dt[k]))
-        .collect();
+    let [speed, heading, vertical] = noise_variances(&series, noise);
     let fits = [
         fit_channel(&series.speed, &speed, options),
         fit_channel(&series.heading, &heading, options),

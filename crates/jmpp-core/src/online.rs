@@ -30,7 +30,7 @@ use crate::filter::{Filter, Gaussian};
 use crate::mobility::{ChannelProfile, MotionProfile};
 use crate::observation::Observation;
 use crate::profile_fit::{ChannelFit, FitOptions};
-use crate::profile_posterior::{grid_likelihood, GridLikelihood, SampleDensity};
+use crate::profile_posterior::{accumulate_grids, GridLikelihood, SampleDensity};
 use crate::profiling::START_UP_STATES;
 use std::collections::HashMap;
 
@@ -182,19 +182,17 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
             }
         }
         if let Some(laws) = self.settings.grid_laws {
-            let channels = [
-                &evidence.series.speed,
-                &evidence.series.heading,
-                &evidence.series.vertical,
-            ];
-            for (c, running) in entry.grids.iter_mut().enumerate() {
-                if let Some(g) = grid_likelihood(channels[c], &evidence.noise[c], laws[c]) {
-                    match running {
-                        Some(r) => r.add(&g),
-                        None => *running = Some(g),
-                    }
-                }
-            }
+            let [n0, n1, n2] = &evidence.noise;
+            accumulate_grids(
+                &mut entry.grids,
+                [
+                    &evidence.series.speed,
+                    &evidence.series.heading,
+                    &evidence.series.vertical,
+                ],
+                [n0, n1, n2],
+                laws,
+            );
         }
         // The boundary estimate starts the next segment.
         entry.times.clear();
@@ -236,6 +234,7 @@ mod tests {
     use crate::filter::AxisKalman;
     use crate::model::LinearModel;
     use crate::profile_fit::fit_channel;
+    use crate::profile_posterior::grid_likelihood;
     use crate::simulation::{simulate, Scenario};
 
     /// Interleaving tracks changes nothing, and each segment's fit is exactly the batch fit

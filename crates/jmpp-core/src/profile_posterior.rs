@@ -56,6 +56,16 @@ pub enum SampleDensity {
 }
 
 impl SampleDensity {
+    /// The laws of the three channels (speed, heading, vertical) for data sampled every `dt`
+    /// seconds: Gaussian, the projected normal for heading changes, Gaussian.
+    pub fn channel_laws(dt: f64) -> [SampleDensity; 3] {
+        [
+            SampleDensity::Gaussian,
+            SampleDensity::Angular { dt },
+            SampleDensity::Gaussian,
+        ]
+    }
+
     /// `ln f(x; v)` up to a constant common to all samples and variances.
     #[inline]
     pub fn ln_density(self, x: f64, v: f64) -> f64 {
@@ -211,6 +221,26 @@ fn grid_with(
         ln.extend_from_slice(&values);
     }
     Some(GridLikelihood { ln })
+}
+
+/// Add, per channel (speed, heading, vertical), the grid likelihood of one more stretch of
+/// samples (`samples[c]` with noise variances `noise[c]`, under `laws[c]`) to a running one
+/// ([`GridLikelihood::add`]); a channel with fewer than 10 samples is left as it was, and an
+/// empty running channel starts from the stretch's.
+pub fn accumulate_grids(
+    running: &mut [Option<GridLikelihood>; 3],
+    samples: [&[f64]; 3],
+    noise: [&[f64]; 3],
+    laws: [SampleDensity; 3],
+) {
+    for (c, r) in running.iter_mut().enumerate() {
+        if let Some(g) = grid_likelihood(samples[c], noise[c], laws[c]) {
+            match r {
+                Some(r) => r.add(&g),
+                None => *r = Some(g),
+            }
+        }
+    }
 }
 
 /// Number of grid points (`57 × 61`).

@@ -47,7 +47,7 @@ use super::classes::calibration;
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
-use jmpp_core::acceleration::{extract, AccelerationSeries, EstimationNoise};
+use jmpp_core::acceleration::{extract, noise_variances, AccelerationSeries, EstimationNoise};
 use jmpp_core::class_mixture::{
     birth_test, fit_class_prior_marginal, fit_mixture, ln_mixture_density, MixtureClass, Population,
 };
@@ -60,7 +60,7 @@ use jmpp_core::mobility::{ChannelPrior, ClassPrior, MotionProfile};
 use jmpp_core::model::LinearModel;
 use jmpp_core::online::{OnlineProfiler, OnlineSettings};
 use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profile_posterior::{grid_likelihood, GridLikelihood, SampleDensity};
+use jmpp_core::profile_posterior::{accumulate_grids, GridLikelihood, SampleDensity};
 use jmpp_core::recognition::{
     match_identities, natural_features, score_counts, Criterion, RecognitionSettings, Recognizer,
 };
@@ -290,16 +290,6 @@ pub fn mse_ratio(truth: &[ClassPrior], learned: &[ClassPrior], channels: &[Chann
     err / t.iter().map(|v| squared(v)).sum::<f64>()
 }
 
-/// The sample law of each channel's grid likelihood (speed, heading, vertical): Gaussian, and
-/// the projected normal for heading changes (as Fig. 11's default).
-fn grid_laws(scenario: &Scenario) -> [SampleDensity; 3] {
-    [
-        SampleDensity::Gaussian,
-        SampleDensity::Angular { dt: scenario.dt },
-        SampleDensity::Gaussian,
-    ]
-}
-
 /// The noise in the changes of the **true** velocities: the simulator's process noise alone
 /// (variance `q_v` per axis per step, so `q_v / dt²` on a change per second, and `/ v²` on a
 /// heading change at speed `v`, capped below a speed of `√q_v`).
@@ -370,15 +360,12 @@ pub fn compute(
         refit,
         classes_by,
     } = learning;
-    anyhow::ensure!(
-        classes_by == ClassesBy::Recognizer || refit == RefitArg::Marginal,
-        "--classes-by mixture needs --refit marginal (the grid likelihoods)"
-    );
     let mut s = scenario.clone();
     s.steps = segment_length * segments + 1;
     let tracks = simulate(&s, seed)?;
     let truth: Vec<ClassPrior> = s.classes.iter().map(|c| c.prior).collect();
-    let laws = grid_laws(&s);
+    // Heading changes under the projected normal law, as Fig. 11's default.
+    let laws = SampleDensity::channel_laws(s.dt);
     // The sampling floor: Ψ refitted on each class's true Θ_i.
     let oracle: Vec<ClassPrior> = (0..truth.len())
         .map(|c| {
@@ -413,15 +400,7 @@ pub fn compute(
                 .collect();
             let times: Vec<f64> = t.rows.iter().map(|r| r.t).collect();
             let series = extract(&states, &times);
-            let heading = (0..series.len())
-                .map(|k| truth_noise.heading(series.horizontal_speed[k], series.dt[k]))
-                .collect();
-            let n = series.len();
-            let noise = [
-                vec![truth_noise.speed; n],
-                heading,
-                vec![truth_noise.vertical; n],
-            ];
+            let noise = noise_variances(&series, &truth_noise);
             (series, noise)
         })
         .collect();
@@ -455,18 +434,18 @@ pub fn compute(
         }
         round += 1;
         // The true states' newest segment: samples (round − 1)·L .. round·L.
-        let samples = (round - 1) * segment_length..round * segment_length;
+        let (a, b) = ((round - 1) * segment_length, round * segment_length);
         for ((series, noise), running) in truth_series.iter().zip(truth_grids.iter_mut()) {
-            let channels = [&series.speed, &series.heading, &series.vertical];
-            for (c, r) in running.iter_mut().enumerate() {
-                let a = &channels[c][samples.clone()];
-                if let Some(g) = grid_likelihood(a, &noise[c][samples.clone()], laws[c]) {
-                    match r {
-                        Some(r) => r.add(&g),
-                        None => *r = Some(g),
-                    }
-                }
-            }
+            accumulate_grids(
+                running,
+                [
+                    &series.speed[a..b],
+                    &series.heading[a..b],
+                    &series.vertical[a..b],
+                ],
+                [&noise[0][a..b], &noise[1][a..b], &noise[2][a..b]],
+                laws,
+            );
         }
         let truth_pops = |c: usize| {
             populations(
@@ -660,6 +639,10 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
     let scenario = crate::simulate::load_scenario(&args.scenario)?;
     let classes_by = args.classes_by;
+    anyhow::ensure!(
+        classes_by == ClassesBy::Recognizer || args.refit == RefitArg::Marginal,
+        "--classes-by mixture needs --refit marginal (the grid likelihoods)"
+    );
     let seeds = args.seeds.list();
     anyhow::ensure!(
         args.segment_lengths.iter().all(|&l| l >= 10),
