@@ -1,7 +1,7 @@
 //! Mapping unsupervised clusters to labels: the assignment that maximises the number of
-//! matches, by the Hungarian method of [`jmpp_core::assignment`].
+//! matches, by the Hungarian method of [`jmpp_core::numeric::assignment`].
 
-use jmpp_core::assignment::best_mapping;
+use jmpp_core::numeric::assignment::best_mapping;
 
 /// Map per-object cluster decisions to labels by the matching that maximises agreement.
 pub fn map_to_labels(clusters: &[usize], labels: &[usize], classes: usize) -> Vec<usize> {

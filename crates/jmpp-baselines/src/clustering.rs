@@ -4,11 +4,11 @@
 //! have different units); the clusters found are turned into one decision per trajectory
 //! (K-means: the majority of its points' clusters; FCM: the largest summed membership), and
 //! clusters are mapped to labels by the assignment that maximises matches
-//! ([`crate::assignment`]).
+//! ([`crate::numeric::assignment`]).
 
-use jmpp_core::acceleration::AccelerationSeries;
-pub use jmpp_core::clustering::kmeans;
-use jmpp_core::clustering::{dist2, seed_centres};
+pub use jmpp_core::numeric::kmeans::kmeans;
+use jmpp_core::numeric::kmeans::{dist2, seed_centres};
+use jmpp_core::profile::acceleration::AccelerationSeries;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

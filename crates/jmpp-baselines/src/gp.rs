@@ -94,7 +94,7 @@ pub fn features(t: &[f64], speed: &[f64], heading: &[f64]) -> Vec<f64> {
     let mut acc = heading.first().copied().unwrap_or(0.0);
     for (i, &h) in heading.iter().enumerate() {
         if i > 0 {
-            acc += jmpp_core::acceleration::wrap_angle(h - heading[i - 1]);
+            acc += jmpp_core::profile::acceleration::wrap_angle(h - heading[i - 1]);
         }
         unwrapped.push(acc);
     }

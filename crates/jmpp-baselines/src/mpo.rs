@@ -11,7 +11,7 @@
 //! classify the descriptors with a supervised learner; the paper does not say which, so we use
 //! multinomial logistic regression ([`crate::logistic`]).
 
-use jmpp_core::acceleration::wrap_angle;
+use jmpp_core::profile::acceleration::wrap_angle;
 
 /// Fixes per sinuosity window.
 pub const SINUOSITY_WINDOW: usize = 10;

@@ -3,8 +3,8 @@
 
 use crate::report::{create_file, print_json, Format};
 use clap::{Args, Subcommand, ValueEnum};
-use jmpp_core::filter::{AxisKalman, DenseKalman, Filter};
-use jmpp_core::workload::{cv3d_model, cv3d_workload, filter_final_states, Workload};
+use jmpp_core::eval::workload::{cv3d_model, cv3d_workload, filter_final_states, Workload};
+use jmpp_core::filter::kalman::{AxisKalman, DenseKalman, Filter};
 use jmpp_io::observations::{read_observations, write_observations, BadRows};
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -9,14 +9,14 @@ use crate::reproduce::classes::calibration;
 use crate::reproduce::{fig7, fig8};
 use crate::simulate::write_simulation;
 use clap::Args;
-use jmpp_core::acceleration::extract;
-use jmpp_core::classify::{
+use jmpp_core::classify::scorer::{
     argmax, object_evidence, Channel, ClassLibrary, ClassScorer, ProfileBayes,
 };
-use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profiling::Confusion;
-use jmpp_core::simulation::{simulate, Scenario};
-use jmpp_core::tracking::{estimate_track, predict_ahead, predictor_for};
+use jmpp_core::filter::tracking::{estimate_track, predict_ahead, predictor_for};
+use jmpp_core::profile::acceleration::extract;
+use jmpp_core::profile::batch::Confusion;
+use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::sim::simulation::{simulate, Scenario};
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
 use rayon::prelude::*;
 use std::io::Write;

@@ -1,28 +1,28 @@
 //! `jmpp profile --discover`: classes learned from the data with no labels. Every track gets
-//! a rate-invariant motion profile ([`jmpp_core::profiling::track_profile`]); the profiles'
+//! a rate-invariant motion profile ([`jmpp_core::profile::batch::track_profile`]); the profiles'
 //! features ([`features`]: median speed and the heading channel's pulse intensity) are
 //! clustered with the default, scale-free criterion (BIC of a full-covariance Gaussian mixture,
-//! [`jmpp_core::recognition::Criterion::Bic`]), air movers (tracks with an altitude) and
+//! [`jmpp_core::discover::recognition::Criterion::Bic`]), air movers (tracks with an altitude) and
 //! surface movers (without one, as AIS gives them) apart, so that no class holds both; each
 //! class's Ψ_c is fitted to its members;
 //! with a truth column the classes are scored against the labels (purity, adjusted Rand
 //! index over tracks with at least `--min-points` rows).
 
 use crate::report::{create_file, print_json, Format};
-use jmpp_core::acceleration::{calibrate_noise_spaced, EstimationNoise};
-use jmpp_core::classify::ClassLibrary;
-use jmpp_core::cluster_agreement::{adjusted_rand_index, purity};
-use jmpp_core::clustering::dist2;
-use jmpp_core::hyper_fit::fit_class_prior;
-use jmpp_core::mobility::GammaParameterisation;
-use jmpp_core::mobility::{ChannelProfile, ClassPrior};
-use jmpp_core::model::LinearModel;
-use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profiling::{track_profile_gated, TrackProfile};
-use jmpp_core::recognition::{choose_clusters, match_identities, Criterion};
-use jmpp_core::reference_step::{calibration_scenario, PROFILE_SPACING};
-use jmpp_core::simulation::{Dimensions, Scenario};
-use jmpp_core::tracking::{Gate, GateReport};
+use jmpp_core::classify::scorer::ClassLibrary;
+use jmpp_core::discover::hyper_fit::fit_class_prior;
+use jmpp_core::discover::recognition::{choose_clusters, match_identities, Criterion};
+use jmpp_core::eval::cluster_agreement::{adjusted_rand_index, purity};
+use jmpp_core::filter::tracking::{Gate, GateReport};
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::model::mobility::GammaParameterisation;
+use jmpp_core::model::mobility::{ChannelProfile, ClassPrior};
+use jmpp_core::numeric::kmeans::dist2;
+use jmpp_core::profile::acceleration::{calibrate_noise_spaced, EstimationNoise};
+use jmpp_core::profile::batch::{track_profile_gated, TrackProfile};
+use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::profile::reference_step::{calibration_scenario, PROFILE_SPACING};
+use jmpp_core::sim::simulation::{Dimensions, Scenario};
 use jmpp_io::library::DiscoveryRecord;
 use jmpp_io::observations::Track;
 use rayon::prelude::*;
@@ -90,7 +90,7 @@ const INTENSITY_FLOOR: f64 = 1e-8;
 
 /// The sampling interval class of a track: its median row interval to two significant
 /// digits (tracks in one class share one noise calibration).
-fn interval_key(rows: &[jmpp_core::observation::Observation]) -> u64 {
+fn interval_key(rows: &[jmpp_core::model::observation::Observation]) -> u64 {
     let dt = crate::track::median_step(rows).max(1e-3);
     let digits = 10f64.powf(dt.log10().floor() - 1.0);
     ((dt / digits).round() * digits * 1e3).round() as u64
@@ -239,7 +239,7 @@ pub fn run(
         centres.extend(clustering.centres);
         origin.extend(matched);
     }
-    let clustering = jmpp_core::recognition::Clustering {
+    let clustering = jmpp_core::discover::recognition::Clustering {
         assignment,
         centres,
     };

@@ -3,8 +3,10 @@
 
 use crate::track::parse_origin;
 use clap::Args;
-use jmpp_core::geodesy::Geodetic;
-use jmpp_core::track_cleaning::{clean_track, CleaningReport, CleaningSettings, RepeatedPositions};
+use jmpp_core::filter::track_cleaning::{
+    clean_track, CleaningReport, CleaningSettings, RepeatedPositions,
+};
+use jmpp_core::model::geodesy::Geodetic;
 use jmpp_io::adsb::AdsbOptions;
 use jmpp_io::observations::{BadRows, ReadReport, Track};
 use jmpp_io::tracks::{read_tracks, ReadOptions};

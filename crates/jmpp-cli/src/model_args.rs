@@ -1,7 +1,7 @@
 //! Filter settings shared by `track`, `demo` and `reproduce`.
 
 use clap::{Args, ValueEnum};
-use jmpp_core::model::{
+use jmpp_core::model::linear::{
     InputTreatment, LinearModel, MeasurementNoise, ProcessNoise, TrackInitiation,
 };
 

@@ -1,30 +1,30 @@
 //! `jmpp profile --online T`: the recorded rows replayed in the order they arrived (by time,
 //! every track interleaved) through the segment-wise online profiler
-//! ([`jmpp_core::online::OnlineProfiler`], Step 4's eq. 9), classifying each track's running
+//! ([`jmpp_core::profile::online::OnlineProfiler`], Step 4's eq. 9), classifying each track's running
 //! profile whenever one of its segments of `T` seconds closes. Each closed segment is one event:
 //! the time, the track, the segment's index, the running profile Θ̂^(s), and two class
 //! posteriors under the class library, both from the history so far and neither reprocessing it:
 //!
 //! * `posterior`: the class-marginal likelihood of the heading changes,
 //!   `P(c | data) ∝ ∫ L(λ, σ²) P(λ, σ² | Ψ_c)`, computed on the grid of
-//!   [`jmpp_core::profile_posterior`] from the track's running grid likelihood (the sum of its
+//!   [`jmpp_core::profile::posterior`] from the track's running grid likelihood (the sum of its
 //!   segments'), heading changes under the projected-normal law, the pulse mean held at 0: the
 //!   online form of `--method jmpp-marginal`, exact on the grid rather than by Monte Carlo;
 //! * `posterior_profile`: the paper's eqs. (7)–(8) on the running profile's heading channel
-//!   ([`jmpp_core::classify::ln_profile_prior`]), the online form of `--method jmpp`.
+//!   ([`jmpp_core::classify::scorer::ln_profile_prior`]), the online form of `--method jmpp`.
 //!
 //! `class` is the most probable class under `posterior`. The events show how a track's class
 //! settles as its history grows.
 
 use crate::report::{create_file, print_json, Format};
-use jmpp_core::acceleration::EstimationNoise;
-use jmpp_core::classify::{argmax, ln_profile_prior, posterior, ClassLibrary};
-use jmpp_core::mobility::MotionProfile;
-use jmpp_core::model::LinearModel;
-use jmpp_core::online::{OnlineProfiler, OnlineSettings};
-use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profile_posterior::{PriorOnGrid, SampleDensity};
-use jmpp_core::tracking::predictor_for;
+use jmpp_core::classify::scorer::{argmax, ln_profile_prior, posterior, ClassLibrary};
+use jmpp_core::filter::tracking::predictor_for;
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::model::mobility::MotionProfile;
+use jmpp_core::profile::acceleration::EstimationNoise;
+use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::profile::online::{OnlineProfiler, OnlineSettings};
+use jmpp_core::profile::posterior::{PriorOnGrid, SampleDensity};
 use jmpp_io::observations::Track;
 use std::io::Write;
 use std::path::Path;

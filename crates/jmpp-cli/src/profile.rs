@@ -10,10 +10,10 @@ use crate::reproduce::classes::{
 };
 use crate::track::median_step;
 use clap::Args;
-use jmpp_core::classify::{argmax, posterior, Channel, ClassLibrary};
-use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profiling::evidence_for_tracks;
-use jmpp_core::simulation::{ClassSpec, Dimensions, Scenario};
+use jmpp_core::classify::scorer::{argmax, posterior, Channel, ClassLibrary};
+use jmpp_core::profile::batch::evidence_for_tracks;
+use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::sim::simulation::{ClassSpec, Dimensions, Scenario};
 
 use jmpp_io::observations::Track;
 use std::io::Write;
@@ -108,7 +108,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
          changes over windows of at least {} s), which --online does not compute; --online \
          classifies with a per-step library (`paper`, or one written with --print-classes)",
         args.classes,
-        jmpp_core::reference_step::PROFILE_SPACING
+        jmpp_core::profile::reference_step::PROFILE_SPACING
     );
     if args.print_classes {
         println!("{}", jmpp_io::library::library_to_json(&library, None));

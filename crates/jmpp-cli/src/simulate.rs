@@ -2,7 +2,7 @@
 
 use crate::report::{create_file, print_json, Format};
 use clap::Args;
-use jmpp_core::simulation::{simulate, Scenario, SimulatedTrack};
+use jmpp_core::sim::simulation::{simulate, Scenario, SimulatedTrack};
 use jmpp_io::observations::write_observations;
 use jmpp_io::scenario::{read_scenario, scenario_to_toml};
 use jmpp_io::states::{write_truth_profiles, write_truth_states};

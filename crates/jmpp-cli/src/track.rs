@@ -5,12 +5,12 @@ use crate::model_args::ModelArgs;
 use crate::report::{create_file, print_json, Format};
 use anyhow::Context;
 use clap::Args;
-use jmpp_core::geodesy::Geodetic;
-use jmpp_core::observation::Observation;
-use jmpp_core::tracking::{
+use jmpp_core::filter::tracking::{
     estimate_track, estimate_track_gated, predict_ahead, predictor_for, Gate, GateReport,
     TrackEstimates,
 };
+use jmpp_core::model::geodesy::Geodetic;
+use jmpp_core::model::observation::Observation;
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
 use rayon::prelude::*;
 use std::io::Write;

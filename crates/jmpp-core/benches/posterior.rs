@@ -2,7 +2,7 @@
 //! logarithm per block of 64 samples (λ inner, 57 running products) against one per sample,
 //! one thread.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use jmpp_core::profile_posterior::{posterior_mean_profile, posterior_mean_profile_exact};
+use jmpp_core::profile::posterior::{posterior_mean_profile, posterior_mean_profile_exact};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -29,7 +29,7 @@ fn bench(c: &mut Criterion) {
             posterior_mean_profile_exact(
                 &a,
                 &noise,
-                jmpp_core::profile_posterior::SampleDensity::Gaussian,
+                jmpp_core::profile::posterior::SampleDensity::Gaussian,
             )
         })
     });

@@ -5,14 +5,16 @@
 //!
 //! `cargo run --release -p jmpp-core --example class_aware_prediction`
 
-use jmpp_core::acceleration::calibrate_noise;
-use jmpp_core::class_aware::{predict_mixture, FilterBank, InputMoments, ProfileAwareKalman};
-use jmpp_core::class_estimate::RateAwareClassifier;
-use jmpp_core::classify::{Channel, ClassLibrary};
-use jmpp_core::filter::DenseKalman;
-use jmpp_core::model::LinearModel;
-use jmpp_core::simulation::{simulate, simulate_track, Scenario};
-use jmpp_core::tracking::{filter_track, predict_ahead};
+use jmpp_core::classify::rate_aware::RateAwareClassifier;
+use jmpp_core::classify::scorer::{Channel, ClassLibrary};
+use jmpp_core::filter::kalman::DenseKalman;
+use jmpp_core::filter::tracking::{filter_track, predict_ahead};
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::predict::class_aware::{
+    predict_mixture, FilterBank, InputMoments, ProfileAwareKalman,
+};
+use jmpp_core::profile::acceleration::calibrate_noise;
+use jmpp_core::sim::simulation::{simulate, simulate_track, Scenario};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -77,7 +79,7 @@ fn main() {
             &mut blind_ahead,
         );
         let truth = track.truth[k + 10];
-        let show = |g: &jmpp_core::filter::Gaussian| {
+        let show = |g: &jmpp_core::filter::kalman::Gaussian| {
             format!(
                 "({:.0}, {:.0}) m, 95% half-widths ({:.0}, {:.0}) m",
                 g.mean[0],

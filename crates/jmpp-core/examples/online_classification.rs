@@ -6,14 +6,14 @@
 //!
 //! `cargo run --release -p jmpp-core --example online_classification`
 
-use jmpp_core::acceleration::calibrate_noise;
-use jmpp_core::classify::{argmax, posterior};
-use jmpp_core::model::LinearModel;
-use jmpp_core::online::{OnlineProfiler, OnlineSettings};
-use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profile_posterior::{PriorOnGrid, SampleDensity};
-use jmpp_core::simulation::{simulate_track, Scenario};
-use jmpp_core::tracking::predictor_for;
+use jmpp_core::classify::scorer::{argmax, posterior};
+use jmpp_core::filter::tracking::predictor_for;
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::profile::acceleration::calibrate_noise;
+use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::profile::online::{OnlineProfiler, OnlineSettings};
+use jmpp_core::profile::posterior::{PriorOnGrid, SampleDensity};
+use jmpp_core::sim::simulation::{simulate_track, Scenario};
 
 fn main() {
     let mut scenario = Scenario::paper();

@@ -3,10 +3,10 @@
 //!
 //! `cargo run --release -p jmpp-core --example track_and_predict`
 
-use jmpp_core::filter::{Filter, KalmanFilter};
-use jmpp_core::model::LinearModel;
-use jmpp_core::simulation::{simulate_track, Scenario};
-use jmpp_core::tracking::{predict_ahead, run_track};
+use jmpp_core::filter::kalman::{Filter, KalmanFilter};
+use jmpp_core::filter::tracking::{predict_ahead, run_track};
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::sim::simulation::{simulate_track, Scenario};
 
 fn main() {
     let mut scenario = Scenario::paper();

@@ -5,40 +5,27 @@
 //! in UAV Networks*). No I/O, no global state: randomness comes from seeded generators passed
 //! in, and every stage is a plain function or a small `Copy` value.
 //!
-//! | module | paper | what it does |
+//! The modules follow the paper's pipeline; each folder is a stage:
+//!
+//! | stage | paper | what it does |
 //! |---|---|---|
-//! | [`model`] | sec. III, eq. (1) | `A(dt)`, `F`, `H`, process noise `Q`, measurement noise `R` |
-//! | [`mobility`] | eqs. (3)–(4), Table 1 | motion profiles Θ and class hyper-parameters Ψ |
-//! | [`simulation`] | sec. V | the generative simulator and the Table 1 scenario |
-//! | [`geodesy`] | — | WGS-84 geodetic ↔ ECEF ↔ local East-North-Up
-//! | [`observation`] | — | the observation type every source produces |
-//! | [`filter`] | sec. IV step 1 | Kalman filters with intermittent observations |
-//! | [`unknown_input`] | sec. IV step 1, Fig. 5 | delayed unbiased minimum-variance input and state estimation |
-//! | [`acceleration`] | sec. IV step 2 | speed, heading and vertical changes and their estimation noise |
-//! | [`profile_fit`] | eq. (6) | EM fit of the spike-and-slab profile Θ̂ with the noise held fixed |
-//! | [`profile_posterior`] | eq. (2) | one channel's grid likelihood of Θ: posterior-mean profiles, marginal likelihoods under a class prior |
-//! | [`classify`] | sec. IV step 3, eqs. (7)–(8) | class posteriors: the paper's, the class-marginal likelihood, QDA |
-//! | [`profiling`] | — | steps 1–3 over many tracks, confusion matrices |
-//! | [`class_aware`] | sec. II, IV | class-aware time update from the input moments of a class or profile |
-//! | [`hyper_fit`] | sec. IV step 4 | maximum-likelihood refit of Ψ_c from member profiles |
-//! | [`online`] | sec. IV step 4, eq. (9) | segment-wise online profiling of interleaved tracks |
-//! | [`clustering`] | sec. IV step 4 | seeded k-means++ |
-//! | [`assignment`] | — | Hungarian method for identities and label maps |
-//! | [`recognition`] | sec. IV step 4 | re-clustering (BIC or the paper's criterion), stable ids, births and deaths, refit |
-//! | [`class_mixture`] | sec. IV step 4, eqs. (3)–(4) | classes as a mixture of class priors over the objects' grid likelihoods (EM); births by a likelihood-ratio test |
-//! | [`novelty_test`] | Fig. 11 | the likelihood-ratio test for a new class with every class prior known: Fig. 11's ceiling |
-//! | [`smoother`] | — | Rauch–Tung–Striebel smoother |
-//! | [`track_cleaning`] | — | duplicates, duplicate times, repeated positions, gap splits of recorded tracks, counted
-//! | [`tracking`] | — | running a filter along a track, k-step prediction |
-//! | [`workload`] | — | the CV-3D benchmark workload shared by benches and peers |
-//! | [`evaluation`] | sec. V, Fig. 8 | k-step prediction error against truth |
-//! | [`metrics`] | sec. V | MSE ratio and RMSE as the paper defines them |
+//! | [`model`] | sec. III, eqs. (1), (3)–(4), Table 1 | the linear model, motion profiles Θ and class priors Ψ, observations, geodesy |
+//! | [`sim`] | sec. V | the generative simulator and the Table 1 scenario |
+//! | [`filter`] | sec. IV **Step 1**, Fig. 5 | Kalman filters with intermittent observations, the unknown-input estimator, the smoother, tracks and k-step prediction, cleaning of recorded tracks |
+//! | [`profile`] | sec. IV **Step 2**, eqs. (2), (6), (9) | acceleration extraction, the EM profile fit, grid likelihoods, rate-invariant profiles, batch and online profilers |
+//! | [`classify`] | sec. IV **Step 3**, eqs. (7)–(8) | class posteriors behind one `ClassScorer` trait, the class library, the rate-aware class estimate |
+//! | [`discover`] | sec. IV **Step 4**, Fig. 11 | re-clustering with births and deaths, the class-prior mixture, the novelty test, Ψ refits |
+//! | [`predict`] | sec. II, IV | class-aware and mixture prediction |
+//! | [`eval`] | sec. V, Figs. 7–8 | MSE ratio, prediction error and coverage, cluster agreement |
+//! | [`numeric`] | — | the Hungarian method, k-means++ |
 //!
 //! **Noise naming.** The paper calls the process noise `R` and the measurement noise `Q`; this
 //! crate writes `Q` for the process noise and `R` for the measurement noise.
 //!
 //! ```
-//! use jmpp_core::{filter::{Filter, KalmanFilter}, model::LinearModel, simulation::{simulate, Scenario}, tracking::filter_track};
+//! use jmpp_core::filter::{kalman::KalmanFilter, tracking::filter_track};
+//! use jmpp_core::model::linear::LinearModel;
+//! use jmpp_core::sim::simulation::{simulate, Scenario};
 //! let mut scenario = Scenario::paper();
 //! scenario.steps = 50;
 //! let tracks = simulate(&scenario, 1).unwrap();
@@ -48,32 +35,12 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod acceleration;
-pub mod assignment;
-pub mod class_aware;
-pub mod class_estimate;
-pub mod class_mixture;
 pub mod classify;
-pub mod cluster_agreement;
-pub mod clustering;
-pub mod evaluation;
+pub mod discover;
+pub mod eval;
 pub mod filter;
-pub mod geodesy;
-pub mod hyper_fit;
-pub mod metrics;
-pub mod mobility;
 pub mod model;
-pub mod novelty_test;
-pub mod observation;
-pub mod online;
-pub mod profile_fit;
-pub mod profile_posterior;
-pub mod profiling;
-pub mod recognition;
-pub mod reference_step;
-pub mod simulation;
-pub mod smoother;
-pub mod track_cleaning;
-pub mod tracking;
-pub mod unknown_input;
-pub mod workload;
+pub mod numeric;
+pub mod predict;
+pub mod profile;
+pub mod sim;

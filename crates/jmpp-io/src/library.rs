@@ -13,7 +13,7 @@
 //! `discovery`) still load.
 
 use crate::error::{InputError, Problem};
-use jmpp_core::classify::ClassLibrary;
+use jmpp_core::classify::scorer::ClassLibrary;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -144,7 +144,7 @@ pub fn read_library_file(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use jmpp_core::simulation::Scenario;
+    use jmpp_core::sim::simulation::Scenario;
 
     #[test]
     fn round_trips_through_a_real_file() {

@@ -5,7 +5,7 @@
 
 use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
-use jmpp_core::observation::{Measurement, Observation, ObservedAxes};
+use jmpp_core::model::observation::{Measurement, Observation, ObservedAxes};
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::Path;
@@ -224,12 +224,12 @@ pub fn write_observations<'a, W: Write>(
             match &r.measurement {
                 None => writeln!(w, "{id},{},,,", r.t)?,
                 Some(m) => match m.axes {
-                    jmpp_core::observation::ObservedAxes::All => writeln!(
+                    jmpp_core::model::observation::ObservedAxes::All => writeln!(
                         w,
                         "{id},{},{},{},{}",
                         r.t, m.position.x, m.position.y, m.position.z
                     )?,
-                    jmpp_core::observation::ObservedAxes::Horizontal => {
+                    jmpp_core::model::observation::ObservedAxes::Horizontal => {
                         writeln!(w, "{id},{},{},{},", r.t, m.position.x, m.position.y)?
                     }
                 },

@@ -1,8 +1,8 @@
-//! Scenario files (TOML). Every key of [`jmpp_core::simulation::Scenario`] must be given; an
+//! Scenario files (TOML). Every key of [`jmpp_core::sim::simulation::Scenario`] must be given; an
 //! unknown key is an error naming its line. See `scenarios/paper.toml` for the full form.
 
 use crate::error::{InputError, Problem};
-use jmpp_core::simulation::Scenario;
+use jmpp_core::sim::simulation::Scenario;
 use std::path::Path;
 
 /// Parse and validate a scenario from TOML text; `path` names the source in errors.

@@ -3,8 +3,8 @@
 //! Numbers are written with Rust's shortest round-trip formatting, so a file read back gives
 //! the same `f64` bit for bit, and the same seed gives the same bytes.
 
-use jmpp_core::filter::Gaussian;
-use jmpp_core::simulation::{Scenario, SimulatedTrack};
+use jmpp_core::filter::kalman::Gaussian;
+use jmpp_core::sim::simulation::{Scenario, SimulatedTrack};
 use std::io::{self, Write};
 
 /// Header of the states CSV.

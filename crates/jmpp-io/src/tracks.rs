@@ -13,14 +13,14 @@
 //!
 //! The first bytes and the header tell them apart; a gzip file (by its magic bytes, whatever its name) is
 //! decompressed on the fly. In geodetic files rows of one track must not go back in time;
-//! equal times and duplicates are left for [`jmpp_core::track_cleaning`] to count.
+//! equal times and duplicates are left for [`jmpp_core::filter::track_cleaning`] to count.
 
 use crate::adsb::{read_adsb, AdsbFormat, AdsbOptions};
 use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
 use crate::observations::{read_observations_from, BadRows, ReadReport, Track};
-use jmpp_core::geodesy::{EnuFrame, Geodetic};
-use jmpp_core::observation::{Measurement, Observation};
+use jmpp_core::model::geodesy::{EnuFrame, Geodetic};
+use jmpp_core::model::observation::{Measurement, Observation};
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};

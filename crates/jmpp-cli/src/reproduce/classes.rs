@@ -5,16 +5,16 @@
 use jmpp_baselines::assignment::map_to_labels;
 use jmpp_baselines::logistic::Logistic;
 use jmpp_baselines::{clustering, gp, mpo};
-use jmpp_core::acceleration::{calibrate_noise, extract, EstimationNoise};
-use jmpp_core::classify::{
+use jmpp_core::classify::scorer::{
     object_evidence, Channel, ClassLibrary, ClassScorer, MarginalLikelihood, ObjectEvidence,
     ProductOfExperts, ProfileBayes, Qda,
 };
-use jmpp_core::model::LinearModel;
-use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profiling::{classify_all, decisions, Confusion};
-use jmpp_core::simulation::{simulate, Scenario};
-use jmpp_core::tracking::estimate_track;
+use jmpp_core::filter::tracking::estimate_track;
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::profile::acceleration::{calibrate_noise, extract, EstimationNoise};
+use jmpp_core::profile::batch::{classify_all, decisions, Confusion};
+use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::sim::simulation::{simulate, Scenario};
 use rayon::prelude::*;
 
 /// Seed offset of the training set: never the test set's streams.
@@ -138,8 +138,8 @@ pub struct MethodResult {
 /// Channels that carry information in a scenario (no vertical channel in 2D).
 pub fn channels(scenario: &Scenario) -> Vec<Channel> {
     match scenario.dimensions {
-        jmpp_core::simulation::Dimensions::Spatial => Channel::ALL.to_vec(),
-        jmpp_core::simulation::Dimensions::Planar => vec![Channel::Speed, Channel::Heading],
+        jmpp_core::sim::simulation::Dimensions::Spatial => Channel::ALL.to_vec(),
+        jmpp_core::sim::simulation::Dimensions::Planar => vec![Channel::Speed, Channel::Heading],
     }
 }
 

@@ -1,6 +1,6 @@
 //! Fig. 10: learning the classes' hyper-parameters online. The scenario (Table 1 unless
 //! `--scenario` says otherwise) is fed to the online profiler
-//! ([`jmpp_core::online::OnlineProfiler`]) one time step at a time, every track interleaved;
+//! ([`jmpp_core::profile::online::OnlineProfiler`]) one time step at a time, every track interleaved;
 //! each track is cut into segments of `L` points and its running profile updated by eq. (9)
 //! from the newest segment alone, and, beside it, its running grid likelihood per channel
 //! (the sum of its segments' log-likelihoods of `(logit λ, ln σ²)`). After every segment round
@@ -9,18 +9,18 @@
 //! hyper-parameters against the number of segments received, for several `L`.
 //!
 //! **The classes** (`--classes-by`). `recognizer` (the default): the running point profiles
-//! re-clustered by [`jmpp_core::recognition::Recognizer`] (plain BIC, C(1) = 3, ΔC = 3).
-//! `mixture`: Fig. 11's class-prior mixture ([`jmpp_core::class_mixture`]) on the running
+//! re-clustered by [`jmpp_core::discover::recognition::Recognizer`] (plain BIC, C(1) = 3, ΔC = 3).
+//! `mixture`: Fig. 11's class-prior mixture ([`jmpp_core::discover::class_mixture`]) on the running
 //! heading grid likelihoods, fitted by EM from the last round's classes (the first round from
 //! a split of the posterior means into C(1) = 3 groups), then one birth test with the fitted
 //! classes held. `membership_ari` scores either against the true classes.
 //!
 //! **The refit** (`--refit`). `marginal` (the default): each channel's Beta and Gamma by
 //! marginal likelihood of the members' grid likelihoods
-//! ([`jmpp_core::class_mixture::fit_class_prior_marginal`], heading changes under the
+//! ([`jmpp_core::discover::class_mixture::fit_class_prior_marginal`], heading changes under the
 //! projected normal law), the class mean and shrinkage by maximum likelihood on the members'
 //! point profiles (the grid has no μ axis). `profiles`: everything by maximum likelihood on the
-//! point profiles ([`jmpp_core::hyper_fit::fit_class_prior`]), the paper's wording.
+//! point profiles ([`jmpp_core::discover::hyper_fit::fit_class_prior`]), the paper's wording.
 //!
 //! **Ψ, the vector.** Per class and channel `(a, b)` of the Beta prior, `(α, β)` of the Gamma
 //! prior, the class mean `μ_c` and the shrinkage `n`: 6 × 3 channels × 3 classes = 54 numbers.
@@ -47,25 +47,27 @@ use super::classes::calibration;
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
-use jmpp_core::acceleration::{extract, noise_variances, AccelerationSeries, EstimationNoise};
-use jmpp_core::class_mixture::{
+use jmpp_core::discover::class_mixture::{
     birth_test, fit_class_prior_marginal, fit_mixture, ln_mixture_density, MixtureClass, Population,
 };
-use jmpp_core::cluster_agreement::adjusted_rand_index;
-use jmpp_core::clustering::dist2;
-use jmpp_core::filter::Gaussian;
-use jmpp_core::hyper_fit::fit_class_prior;
-use jmpp_core::mobility::GammaParameterisation;
-use jmpp_core::mobility::{ChannelPrior, ClassPrior, MotionProfile};
-use jmpp_core::model::LinearModel;
-use jmpp_core::online::{OnlineProfiler, OnlineSettings};
-use jmpp_core::profile_fit::FitOptions;
-use jmpp_core::profile_posterior::{accumulate_grids, GridLikelihood, SampleDensity};
-use jmpp_core::recognition::{
+use jmpp_core::discover::hyper_fit::fit_class_prior;
+use jmpp_core::discover::recognition::{
     match_identities, natural_features, score_counts, Criterion, RecognitionSettings, Recognizer,
 };
-use jmpp_core::simulation::{simulate, Scenario};
-use jmpp_core::tracking::predictor_for;
+use jmpp_core::eval::cluster_agreement::adjusted_rand_index;
+use jmpp_core::filter::kalman::Gaussian;
+use jmpp_core::filter::tracking::predictor_for;
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::model::mobility::GammaParameterisation;
+use jmpp_core::model::mobility::{ChannelPrior, ClassPrior, MotionProfile};
+use jmpp_core::numeric::kmeans::dist2;
+use jmpp_core::profile::acceleration::{
+    extract, noise_variances, AccelerationSeries, EstimationNoise,
+};
+use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::profile::online::{OnlineProfiler, OnlineSettings};
+use jmpp_core::profile::posterior::{accumulate_grids, GridLikelihood, SampleDensity};
+use jmpp_core::sim::simulation::{simulate, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use rayon::prelude::*;
 use std::io::Write;
@@ -130,11 +132,11 @@ impl ChannelArg {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum RefitArg {
     /// Type-II maximum likelihood on the members' running grid likelihoods
-    /// (`jmpp_core::class_mixture::fit_class_prior_marginal`) for the Beta and Gamma; the
+    /// (`jmpp_core::discover::class_mixture::fit_class_prior_marginal`) for the Beta and Gamma; the
     /// class mean and shrinkage from the point profiles.
     Marginal,
     /// Maximum likelihood on the members' running point profiles
-    /// (`jmpp_core::hyper_fit::fit_class_prior`).
+    /// (`jmpp_core::discover::hyper_fit::fit_class_prior`).
     Profiles,
 }
 

@@ -7,19 +7,21 @@
 use super::classes::calibration;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::{Args, ValueEnum};
-use jmpp_core::acceleration::extract;
-use jmpp_core::class_mixture::{MixtureRecognizer, MixtureSettings, Population};
-use jmpp_core::mobility::{ChannelProfile, MotionProfile};
-use jmpp_core::model::{LinearModel, MeasurementNoise};
-use jmpp_core::novelty_test::{self, ln_ratio, new_class_statistic};
-use jmpp_core::profile_fit::{fit_channel, FitOptions};
-use jmpp_core::profile_posterior::{
+use jmpp_core::discover::class_mixture::{MixtureRecognizer, MixtureSettings, Population};
+use jmpp_core::discover::novelty_test::{self, ln_ratio, new_class_statistic};
+use jmpp_core::discover::recognition::{
+    natural_features, Criterion, RecognitionSettings, Recognizer,
+};
+use jmpp_core::filter::tracking::estimate_track;
+use jmpp_core::model::linear::{LinearModel, MeasurementNoise};
+use jmpp_core::model::mobility::{ChannelProfile, MotionProfile};
+use jmpp_core::profile::acceleration::extract;
+use jmpp_core::profile::batch::START_UP_STATES;
+use jmpp_core::profile::fit::{fit_channel, FitOptions};
+use jmpp_core::profile::posterior::{
     grid_likelihood, posterior_mean_profile_with, GridLikelihood, PriorOnGrid, SampleDensity,
 };
-use jmpp_core::profiling::START_UP_STATES;
-use jmpp_core::recognition::{natural_features, Criterion, RecognitionSettings, Recognizer};
-use jmpp_core::simulation::{simulate, Scenario};
-use jmpp_core::tracking::estimate_track;
+use jmpp_core::sim::simulation::{simulate, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use rayon::prelude::*;
 use std::io::Write;
@@ -34,11 +36,11 @@ pub enum CriterionArg {
     /// A mixture of the paper's class priors (Beta on λ, Gamma on the precision) over each
     /// object's grid likelihood of its heading changes, fitted by EM; a class is born when a
     /// likelihood-ratio test with the current classes held beats the BIC's price of its 5
-    /// parameters (`jmpp_core::class_mixture`); no free scale. Heading law: angular unless
+    /// parameters (`jmpp_core::discover::class_mixture`); no free scale. Heading law: angular unless
     /// `--heading-density` says otherwise.
     Default,
     /// BIC over full-covariance Gaussian mixtures with a uniform background component, on
-    /// posterior-mean heading profiles (`jmpp_core::profile_posterior`); no free scale. The
+    /// posterior-mean heading profiles (`jmpp_core::profile::posterior`); no free scale. The
     /// default of sessions 4–6.
     BicBackground,
     /// BIC over full-covariance Gaussian mixtures on the EM profiles (session 3's default).
@@ -89,12 +91,12 @@ pub struct Fig11Args {
     /// Density of a heading change in the grid likelihoods (criteria `default`,
     /// `bic-background` and `--oracle`): `gaussian` (eq. 2 with Gaussian estimation noise) or
     /// `angular` (the projected normal law, which wraps and has the heavy tails of a heading
-    /// measured at low speed; see `jmpp_core::profile_posterior::SampleDensity`). Unset:
+    /// measured at low speed; see `jmpp_core::profile::posterior::SampleDensity`). Unset:
     /// angular for `default`, Gaussian otherwise.
     #[arg(long, value_enum)]
     pub heading_density: Option<HeadingDensityArg>,
     /// The ceiling instead of a recogniser: the likelihood-ratio test for "a new class is
-    /// present" told every class's true prior (`jmpp_core::novelty_test`), on each object's
+    /// present" told every class's true prior (`jmpp_core::discover::novelty_test`), on each object's
     /// grid likelihood of its heading changes (`--heading-density` applies); its threshold is
     /// the statistic's 95% point over the repetitions before any new object, so its false-birth
     /// rate is at most 5% by construction. Writes `OUT/fig11_oracle.csv` (the statistic per
@@ -136,8 +138,8 @@ enum ProfileSource {
 /// A track's heading changes and their noise variances (Steps 1–2), from the `skip`-th on.
 fn heading_changes(
     model: &LinearModel,
-    noise: &jmpp_core::acceleration::EstimationNoise,
-    rows: &[jmpp_core::observation::Observation],
+    noise: &jmpp_core::profile::acceleration::EstimationNoise,
+    rows: &[jmpp_core::model::observation::Observation],
     skip: usize,
 ) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
     let e = estimate_track(model, rows, false)?;
@@ -164,7 +166,7 @@ fn heading_only(heading: ChannelProfile) -> MotionProfile {
 fn profiles(
     scenario: &Scenario,
     model: &LinearModel,
-    noise: &jmpp_core::acceleration::EstimationNoise,
+    noise: &jmpp_core::profile::acceleration::EstimationNoise,
     seed: u64,
     source: ProfileSource,
     density: SampleDensity,
@@ -466,7 +468,7 @@ fn heading_density(args: &Fig11Args) -> HeadingDensityArg {
 fn heading_grids(
     scenario: &Scenario,
     model: &LinearModel,
-    noise: &jmpp_core::acceleration::EstimationNoise,
+    noise: &jmpp_core::profile::acceleration::EstimationNoise,
     seed: u64,
     density: SampleDensity,
 ) -> anyhow::Result<Vec<(usize, GridLikelihood)>> {
@@ -487,7 +489,7 @@ fn heading_grids(
 fn mixture_repetition(
     scenario: &Scenario,
     model: &LinearModel,
-    noise: &jmpp_core::acceleration::EstimationNoise,
+    noise: &jmpp_core::profile::acceleration::EstimationNoise,
     seed: u64,
     density: SampleDensity,
     args: &Fig11Args,
@@ -547,13 +549,13 @@ fn mixture_repetition(
     })
 }
 
-/// `--oracle`: the likelihood-ratio test of [`jmpp_core::novelty_test`] with every class's
+/// `--oracle`: the likelihood-ratio test of [`jmpp_core::discover::novelty_test`] with every class's
 /// true heading prior, over the same repetitions, tracks and Steps 1–2 as the recognisers.
 fn run_oracle(
     args: &Fig11Args,
     scenario: &Scenario,
     model: &LinearModel,
-    noise: &jmpp_core::acceleration::EstimationNoise,
+    noise: &jmpp_core::profile::acceleration::EstimationNoise,
     density: SampleDensity,
 ) -> anyhow::Result<()> {
     let new_class = scenario.classes.len() - 1;

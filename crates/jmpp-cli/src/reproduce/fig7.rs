@@ -6,10 +6,10 @@
 use crate::model_args::{ModelArgs, UnknownInput};
 use crate::report::{create_dir, print_json, Format};
 use clap::Args;
-use jmpp_core::metrics::MseRatio;
-use jmpp_core::model::{InputTreatment, LinearModel};
-use jmpp_core::simulation::{simulate_track, Scenario, SimulatedTrack};
-use jmpp_core::tracking::estimate_track;
+use jmpp_core::eval::metrics::MseRatio;
+use jmpp_core::filter::tracking::estimate_track;
+use jmpp_core::model::linear::{InputTreatment, LinearModel};
+use jmpp_core::sim::simulation::{simulate_track, Scenario, SimulatedTrack};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use std::path::Path;
 
@@ -31,7 +31,7 @@ pub struct Fig7Method {
     pub name: &'static str,
     pub total: MseRatio,
     pub per_object: Vec<MseRatio>,
-    pub estimates: Vec<Vec<(usize, jmpp_core::filter::Gaussian)>>,
+    pub estimates: Vec<Vec<(usize, jmpp_core::filter::kalman::Gaussian)>>,
 }
 
 /// The two objects of Fig. 7 and the ratios of both methods.

@@ -8,18 +8,20 @@ use super::classes::{calibration, channels, TRAINING_SEED_OFFSET};
 use crate::model_args::ModelArgs;
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
-use jmpp_core::class_aware::{predict_mixture, FilterBank, InputMoments, ProfileAwareKalman};
-use jmpp_core::class_estimate::RateAwareClassifier;
-use jmpp_core::classify::ClassLibrary;
-use jmpp_core::evaluation::{
+use jmpp_core::classify::rate_aware::RateAwareClassifier;
+use jmpp_core::classify::scorer::ClassLibrary;
+use jmpp_core::eval::metrics::PredictionScore;
+use jmpp_core::eval::prediction::{
     for_each_prediction, mahalanobis_squared, prediction_errors, region_scale,
 };
-use jmpp_core::filter::Gaussian;
-use jmpp_core::metrics::PredictionScore;
-use jmpp_core::model::LinearModel;
-use jmpp_core::simulation::{simulate, Scenario, SimulatedTrack};
-use jmpp_core::tracking::filter_track;
-use jmpp_core::tracking::{estimate_track, predictor_for};
+use jmpp_core::filter::kalman::Gaussian;
+use jmpp_core::filter::tracking::filter_track;
+use jmpp_core::filter::tracking::{estimate_track, predictor_for};
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::predict::class_aware::{
+    predict_mixture, FilterBank, InputMoments, ProfileAwareKalman,
+};
+use jmpp_core::sim::simulation::{simulate, Scenario, SimulatedTrack};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use nalgebra::Matrix3;
 use rand::SeedableRng;
@@ -54,11 +56,11 @@ pub const CLASS_BLIND: &str = "class-blind";
 /// Class-aware with the class estimated from the track.
 pub const CLASS_AWARE: &str = "class-aware";
 /// Class-aware filter with the estimated class, predicting with the mixture over the class's
-/// profiles (see `jmpp_core::class_aware::predict_mixture`).
+/// profiles (see `jmpp_core::predict::class_aware::predict_mixture`).
 pub const CLASS_AWARE_MIXTURE: &str = "class-aware-mixture";
 /// [`CLASS_AWARE_MIXTURE`] with its covariances scaled, per estimated class and horizon, so that
 /// its 95% ellipsoids hold 95% of the predictions on a separate simulated calibration set at
-/// the same rate (see [`jmpp_core::evaluation::region_scale`]).
+/// the same rate (see [`jmpp_core::eval::prediction::region_scale`]).
 pub const CLASS_AWARE_CALIBRATED: &str = "class-aware-calibrated";
 /// Profiles drawn per class for the mixture predictor.
 pub const MIXTURE_DRAWS: usize = 32;

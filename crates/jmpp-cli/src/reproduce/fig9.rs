@@ -8,8 +8,8 @@ use super::classes::all_methods;
 use super::{mean_std, SeedArgs};
 use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
-use jmpp_core::model::{LinearModel, MeasurementNoise};
-use jmpp_core::simulation::{Dimensions, Scenario};
+use jmpp_core::model::linear::{LinearModel, MeasurementNoise};
+use jmpp_core::sim::simulation::{Dimensions, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use std::io::Write;
 

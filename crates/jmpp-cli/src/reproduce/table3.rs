@@ -6,8 +6,8 @@ use super::classes::all_methods;
 use super::{mean_std, SeedArgs};
 use crate::report::{create_dir, create_file, print_json, Format};
 use clap::Args;
-use jmpp_core::model::LinearModel;
-use jmpp_core::simulation::Scenario;
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::sim::simulation::Scenario;
 use std::io::Write;
 
 /// Arguments of `jmpp reproduce table3`.

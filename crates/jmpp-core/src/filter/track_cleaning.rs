@@ -1,0 +1,172 @@
+//! What recorded tracks need before filtering, each step counted so nothing is dropped silently:
+//!
+//! * **exact duplicates** (same time and position as the row before) are dropped;
+//! * **duplicate times** (same time, another position) keep the first row and drop the rest:
+//!   two fixes with no time between them cannot both be filtered, and the source order is the
+//!   only order there is;
+//! * **repeated positions** (a later row with exactly the position of the previous fix) become
+//!   missing observations at their time, by default: a 1 s ADS-B state vector that was not
+//!   refreshed repeats the old position, and filtering it as a fix invents a stop and a jump.
+//!   [`RepeatedPositions::Keep`] keeps them (a moored ship really is where it was);
+//! * **gaps** longer than [`CleaningSettings::max_gap`] split the track into pieces, each
+//!   filtered from a fresh start.
+//!
+//! Outliers (altitude spikes) are left to the filter's innovation gate
+//! ([`crate::filter::tracking::filter_track_gated`]), which sees the motion model.
+
+use crate::model::observation::Observation;
+
+/// What to do with a row that repeats the previous fix's position.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RepeatedPositions {
+    /// Treat it as a missing observation (default).
+    #[default]
+    Missing,
+    /// Keep it as a fix.
+    Keep,
+}
+
+/// Settings of the cleaning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CleaningSettings {
+    /// Longest time between consecutive rows of one piece (s).
+    pub max_gap: f64,
+    /// Repeated positions.
+    pub repeated: RepeatedPositions,
+}
+
+impl Default for CleaningSettings {
+    fn default() -> Self {
+        CleaningSettings {
+            max_gap: 600.0,
+            repeated: RepeatedPositions::Missing,
+        }
+    }
+}
+
+/// Counts of what the cleaning did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CleaningReport {
+    /// Rows in.
+    pub rows: usize,
+    /// Rows dropped as exact duplicates.
+    pub exact_duplicates: usize,
+    /// Rows dropped for a time equal to the previous row's.
+    pub duplicate_times: usize,
+    /// Rows whose repeated position became a missing observation (or was kept, with
+    /// [`RepeatedPositions::Keep`]).
+    pub repeated_positions: usize,
+    /// Splits at gaps (pieces out = tracks in + splits).
+    pub gap_splits: usize,
+}
+
+impl CleaningReport {
+    /// Add another report.
+    pub fn add(&mut self, o: &CleaningReport) {
+        self.rows += o.rows;
+        self.exact_duplicates += o.exact_duplicates;
+        self.duplicate_times += o.duplicate_times;
+        self.repeated_positions += o.repeated_positions;
+        self.gap_splits += o.gap_splits;
+    }
+
+    /// Rows dropped.
+    pub fn dropped(&self) -> usize {
+        self.exact_duplicates + self.duplicate_times
+    }
+}
+
+/// Clean one track's rows (in non-decreasing time order) into pieces.
+pub fn clean_track(
+    rows: &[Observation],
+    settings: &CleaningSettings,
+) -> (Vec<Vec<Observation>>, CleaningReport) {
+    let mut report = CleaningReport {
+        rows: rows.len(),
+        ..Default::default()
+    };
+    let mut pieces: Vec<Vec<Observation>> = Vec::new();
+    let mut current: Vec<Observation> = Vec::new();
+    let mut last_fix: Option<crate::model::observation::Measurement> = None;
+    let mut last_raw: Option<Observation> = None;
+    for row in rows {
+        if let Some(prev) = &last_raw {
+            if prev == row {
+                report.exact_duplicates += 1;
+                continue;
+            }
+            if row.t == prev.t {
+                report.duplicate_times += 1;
+                continue;
+            }
+            if row.t - prev.t > settings.max_gap {
+                report.gap_splits += 1;
+                pieces.push(std::mem::take(&mut current));
+                last_fix = None;
+            }
+        }
+        last_raw = Some(*row);
+        let mut row = *row;
+        if let (Some(z), Some(prev)) = (&row.measurement, &last_fix) {
+            if z == prev {
+                report.repeated_positions += 1;
+                if settings.repeated == RepeatedPositions::Missing {
+                    row.measurement = None;
+                }
+            }
+        }
+        if row.measurement.is_some() {
+            last_fix = row.measurement;
+        }
+        current.push(row);
+    }
+    if !current.is_empty() {
+        pieces.push(current);
+    }
+    (pieces, report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::observation::Measurement;
+
+    fn at(t: f64, x: f64) -> Observation {
+        Observation {
+            t,
+            measurement: Some(Measurement::full(x, 0.0, 0.0)),
+        }
+    }
+
+    #[test]
+    fn every_row_is_used_or_counted() {
+        let rows = vec![
+            at(0.0, 0.0),
+            at(0.0, 0.0), // exact duplicate
+            at(0.0, 5.0), // duplicate time
+            at(1.0, 1.0),
+            at(2.0, 1.0), // repeated position → missing
+            at(3.0, 3.0),
+            at(1000.0, 9.0), // gap → new piece
+            at(1001.0, 10.0),
+        ];
+        let (pieces, r) = clean_track(&rows, &CleaningSettings::default());
+        assert_eq!(r.exact_duplicates, 1);
+        assert_eq!(r.duplicate_times, 1);
+        assert_eq!(r.repeated_positions, 1);
+        assert_eq!(r.gap_splits, 1);
+        assert_eq!(pieces.len(), 2);
+        assert_eq!(pieces[0].len(), 4);
+        assert!(pieces[0][2].measurement.is_none());
+        let kept: usize = pieces.iter().map(|p| p.len()).sum();
+        assert_eq!(kept + r.dropped(), rows.len());
+        let (_, keep) = clean_track(
+            &rows,
+            &CleaningSettings {
+                repeated: RepeatedPositions::Keep,
+                ..Default::default()
+            },
+        );
+        assert_eq!(keep.repeated_positions, 1);
+    }
+}

@@ -1,0 +1,233 @@
+//! Step 2 of the paper's section IV: acceleration extraction, and the variance of its
+//! estimation noise.
+//!
+//! From consecutive state estimates (eq. 2 and the text under it):
+//! `â(k) = (v̂_xy(k+1) − v̂_xy(k)) / dt` (speed change in the horizontal plane),
+//! `â_θ(k) = wrap(θ̂(k+1) − θ̂(k)) / dt` with the heading `θ = atan2(v_y, v_x)` and the
+//! difference wrapped to (−π, π], and `â_z(k) = (v̂_z(k+1) − v̂_z(k)) / dt`.
+//!
+//! **Estimation noise.** EM (eq. 6) needs the variance `σ_n²` of `â − a`. The literal
+//! pipeline lets EM estimate it, and then it absorbs the pulses (the reproduction notes: CSR
+//! 0.37–0.53). jmpp holds it fixed, **calibrated on a pulse-free simulation** with the same
+//! noises, time step, speed and filter ([`calibrate_noise`]): the speed and vertical channels
+//! get a constant variance, the heading channel `c / v_xy²` (the heading of a velocity
+//! estimate with isotropic error `ε` has error ≈ `ε_⊥ / v_xy`, so its variance scales as
+//! 1/speed²), with `v_xy` the estimated speed at that step. We chose calibration over a
+//! closed form from the filter covariance because the filter is deliberately mismatched (its
+//! folded input variance is not the truth's), so its own covariance does not give the
+//! variance of the increments of its estimate; the simulation measures exactly that.
+
+use crate::filter::kalman::Gaussian;
+use crate::filter::tracking::estimate_track;
+use crate::model::linear::LinearModel;
+use crate::model::mobility::MotionProfile;
+use crate::profile::reference_step::{profile_states, CalibrationSampling};
+use crate::sim::simulation::{simulate_track_with_profile, Scenario};
+use serde::{Deserialize, Serialize};
+
+/// Wrap an angle difference to (−π, π].
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let mut w = a % tau;
+    if w <= -std::f64::consts::PI {
+        w += tau;
+    } else if w > std::f64::consts::PI {
+        w -= tau;
+    }
+    w
+}
+
+/// The three acceleration series of one track, one sample per pair of consecutive estimates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AccelerationSeries {
+    /// Speed change `â` (m/s²).
+    pub speed: Vec<f64>,
+    /// Heading change `â_θ` (rad/s).
+    pub heading: Vec<f64>,
+    /// Vertical speed change `â_z` (m/s²).
+    pub vertical: Vec<f64>,
+    /// Estimated horizontal speed at the start of each sample (m/s), for the heading noise.
+    pub horizontal_speed: Vec<f64>,
+    /// Time step of each sample (s).
+    pub dt: Vec<f64>,
+}
+
+impl AccelerationSeries {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.speed.len()
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.speed.is_empty()
+    }
+}
+
+/// Extract the series from state estimates `(row, x̂)` with row times `times[row]`.
+pub fn extract(states: &[(usize, Gaussian)], times: &[f64]) -> AccelerationSeries {
+    let n = states.len().saturating_sub(1);
+    let mut out = AccelerationSeries {
+        speed: Vec::with_capacity(n),
+        heading: Vec::with_capacity(n),
+        vertical: Vec::with_capacity(n),
+        horizontal_speed: Vec::with_capacity(n),
+        dt: Vec::with_capacity(n),
+    };
+    for w in states.windows(2) {
+        let (k0, a) = (&w[0].0, &w[0].1.mean);
+        let (k1, b) = (&w[1].0, &w[1].1.mean);
+        let dt = times[*k1] - times[*k0];
+        let s0 = a[3].hypot(a[4]);
+        let s1 = b[3].hypot(b[4]);
+        let h0 = a[4].atan2(a[3]);
+        let h1 = b[4].atan2(b[3]);
+        out.speed.push((s1 - s0) / dt);
+        out.heading.push(wrap_angle(h1 - h0) / dt);
+        out.vertical.push((b[5] - a[5]) / dt);
+        out.horizontal_speed.push(s0);
+        out.dt.push(dt);
+    }
+    out
+}
+
+/// Variances of the estimation noise of each channel.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EstimationNoise {
+    /// Variance of `â − a` on the speed channel ((m/s²)²).
+    pub speed: f64,
+    /// `c` in `Var(â_θ − a_θ) = c / v_xy²` ((m/s²)²).
+    pub heading_coefficient: f64,
+    /// Variance of `â_z − a_z` ((m/s²)²).
+    pub vertical: f64,
+    /// Smallest horizontal speed used in `c / v_xy²` (m/s): below it the heading is noise.
+    pub min_speed: f64,
+}
+
+impl EstimationNoise {
+    /// Heading-noise variance at horizontal speed `speed`, capped at that of a uniformly
+    /// random heading change (π²/3 per dt²), which it is once the speed is lost in the noise.
+    #[inline]
+    pub fn heading(&self, speed: f64, dt: f64) -> f64 {
+        let s = speed.max(self.min_speed);
+        (self.heading_coefficient / (s * s)).min(std::f64::consts::PI.powi(2) / 3.0 / (dt * dt))
+    }
+}
+
+/// Each sample's noise variance per channel (speed, heading, vertical) for `series`: the
+/// channel's variance, and for heading changes [`EstimationNoise::heading`] at the sample's
+/// speed and step.
+pub fn noise_variances(series: &AccelerationSeries, noise: &EstimationNoise) -> [Vec<f64>; 3] {
+    let n = series.len();
+    let heading = (0..n)
+        .map(|k| noise.heading(series.horizontal_speed[k], series.dt[k]))
+        .collect();
+    [vec![noise.speed; n], heading, vec![noise.vertical; n]]
+}
+
+/// Calibrate the estimation noise on `tracks` pulse-free tracks of `scenario` (its noises,
+/// dt, steps, speed, dimensions and observation rate) filtered with `model` — and RTS-smoothed
+/// when `smooth`, to match how the profiled states are made — seeded. The first 10 samples of
+/// each track (filter start-up) are left out.
+pub fn calibrate_noise(
+    scenario: &Scenario,
+    model: &LinearModel,
+    smooth: bool,
+    tracks: usize,
+    seed: u64,
+) -> EstimationNoise {
+    calibrate_on(scenario, 1, model, smooth, tracks, seed, |states, _| {
+        states.to_vec()
+    })
+}
+
+/// [`calibrate_noise`] for rate-invariant profiles: accelerations taken as
+/// [`crate::profile::reference_step::profile_states`] takes them (states at least `min_interval`
+/// apart, each with its window's mean velocity), on tracks of `sampling`'s scenario observed
+/// every `sampling.observe_every`-th step ([`crate::profile::reference_step::calibration_scenario`]).
+pub fn calibrate_noise_spaced(
+    sampling: &CalibrationSampling,
+    model: &LinearModel,
+    smooth: bool,
+    tracks: usize,
+    seed: u64,
+    min_interval: f64,
+) -> EstimationNoise {
+    let scenario = &sampling.scenario;
+    calibrate_on(
+        scenario,
+        sampling.observe_every,
+        model,
+        smooth,
+        tracks,
+        seed,
+        |states, times| profile_states(states, times, min_interval),
+    )
+}
+
+/// The calibration of both: `states_for` turns a track's estimates into the states whose
+/// differences are the acceleration samples.
+fn calibrate_on(
+    scenario: &Scenario,
+    observe_every: usize,
+    model: &LinearModel,
+    smooth: bool,
+    tracks: usize,
+    seed: u64,
+    states_for: impl Fn(&[(usize, Gaussian)], &[f64]) -> Vec<(usize, Gaussian)>,
+) -> EstimationNoise {
+    let profile = MotionProfile::PULSE_FREE;
+    let s = scenario;
+    let burn_in = 10;
+    let (mut n, mut ss, mut sh, mut sv) = (0.0, 0.0, 0.0, 0.0);
+    for id in 0..tracks {
+        let t = simulate_track_with_profile(s, 0, id, seed, profile);
+        let rows: Vec<_> = t.rows.iter().step_by(observe_every).cloned().collect();
+        let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+        let Ok(e) = estimate_track(model, &rows, smooth) else {
+            continue;
+        };
+        let a = extract(&states_for(&e.states, &times), &times);
+        for k in burn_in.min(a.len())..a.len() {
+            n += 1.0;
+            ss += a.speed[k] * a.speed[k];
+            let v = a.horizontal_speed[k];
+            sh += a.heading[k] * a.heading[k] * v * v;
+            sv += a.vertical[k] * a.vertical[k];
+        }
+    }
+    EstimationNoise {
+        speed: ss / n,
+        heading_coefficient: sh / n,
+        vertical: sv / n,
+        min_speed: (ss / n).sqrt().max(1e-3),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angles_wrap_into_the_half_open_interval() {
+        use std::f64::consts::PI;
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert!((wrap_angle(-3.0 * PI / 2.0) - PI / 2.0).abs() < 1e-12);
+        assert_eq!(wrap_angle(PI), PI);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert_eq!(wrap_angle(0.25), 0.25);
+    }
+
+    /// Calibration on the paper scenario: the speed-change noise variance is a few (m/s²)²
+    /// (4.2 measured; the notes, with their own filter settings, found ~8) and the heading
+    /// coefficient matches it (an isotropic velocity error has equal along- and cross-track
+    /// variance; the ratio's sampling error over ~5,800 samples is a few percent).
+    #[test]
+    fn calibration_gives_isotropic_noise_of_the_expected_size() {
+        let noise = calibrate_noise(&Scenario::paper(), &LinearModel::paper(10.0), false, 20, 1);
+        assert!((4.0..16.0).contains(&noise.speed), "{noise:?}");
+        let ratio = noise.heading_coefficient / noise.speed;
+        assert!((0.7..1.4).contains(&ratio), "{noise:?}");
+    }
+}

@@ -1,0 +1,317 @@
+//! Segment-wise online profiling, the first part of the paper's Step 4 (sec. IV, eq. 9).
+//!
+//! Observations arrive one at a time, tracks interleaved in any order, each track in time
+//! order. Each track runs its own Step 1 filter; its estimates are collected into segments of
+//! a set duration T. When a segment ends, Step 2 runs on **that segment alone** (acceleration
+//! extraction and the EM fit of each channel), giving `θ̂_i^(s)`, and the running profile is
+//! updated by eq. (9):
+//!
+//! ```text
+//! Θ̂_i^(s) = ((s − 1) Θ̂_i^(s−1) + θ̂_i^(s)) / s
+//! ```
+//!
+//! per channel, where `s` counts that channel's fitted segments (a segment too short to fit a
+//! channel leaves it unchanged). History is never reprocessed: a track keeps its filter state,
+//! the current segment's estimates and the running sums. Consecutive segments share their
+//! boundary estimate, so no velocity change is lost between them. A track's first
+//! [`START_UP_STATES`] filter states are left out (the batch profiler's rule: the velocity is
+//! the filter's prior until it has seen a few fixes).
+//!
+//! **Grid likelihoods** ([`OnlineSettings::grid_laws`]). Beside the point profile, a track can
+//! keep, per channel, the running sum of its segments' log-likelihoods of `(logit λ, ln σ²)` on
+//! the grid of [`crate::profile::posterior`]. The samples of different segments are independent
+//! given the profile, so the sum is exactly the likelihood of the whole history, again updated
+//! from the newest segment alone: the online form of what a class prior is fitted to by
+//! marginal likelihood ([`crate::discover::class_mixture::fit_class_prior_marginal`]).
+
+use crate::classify::scorer::object_evidence;
+use crate::filter::kalman::{Filter, Gaussian};
+use crate::model::mobility::{ChannelProfile, MotionProfile};
+use crate::model::observation::Observation;
+use crate::profile::acceleration::{extract, EstimationNoise};
+use crate::profile::batch::START_UP_STATES;
+use crate::profile::fit::{ChannelFit, FitOptions};
+use crate::profile::posterior::{accumulate_grids, GridLikelihood, SampleDensity};
+use std::collections::HashMap;
+
+/// Settings of the online profiler.
+#[derive(Clone, Copy, Debug)]
+pub struct OnlineSettings {
+    /// Segment duration T (s).
+    pub segment_duration: f64,
+    /// Estimation noise of the accelerations.
+    pub noise: EstimationNoise,
+    /// EM settings.
+    pub fit: FitOptions,
+    /// When set, the sample law of each channel (speed, heading, vertical) for the running
+    /// grid likelihoods ([`OnlineProfiler::grids`]); `None` keeps point profiles only.
+    pub grid_laws: Option<[SampleDensity; 3]>,
+}
+
+/// What the profiler reports when a track's segment closes.
+#[derive(Clone, Debug)]
+pub struct ProfileUpdate<K> {
+    /// The track.
+    pub track: K,
+    /// Index of the segment that closed (1-based).
+    pub segment: usize,
+    /// The segment's own fits `θ̂^(s)` per channel (speed, heading, vertical).
+    pub segment_fits: [Option<ChannelFit>; 3],
+    /// The running profile `Θ̂^(s)` after eq. (9), once every channel has had a fit.
+    pub profile: Option<MotionProfile>,
+}
+
+#[derive(Clone, Debug)]
+struct TrackState<S> {
+    filter: Option<S>,
+    last_t: f64,
+    segment_start: f64,
+    /// Row times and estimates of the current segment.
+    times: Vec<f64>,
+    states: Vec<(usize, Gaussian)>,
+    segments: usize,
+    /// Filter states made so far (the first [`START_UP_STATES`] are not profiled).
+    filtered: usize,
+    /// Per channel: sum of fitted (λ, μ, σ²) and the number of fitted segments.
+    sums: [([f64; 3], usize); 3],
+    /// Per channel: the running grid log-likelihood (with [`OnlineSettings::grid_laws`]).
+    grids: [Option<GridLikelihood>; 3],
+}
+
+/// The online profiler over any [`Filter`].
+pub struct OnlineProfiler<K, F: Filter> {
+    filter: F,
+    settings: OnlineSettings,
+    tracks: HashMap<K, TrackState<F::State>>,
+}
+
+impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
+    /// A profiler running `filter` per track.
+    pub fn new(filter: F, settings: OnlineSettings) -> Self {
+        OnlineProfiler {
+            filter,
+            settings,
+            tracks: HashMap::new(),
+        }
+    }
+
+    /// Number of tracks seen.
+    pub fn track_count(&self) -> usize {
+        self.tracks.len()
+    }
+
+    /// The running profile of a track, once every channel has been fitted at least once.
+    pub fn profile(&self, track: &K) -> Option<MotionProfile> {
+        self.tracks.get(track).and_then(running_profile)
+    }
+
+    /// All running profiles that exist.
+    pub fn profiles(&self) -> impl Iterator<Item = (&K, MotionProfile)> {
+        self.tracks
+            .iter()
+            .filter_map(|(k, s)| running_profile(s).map(|p| (k, p)))
+    }
+
+    /// The running grid likelihoods of a track per channel (speed, heading, vertical), once
+    /// every channel has had a segment of at least 10 samples; `None` without
+    /// [`OnlineSettings::grid_laws`].
+    pub fn grids(&self, track: &K) -> Option<[&GridLikelihood; 3]> {
+        let g = &self.tracks.get(track)?.grids;
+        Some([g[0].as_ref()?, g[1].as_ref()?, g[2].as_ref()?])
+    }
+
+    /// The running grid likelihood of a track's heading channel alone (with
+    /// [`OnlineSettings::grid_laws`], once it has had a segment of at least 10 samples).
+    pub fn heading_grid(&self, track: &K) -> Option<&GridLikelihood> {
+        self.tracks.get(track)?.grids[1].as_ref()
+    }
+
+    /// Feed one observation of `track`. Returns the update when it closed a segment.
+    /// Time must increase within a track (rows out of order are the reader's to reject).
+    pub fn push(&mut self, track: &K, row: &Observation) -> Option<ProfileUpdate<K>> {
+        let entry = self
+            .tracks
+            .entry(track.clone())
+            .or_insert_with(|| TrackState {
+                filter: None,
+                last_t: row.t,
+                segment_start: row.t,
+                times: Vec::new(),
+                states: Vec::new(),
+                segments: 0,
+                filtered: 0,
+                sums: [([0.0; 3], 0); 3],
+                grids: [None, None, None],
+            });
+        match (&mut entry.filter, &row.measurement) {
+            (None, None) => return None,
+            (None, Some(z)) => {
+                entry.filter = Some(self.filter.initiate(z));
+                entry.segment_start = row.t;
+            }
+            (Some(s), z) => {
+                self.filter.predict(s, row.t - entry.last_t);
+                if let Some(z) = z {
+                    self.filter.update(s, z);
+                }
+            }
+        }
+        entry.last_t = row.t;
+        let g = self
+            .filter
+            .gaussian(entry.filter.as_ref().expect("initiated"));
+        entry.times.push(row.t);
+        entry.filtered += 1;
+        if entry.filtered > START_UP_STATES {
+            entry.states.push((entry.times.len() - 1, g));
+        }
+        if row.t - entry.segment_start < self.settings.segment_duration {
+            return None;
+        }
+        // Close the segment: Step 2 on it alone, then eq. (9).
+        let series = extract(&entry.states, &entry.times);
+        let evidence = object_evidence(series, &self.settings.noise, &self.settings.fit);
+        entry.segments += 1;
+        for (c, fit) in evidence.fits.iter().enumerate() {
+            if let Some(f) = fit {
+                let (sum, n) = &mut entry.sums[c];
+                sum[0] += f.profile.rate;
+                sum[1] += f.profile.mean;
+                sum[2] += f.profile.variance;
+                *n += 1;
+            }
+        }
+        if let Some(laws) = self.settings.grid_laws {
+            let [n0, n1, n2] = &evidence.noise;
+            accumulate_grids(
+                &mut entry.grids,
+                [
+                    &evidence.series.speed,
+                    &evidence.series.heading,
+                    &evidence.series.vertical,
+                ],
+                [n0, n1, n2],
+                laws,
+            );
+        }
+        // The boundary estimate starts the next segment.
+        entry.times.clear();
+        entry.states.clear();
+        entry.times.push(row.t);
+        if entry.filtered > START_UP_STATES {
+            entry.states.push((0, g));
+        }
+        entry.segment_start = row.t;
+        Some(ProfileUpdate {
+            track: track.clone(),
+            segment: entry.segments,
+            segment_fits: evidence.fits,
+            profile: running_profile(entry),
+        })
+    }
+}
+
+fn running_profile<S>(s: &TrackState<S>) -> Option<MotionProfile> {
+    let channel = |c: usize| -> Option<ChannelProfile> {
+        let (sum, n) = s.sums[c];
+        (n > 0).then(|| ChannelProfile {
+            rate: sum[0] / n as f64,
+            mean: sum[1] / n as f64,
+            variance: sum[2] / n as f64,
+        })
+    };
+    Some(MotionProfile {
+        speed: channel(0)?,
+        heading: channel(1)?,
+        vertical: channel(2)?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::kalman::AxisKalman;
+    use crate::model::linear::LinearModel;
+    use crate::profile::acceleration::calibrate_noise;
+    use crate::profile::fit::fit_channel;
+    use crate::profile::posterior::grid_likelihood;
+    use crate::sim::simulation::{simulate, Scenario};
+
+    /// Interleaving tracks changes nothing, and each segment's fit is exactly the batch fit
+    /// of that segment's rows: the online profiler reprocesses no history.
+    #[test]
+    fn online_segments_equal_batch_fits_whatever_the_interleaving() {
+        let mut scenario = Scenario::paper();
+        scenario.steps = 161;
+        for c in &mut scenario.classes {
+            c.objects = 2;
+        }
+        let tracks = simulate(&scenario, 3).unwrap();
+        let model = LinearModel::paper(10.0);
+        let noise = calibrate_noise(&scenario, &model, false, 10, 1);
+        let settings = OnlineSettings {
+            segment_duration: 80.0,
+            noise,
+            fit: FitOptions::default(),
+            grid_laws: Some([SampleDensity::Gaussian; 3]),
+        };
+        let filter = AxisKalman::new(model).unwrap();
+        // Track after track.
+        let mut sequential = OnlineProfiler::new(filter, settings);
+        let mut seq_updates = Vec::new();
+        for t in &tracks {
+            for r in &t.rows {
+                seq_updates.extend(sequential.push(&t.id, r));
+            }
+        }
+        // Round-robin interleaving.
+        let mut interleaved = OnlineProfiler::new(filter, settings);
+        let mut int_updates = Vec::new();
+        for k in 0..scenario.steps {
+            for t in tracks.iter().rev() {
+                int_updates.extend(interleaved.push(&t.id, &t.rows[k]));
+            }
+        }
+        assert_eq!(seq_updates.len(), 2 * tracks.len());
+        for t in &tracks {
+            let a = sequential.profile(&t.id).unwrap();
+            let b = interleaved.profile(&t.id).unwrap();
+            assert_eq!(a, b);
+        }
+        // Segment 1 of track 0 is the batch fit of rows 0..=80 without the start-up states.
+        let filt = crate::filter::tracking::filter_track(&filter, &tracks[0].rows[..=80]);
+        let times: Vec<f64> = tracks[0].rows.iter().map(|r| r.t).collect();
+        let series = extract(&filt[START_UP_STATES..], &times);
+        let heading_noise: Vec<f64> = (0..series.len())
+            .map(|k| noise.heading(series.horizontal_speed[k], series.dt[k]))
+            .collect();
+        let batch = fit_channel(&series.heading, &heading_noise, &FitOptions::default()).unwrap();
+        let online = seq_updates
+            .iter()
+            .find(|u| u.track == tracks[0].id && u.segment == 1)
+            .unwrap();
+        assert_eq!(online.segment_fits[1].unwrap().profile, batch.profile);
+        // Eq. (9): after two segments the running λ is the mean of the two segment λs.
+        let second = seq_updates
+            .iter()
+            .find(|u| u.track == tracks[0].id && u.segment == 2)
+            .unwrap();
+        let mean = 0.5
+            * (online.segment_fits[1].unwrap().profile.rate
+                + second.segment_fits[1].unwrap().profile.rate);
+        assert!((second.profile.unwrap().heading.rate - mean).abs() < 1e-15);
+        // The running grid likelihood after both segments is that of the whole series: the
+        // segments share their boundary estimate, so together they hold every sample once.
+        let whole = crate::filter::tracking::filter_track(&filter, &tracks[0].rows);
+        let series = extract(&whole[START_UP_STATES..], &times);
+        let heading_noise: Vec<f64> = (0..series.len())
+            .map(|k| noise.heading(series.horizontal_speed[k], series.dt[k]))
+            .collect();
+        let batch =
+            grid_likelihood(&series.heading, &heading_noise, SampleDensity::Gaussian).unwrap();
+        let running = sequential.grids(&tracks[0].id).unwrap()[1];
+        for (a, b) in running.ln_values().iter().zip(batch.ln_values()) {
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} against {b}");
+        }
+    }
+}
