@@ -1,37 +1,25 @@
-//! `jmpp profile --discover`: classes learned from the data with no labels. Every track gets
-//! a rate-invariant motion profile ([`jmpp_core::profile::batch::track_profile`]); the profiles'
-//! features ([`features`]: median speed and the heading channel's pulse intensity) are
-//! clustered with the default, scale-free criterion (BIC of a full-covariance Gaussian mixture,
-//! [`jmpp_core::discover::recognition::Criterion::Bic`]), air movers (tracks with an altitude) and
-//! surface movers (without one, as AIS gives them) apart, so that no class holds both; each
-//! class's Ψ_c is fitted to its members;
-//! with a truth column the classes are scored against the labels (purity, adjusted Rand
-//! index over tracks with at least `--min-points` rows).
+//! `jmpp profile --discover`: runs [`jmpp_core::discover::batch::discover`] and writes what it
+//! found: the per-track CSV, the class library with its discovery record, the SVG map and
+//! feature scatter, and a summary scored against a truth column (purity, adjusted Rand index
+//! over tracks with at least `--min-points` rows); and `jmpp profile --classes LIB.json` with
+//! a discovered library ([`jmpp_core::discover::batch::classify_by_centres`]).
 
-use crate::report::{create_file, print_json, Format};
+use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::scorer::ClassLibrary;
-use jmpp_core::discover::hyper_fit::fit_class_prior;
-use jmpp_core::discover::recognition::{choose_clusters, match_identities, Criterion};
-use jmpp_core::eval::cluster_agreement::{adjusted_rand_index, purity};
-use jmpp_core::filter::tracking::{Gate, GateReport};
+use jmpp_core::discover::batch::{
+    classify_by_centres, discover, AgreementScore, DiscoverySettings, FEATURE_NAMES,
+};
+use jmpp_core::filter::tracking::Gate;
 use jmpp_core::model::linear::LinearModel;
-use jmpp_core::model::mobility::GammaParameterisation;
-use jmpp_core::model::mobility::{ChannelProfile, ClassPrior};
-use jmpp_core::numeric::kmeans::dist2;
-use jmpp_core::profile::acceleration::{calibrate_noise_spaced, EstimationNoise};
-use jmpp_core::profile::batch::{track_profile_gated, TrackProfile};
-use jmpp_core::profile::fit::FitOptions;
-use jmpp_core::profile::reference_step::{calibration_scenario, PROFILE_SPACING};
-use jmpp_core::sim::simulation::{Dimensions, Scenario};
+use jmpp_core::model::observation::Track;
+use jmpp_core::sim::simulation::Scenario;
 use jmpp_io::library::DiscoveryRecord;
-use jmpp_io::observations::Track;
-use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 
-/// Settings of a discovery run.
-pub struct DiscoverSettings {
+/// Settings of a discovery run and where it reports.
+pub struct DiscoverArgs {
     /// Column (track attribute) holding a known label, for scoring only.
     pub truth_column: Option<String>,
     /// Least rows of a track scored against the labels.
@@ -61,249 +49,55 @@ pub struct DiscoverSettings {
     pub start: Option<(ClassLibrary, DiscoveryRecord)>,
 }
 
-/// Names of the clustering features, as recorded in saved libraries.
-pub const FEATURE_NAMES: [&str; 2] = [
-    "ln(median_speed + 0.5)",
-    "ln(heading rate * (mean^2 + variance) + 1e-8)",
-];
-
-/// Classes searched around a starting library's count (the paper's ΔC).
-pub const CLASS_SEARCH_DELTA: usize = 3;
-
-/// Clustering features of a recorded track: `ln` of its median horizontal speed, and `ln` of
-/// the pulse intensity `λ(μ² + σ²) + 10⁻⁸` of its heading channel (per second at the
-/// reference step; a channel without pulses gives `ln 10⁻⁸`).
-///
-/// The speed and vertical channels are profiled and reported but not clustered on: AIS has
-/// no altitude, ADS-B switches between barometric and GNSS altitude row by row and has
-/// altitude spikes of tens of kilometres, which make the vertical channel's intensity a
-/// property of the receiver rather than of the mover; and on the development set adding the
-/// speed channel gave a lower purity (docs/REAL_DATA.md).
-pub fn features(p: &TrackProfile) -> Vec<f64> {
-    let intensity =
-        |c: &ChannelProfile| (c.rate * (c.mean * c.mean + c.variance) + INTENSITY_FLOOR).ln();
-    vec![(p.median_speed + 0.5).ln(), intensity(&p.profile.heading)]
-}
-
-/// Added to every pulse intensity before its logarithm.
-const INTENSITY_FLOOR: f64 = 1e-8;
-
-/// The sampling interval class of a track: its median row interval to two significant
-/// digits (tracks in one class share one noise calibration).
-fn interval_key(rows: &[jmpp_core::model::observation::Observation]) -> u64 {
-    let dt = crate::track::median_step(rows).max(1e-3);
-    let digits = 10f64.powf(dt.log10().floor() - 1.0);
-    ((dt / digits).round() * digits * 1e3).round() as u64
-}
-
-/// Every track's rate-invariant profile ([`track_profile_gated`]) with one noise calibration
-/// per (sampling interval, dimensionality), `None` where a track cannot be profiled or has
-/// fewer than `min_samples` acceleration samples; and what the gate did over every track.
-pub fn rate_invariant_profiles(
-    tracks: &[Track],
-    model: &LinearModel,
-    base: &Scenario,
-    gate: Option<&Gate>,
-    seed: u64,
-    min_samples: usize,
-) -> (Vec<Option<TrackProfile>>, GateReport) {
-    // One noise calibration per (sampling interval, dimensionality).
-    let keys: Vec<(u64, bool)> = tracks
-        .iter()
-        .map(|t| (interval_key(&t.rows), t.is_horizontal_only()))
-        .collect();
-    let mut distinct = keys.clone();
-    distinct.sort_unstable();
-    distinct.dedup();
-    let noises: Vec<EstimationNoise> = distinct
-        .par_iter()
-        .map(|&(key, flat)| {
-            let mut s = calibration_scenario(base, key as f64 / 1e3);
-            s.scenario.dimensions = if flat {
-                Dimensions::Planar
-            } else {
-                Dimensions::Spatial
-            };
-            calibrate_noise_spaced(&s, model, false, 20, seed, PROFILE_SPACING)
-        })
-        .collect();
-    let calibrations: BTreeMap<(u64, bool), EstimationNoise> =
-        distinct.iter().copied().zip(noises).collect();
-    let options = FitOptions::default();
-    let results: Vec<Option<(TrackProfile, GateReport)>> = tracks
-        .par_iter()
-        .zip(&keys)
-        .map(|(t, k)| track_profile_gated(&t.rows, model, &calibrations[k], &options, gate).ok())
-        .collect();
-    // What the gate did, over every track profiled or not.
-    let mut gated = GateReport::default();
-    for (_, g) in results.iter().flatten() {
-        gated.add(g);
-    }
-    let profiles: Vec<Option<TrackProfile>> = results
-        .into_iter()
-        .map(|r| r.map(|(p, _)| p).filter(|p| p.samples >= min_samples))
-        .collect();
-    (profiles, gated)
-}
-
-/// Run discovery on cleaned tracks.
+/// Run discovery on cleaned tracks and report.
 pub fn run(
     tracks: &[Track],
     model: &LinearModel,
     base: &Scenario,
-    settings: &DiscoverSettings,
+    settings: &DiscoverArgs,
 ) -> anyhow::Result<()> {
-    let (profiles, gated) = rate_invariant_profiles(
+    let start_saved = settings.start.as_ref().map(|(l, r)| (l, r.saved_classes()));
+    let found = discover(
         tracks,
         model,
         base,
-        settings.gate.as_ref(),
-        settings.seed,
-        settings.min_samples,
-    );
-    let used: Vec<usize> = (0..tracks.len())
-        .filter(|&i| profiles[i].is_some())
-        .collect();
-    anyhow::ensure!(
-        used.len() >= 2,
-        "only {} tracks have at least {} acceleration samples; nothing to discover",
-        used.len(),
-        settings.min_samples
-    );
-    let points: Vec<Vec<f64>> = used
-        .iter()
-        .map(|&i| features(profiles[i].as_ref().unwrap()))
-        .collect();
-    if let Some((_, record)) = &settings.start {
-        check_features(record)?;
-    }
-    // Air and surface movers (tracks with and without altitude) are clustered apart: a
-    // surface track has no vertical channel, and no class holds both kinds. In each group:
-    // without a library 1..=max_classes; from a library with C classes of that group C ± ΔC,
-    // and each cluster is matched to one of them (Hungarian method on the centres) or is new.
-    let surface_of: Vec<bool> = used
-        .iter()
-        .map(|&i| tracks[i].is_horizontal_only())
-        .collect();
-    let mut assignment = vec![0usize; used.len()];
-    let mut centres: Vec<Vec<f64>> = Vec::new();
-    let mut origin: Vec<Option<usize>> = Vec::new();
-    let mut class_surface: Vec<bool> = Vec::new();
-    for surface in [false, true] {
-        let members: Vec<usize> = (0..used.len())
-            .filter(|&k| surface_of[k] == surface)
-            .collect();
-        if members.is_empty() {
-            continue;
-        }
-        let group_points: Vec<Vec<f64>> = members.iter().map(|&k| points[k].clone()).collect();
-        let library_classes: Vec<usize> =
-            settings
-                .start
-                .as_ref()
-                .map_or_else(Vec::new, |(lib, record)| {
-                    (0..lib.len())
-                        .filter(|&o| record.is_surface_class(o) == surface)
-                        .collect()
-                });
-        // (choose_clusters cuts the range to what the group's points can carry.)
-        let (lo, hi) = if library_classes.is_empty() {
-            (1, settings.max_classes)
-        } else {
-            let c = library_classes.len();
-            (
-                c.saturating_sub(CLASS_SEARCH_DELTA).max(1),
-                c + CLASS_SEARCH_DELTA,
-            )
-        };
-        let clustering = choose_clusters(&group_points, lo..=hi, Criterion::Bic, settings.seed);
-        let offset = centres.len();
-        for (&k, &a) in members.iter().zip(&clustering.assignment) {
-            assignment[k] = offset + a;
-        }
-        let matched: Vec<Option<usize>> = match &settings.start {
-            Some((_, record)) => {
-                let old: Vec<Vec<f64>> = library_classes
-                    .iter()
-                    .map(|&o| record.centres[o].clone())
-                    .collect();
-                match_identities(&clustering.centres, &old)
-                    .into_iter()
-                    .map(|m| m.map(|j| library_classes[j]))
-                    .collect()
-            }
-            None => vec![None; clustering.centres.len()],
-        };
-        class_surface.extend(std::iter::repeat_n(surface, clustering.centres.len()));
-        centres.extend(clustering.centres);
-        origin.extend(matched);
-    }
-    let clustering = jmpp_core::discover::recognition::Clustering {
-        assignment,
-        centres,
-    };
-    let classes = clustering.centres.len();
+        &DiscoverySettings {
+            gate: settings.gate,
+            min_samples: settings.min_samples,
+            max_classes: settings.max_classes,
+            seed: settings.seed,
+        },
+        start_saved.as_ref().map(|(l, s)| (*l, s)),
+    )?;
+    let classes = found.names.len();
+    let names = &found.names;
+    let sizes = &found.sizes;
+    let origin = &found.origin;
+    let class_surface = &found.surface;
+    let profiles = &found.profiles;
+    let gated = found.gated;
+    let used = &found.used;
+    let points = &found.points;
     let class_of: BTreeMap<usize, usize> = used
         .iter()
         .copied()
-        .zip(clustering.assignment.iter().copied())
+        .zip(found.assignment.iter().copied())
         .collect();
-    let known: Vec<String> = settings
-        .start
-        .as_ref()
-        .map_or_else(Vec::new, |(lib, _)| lib.names.clone());
-    let mut names: Vec<String> = Vec::with_capacity(classes);
-    let mut next = known.len() + 1;
-    for o in &origin {
-        names.push(match o {
-            Some(o) => known[*o].clone(),
-            None => loop {
-                let name = format!("discovered {next}");
-                next += 1;
-                if !known.contains(&name) {
-                    break name;
-                }
-            },
-        });
-    }
-    let mut sizes = vec![0usize; classes];
-    for &c in class_of.values() {
-        sizes[c] += 1;
-    }
-
-    // Ψ_c of every class from its members' profiles; with a starting library, its classes
-    // that this data did not show are kept as they were.
-    let fitted: Vec<_> = (0..classes)
-        .map(|c| {
-            let members: Vec<_> = used
-                .iter()
-                .filter(|i| class_of[i] == c)
-                .map(|&i| profiles[i].as_ref().unwrap().profile)
-                .collect();
-            fit_class_prior(&members, GammaParameterisation::ShapeScale)
-        })
-        .collect();
-    let (library, record) = saved_library(
-        settings,
-        &names,
-        &origin,
-        &fitted,
-        &sizes,
-        &clustering.centres,
-        &class_surface,
+    let record = DiscoveryRecord::new(
+        found.saved.clone(),
+        serde_json::json!({
+            "criterion": "bic", "min_samples": settings.min_samples,
+            "max_classes": settings.max_classes, "seed": settings.seed,
+            "started_from_library": settings.start.is_some(),
+        }),
     );
-    let unseen: Vec<String> = known
-        .iter()
-        .filter(|n| !names.contains(n))
-        .cloned()
-        .collect();
+    let unseen = &found.unseen;
     if let Some(path) = &settings.save_classes {
         let mut f = create_file(path)?;
         writeln!(
             f,
             "{}",
-            jmpp_io::library::library_to_json(&library, Some(&record))
+            jmpp_io::library::library_to_json(&found.library, Some(&record))
         )?;
     }
 
@@ -337,10 +131,8 @@ pub fn run(
     let scored_refs: Vec<&str> = scored_labels.iter().map(String::as_str).collect();
     let scored_classes: Vec<usize> = scored.iter().map(|i| class_of[i]).collect();
     let (pur, ari) = if settings.truth_column.is_some() {
-        (
-            purity(&scored_classes, &scored_refs),
-            adjusted_rand_index(&scored_classes, &scored_refs),
-        )
+        let score = AgreementScore::of(&scored_classes, &scored_refs);
+        (score.purity, score.ari)
     } else {
         (None, None)
     };
@@ -351,10 +143,8 @@ pub fn run(
     let subset_score = (!settings.score_labels.is_empty()).then(|| {
         let classes: Vec<usize> = subset.iter().map(|&k| scored_classes[k]).collect();
         let labels: Vec<&str> = subset.iter().map(|&k| scored_refs[k]).collect();
-        (
-            purity(&classes, &labels),
-            adjusted_rand_index(&classes, &labels),
-        )
+        let score = AgreementScore::of(&classes, &labels);
+        (score.purity, score.ari)
     });
 
     let mut out = create_file(&settings.out)?;
@@ -443,7 +233,7 @@ pub fn run(
                 name: names[c].clone(),
                 points: points
                     .iter()
-                    .zip(&clustering.assignment)
+                    .zip(&found.assignment)
                     .filter(|(_, &a)| a == c)
                     .map(|(p, _)| (p[0], p[1]))
                     .collect(),
@@ -475,7 +265,7 @@ pub fn run(
             })),
             "classes": (0..classes).map(|c| serde_json::json!({
                 "id": c + 1, "name": names[c], "size": sizes[c],
-                "members": members[c], "centre": clustering.centres[c],
+                "members": members[c], "centre": found.centres[c],
                 "from_library": origin[c].is_some(), "surface": class_surface[c],
             })).collect::<Vec<_>>(),
             "library_classes_unseen": settings.start.as_ref().map(|_| &unseen),
@@ -544,143 +334,7 @@ pub fn run(
     Ok(())
 }
 
-/// The library a discovery run saves: every starting class (updated where this data matched
-/// it: Ψ refitted on this run's members, which are added to its count, and the centre moved to
-/// the count-weighted mean), then the new classes.
-fn saved_library(
-    settings: &DiscoverSettings,
-    names: &[String],
-    origin: &[Option<usize>],
-    fitted: &[ClassPrior],
-    sizes: &[usize],
-    centres: &[Vec<f64>],
-    surface: &[bool],
-) -> (ClassLibrary, DiscoveryRecord) {
-    let mut library = ClassLibrary {
-        names: Vec::new(),
-        priors: Vec::new(),
-        gamma: GammaParameterisation::ShapeScale,
-    };
-    let mut record = DiscoveryRecord {
-        features: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
-        centres: Vec::new(),
-        members: Vec::new(),
-        surface: Vec::new(),
-        settings: serde_json::json!({
-            "criterion": "bic", "min_samples": settings.min_samples,
-            "max_classes": settings.max_classes, "seed": settings.seed,
-            "started_from_library": settings.start.is_some(),
-        }),
-    };
-    if let Some((lib, old)) = &settings.start {
-        for o in 0..lib.len() {
-            library.names.push(lib.names[o].clone());
-            record.surface.push(old.is_surface_class(o));
-            match origin.iter().position(|m| *m == Some(o)) {
-                Some(c) => {
-                    let (n_old, n_new) = (old.members[o] as f64, sizes[c] as f64);
-                    library.priors.push(fitted[c]);
-                    record.members.push(old.members[o] + sizes[c]);
-                    record.centres.push(
-                        old.centres[o]
-                            .iter()
-                            .zip(&centres[c])
-                            .map(|(a, b)| (a * n_old + b * n_new) / (n_old + n_new).max(1.0))
-                            .collect(),
-                    );
-                }
-                None => {
-                    library.priors.push(lib.priors[o]);
-                    record.members.push(old.members[o]);
-                    record.centres.push(old.centres[o].clone());
-                }
-            }
-        }
-    }
-    for c in (0..names.len()).filter(|&c| origin[c].is_none()) {
-        library.names.push(names[c].clone());
-        library.priors.push(fitted[c]);
-        record.members.push(sizes[c]);
-        record.centres.push(centres[c].clone());
-        record.surface.push(surface[c]);
-    }
-    (library, record)
-}
-
-/// A discovery record's features must be this version's.
-fn check_features(record: &DiscoveryRecord) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        record.features == FEATURE_NAMES,
-        "the library's features {:?} are not this discovery's {:?}",
-        record.features,
-        FEATURE_NAMES
-    );
-    Ok(())
-}
-
-/// One track classified by a discovered library.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct LibraryClass {
-    /// The track's rate-invariant profile's samples.
-    pub samples: usize,
-    /// Its clustering features ([`features`]).
-    pub features: Vec<f64>,
-    /// Its class: the library class of its group (air or surface) whose discovery centre is
-    /// nearest in the features; `None` when the library has no class of that group.
-    pub class: Option<usize>,
-    /// Squared distance to every class's centre (`None` for a class of the other group).
-    pub squared_distances: Vec<Option<f64>>,
-}
-
-/// Classify tracks with a library written by `--discover --save-classes` the way that
-/// discovery grouped its own tracks: each track's rate-invariant profile and clustering
-/// features, as discovery computes them, and the class of its group (air or surface) whose
-/// centre is nearest in those features. (Classifying by the library's Ψ_c instead would compare
-/// a per-step profile against priors fitted to 10 s-window profiles; on the development set it
-/// agreed with discovery's own classes for 19 of 80 tracks, the nearest centre for 72.)
-/// `None` for a track that cannot be profiled or has fewer than `min_samples` samples.
-pub fn classify_with_record(
-    tracks: &[Track],
-    model: &LinearModel,
-    base: &Scenario,
-    record: &DiscoveryRecord,
-    seed: u64,
-    min_samples: usize,
-) -> anyhow::Result<Vec<Option<LibraryClass>>> {
-    check_features(record)?;
-    let (profiles, _) = rate_invariant_profiles(tracks, model, base, None, seed, min_samples);
-    Ok(tracks
-        .iter()
-        .zip(profiles)
-        .map(|(t, p)| {
-            let p = p?;
-            let f = features(&p);
-            let surface = t.is_horizontal_only();
-            let squared_distances: Vec<Option<f64>> = record
-                .centres
-                .iter()
-                .enumerate()
-                .map(|(c, centre)| {
-                    (record.is_surface_class(c) == surface).then(|| dist2(&f, centre))
-                })
-                .collect();
-            let class = squared_distances
-                .iter()
-                .enumerate()
-                .filter_map(|(c, d)| d.map(|d| (c, d)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(c, _)| c);
-            Some(LibraryClass {
-                samples: p.samples,
-                features: f,
-                class,
-                squared_distances,
-            })
-        })
-        .collect())
-}
-
-/// `jmpp profile FILES --classes LIB.json` with a discovered library: [`classify_with_record`]
+/// `jmpp profile FILES --classes LIB.json` with a discovered library: [`classify_by_centres`]
 /// on every track, a CSV row per track (`out`) and a summary (class counts, tracks left
 /// unclassified) as a table or JSON with every track.
 #[allow(clippy::too_many_arguments)]
@@ -696,7 +350,14 @@ pub fn run_classify(
     out: &std::path::Path,
     format: Format,
 ) -> anyhow::Result<()> {
-    let classes = classify_with_record(tracks, model, base, record, seed, min_samples)?;
+    let classes = classify_by_centres(
+        tracks,
+        model,
+        base,
+        &record.saved_classes(),
+        seed,
+        min_samples,
+    )?;
     let mut csv = create_file(out)?;
     write!(csv, "file,track_id,rows,samples,class")?;
     for n in FEATURE_NAMES {

@@ -7,8 +7,9 @@ use jmpp_core::filter::track_cleaning::{
     clean_track, CleaningReport, CleaningSettings, RepeatedPositions,
 };
 use jmpp_core::model::geodesy::Geodetic;
+use jmpp_core::model::observation::Track;
 use jmpp_io::adsb::AdsbOptions;
-use jmpp_io::observations::{BadRows, ReadReport, Track};
+use jmpp_io::observations::{BadRows, ReadReport};
 use jmpp_io::tracks::{read_tracks, ReadOptions};
 use std::path::PathBuf;
 

@@ -3,15 +3,10 @@
 //! The CLI only wires sources, stages and sinks together; the computation lives in
 //! `jmpp-core`, the file formats in `jmpp-io`, the figures in `jmpp-plot`.
 
-mod bench;
-mod demo;
 mod discover;
 mod input;
-mod model_args;
 mod online_profile;
 mod profile;
-mod report;
-mod reproduce;
 mod simulate;
 mod track;
 
@@ -28,7 +23,7 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Simulate the paper's Table 1 scenario, track it, predict, and write plots and CSVs.
-    Demo(demo::DemoArgs),
+    Demo(jmpp_paper::demo::DemoArgs),
     /// Simulate a scenario (the built-in `paper` one or a TOML file) into observations + truth.
     Simulate(simulate::SimulateArgs),
     /// Kalman-filter an observations CSV (intermittent observations), optionally smooth and predict.
@@ -36,20 +31,20 @@ enum Command {
     /// Motion profile Θ̂, class posterior and class of every track of observation files.
     Profile(profile::ProfileArgs),
     /// Reproduce a figure or table of the paper.
-    Reproduce(reproduce::ReproduceArgs),
+    Reproduce(jmpp_paper::ReproduceArgs),
     /// Measure filter throughput.
-    Bench(bench::BenchArgs),
+    Bench(jmpp_paper::bench::BenchArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Demo(a) => demo::run(a),
+        Command::Demo(a) => jmpp_paper::demo::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Track(a) => track::run(a),
         Command::Profile(a) => profile::run(a),
-        Command::Reproduce(a) => reproduce::run(a),
-        Command::Bench(a) => bench::run(a),
+        Command::Reproduce(a) => jmpp_paper::run(a),
+        Command::Bench(a) => jmpp_paper::bench::run(a),
     };
     if let Err(e) = result {
         eprintln!("jmpp: error: {e:#}");

@@ -2,20 +2,17 @@
 //! posterior and the most probable class under a class library.
 
 use crate::input::InputArgs;
-use crate::model_args::ModelArgs;
-use crate::report::{create_file, print_json, Format};
-use crate::reproduce::classes::{
-    build_scorer, calibration, labelled_set, JMPP_METHODS, TRAINING_OBJECTS_PER_CLASS,
-    TRAINING_SEED_OFFSET,
-};
-use crate::track::median_step;
 use clap::Args;
-use jmpp_core::classify::scorer::{argmax, posterior, Channel, ClassLibrary};
-use jmpp_core::profile::batch::evidence_for_tracks;
-use jmpp_core::profile::fit::FitOptions;
-use jmpp_core::sim::simulation::{ClassSpec, Dimensions, Scenario};
+use jmpp_args::model::ModelArgs;
+use jmpp_args::output::{create_file, print_json, Format};
+use jmpp_core::classify::online::Replay;
+use jmpp_core::classify::recorded::{calibration_scenario_for, classify_tracks, Classified};
+use jmpp_core::classify::registry::Method;
+use jmpp_core::classify::scorer::{argmax, ClassLibrary};
+use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
+use jmpp_core::sim::simulation::{Dimensions, Scenario};
 
-use jmpp_io::observations::Track;
+use jmpp_core::model::observation::Track;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -76,7 +73,7 @@ pub struct ProfileArgs {
     #[arg(long, default_value = "paper")]
     pub classes: String,
     /// Classifier.
-    #[arg(long, default_value = "jmpp-ensemble", value_parser = clap::builder::PossibleValuesParser::new(JMPP_METHODS))]
+    #[arg(long, default_value = "jmpp-ensemble", value_parser = clap::builder::PossibleValuesParser::new(Method::NAMES))]
     pub method: String,
     /// Per-track profiles and posteriors CSV.
     #[arg(long, short, default_value = "profiles.csv")]
@@ -117,10 +114,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     let input = args.input.read_clean()?;
     anyhow::ensure!(!input.tracks.is_empty(), "no tracks in the input");
     // The paper's scenario with the data's noises: the template of every noise calibration.
-    let mut base = Scenario::paper();
-    base.measurement_noise = args.model.measurement_noise;
-    base.process_noise_position = args.model.process_noise_position;
-    base.process_noise_velocity = args.model.process_noise_velocity;
+    let base = scenario_for_model(&model)?;
     // A library that --discover wrote classifies the way discovery grouped its tracks.
     if let (false, None, Some(record)) = (args.discover, args.online, &record) {
         let files: Vec<String> = input
@@ -155,7 +149,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             &input.tracks,
             &model,
             &base,
-            &crate::discover::DiscoverSettings {
+            &crate::discover::DiscoverArgs {
                 truth_column: args.truth_column,
                 min_points: args.min_points,
                 score_labels: args.score_labels,
@@ -172,77 +166,31 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             },
         );
     }
-    let tracks: Vec<(String, Track)> = input
-        .tracks
-        .into_iter()
-        .zip(&input.track_file)
-        .map(|(t, &f)| (input.files[f].0.display().to_string(), t))
-        .collect();
-
-    // Calibrate the estimation noise on pulse-free tracks like the data: its median step,
-    // its dimensionality, the model's noises.
-    let mut steps: Vec<f64> = tracks.iter().map(|(_, t)| median_step(&t.rows)).collect();
-    steps.sort_by(f64::total_cmp);
-    let planar = tracks.iter().all(|(_, t)| t.is_horizontal_only());
-    let mut scenario = base;
-    scenario.dt = steps[steps.len() / 2];
-    scenario.dimensions = if planar {
-        Dimensions::Planar
-    } else {
-        Dimensions::Spatial
-    };
-    scenario.gamma = library.gamma;
-    scenario.classes = library
-        .names
+    let files: Vec<String> = input
+        .track_file
         .iter()
-        .zip(&library.priors)
-        .map(|(name, prior)| ClassSpec {
-            name: name.clone(),
-            objects: TRAINING_OBJECTS_PER_CLASS,
-            prior: *prior,
-        })
+        .map(|&f| input.files[f].0.display().to_string())
         .collect();
-    let noise = calibration(&scenario, &model, false, args.seed);
-    let channels = if planar {
-        vec![Channel::Speed, Channel::Heading]
-    } else {
-        Channel::ALL.to_vec()
-    };
     if let Some(seconds) = args.online {
-        let how = crate::online_profile::Replay {
+        let scenario = calibration_scenario_for(&input.tracks, &model, &library)?;
+        let how = Replay {
             model: &model,
-            noise,
+            noise: calibrate(&scenario, &model, false, args.seed),
             library: &library,
             segment_duration: seconds,
             dt: scenario.dt,
         };
+        let tracks: Vec<(String, Track)> = files.into_iter().zip(input.tracks).collect();
         return crate::online_profile::run(&tracks, &how, &args.out, args.format);
     }
-    let needs_training = matches!(args.method.as_str(), "jmpp-qda" | "jmpp-ensemble");
-    let train = if needs_training {
-        Some(labelled_set(
-            &scenario,
-            &model,
-            &noise,
-            args.seed.wrapping_add(TRAINING_SEED_OFFSET),
-        )?)
-    } else {
-        None
-    };
-    let scorer = build_scorer(&args.method, &library, &channels, train.as_ref(), args.seed);
-    let objects = evidence_for_tracks(
-        tracks
-            .iter()
-            .map(|(_, t)| t.rows.as_slice())
-            .collect::<Vec<_>>(),
-        &model,
-        &noise,
-        &FitOptions::default(),
-    )?;
-    let posteriors: Vec<Vec<f64>> = objects
-        .iter()
-        .map(|o| posterior(&scorer.log_likelihoods(o)))
-        .collect();
+    let method = Method::from_name(&args.method).expect("clap checks the method's name");
+    let Classified {
+        scenario,
+        noise,
+        objects,
+        posteriors,
+    } = classify_tracks(&input.tracks, &model, &library, method, args.seed)?;
+    let planar = scenario.dimensions == Dimensions::Planar;
 
     let mut out = create_file(&args.out)?;
     write!(out, "file,track_id,samples,class")?;
@@ -255,7 +203,12 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     writeln!(out)?;
     let mut json_tracks = Vec::new();
     let mut counts = vec![0usize; library.len()];
-    for (((file, t), o), p) in tracks.iter().zip(&objects).zip(&posteriors) {
+    for (((file, t), o), p) in files
+        .iter()
+        .zip(&input.tracks)
+        .zip(&objects)
+        .zip(&posteriors)
+    {
         let c = argmax(p);
         counts[c] += 1;
         write!(
@@ -299,7 +252,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         Format::Table => {
             println!(
                 "{} tracks profiled with {} under {} classes (dt {} s, {}):",
-                tracks.len(),
+                input.tracks.len(),
                 args.method,
                 library.len(),
                 scenario.dt,

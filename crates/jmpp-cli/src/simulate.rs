@@ -1,12 +1,11 @@
 //! `jmpp simulate`: the generative model of section III into observation and truth files.
 
-use crate::report::{create_file, print_json, Format};
 use clap::Args;
-use jmpp_core::sim::simulation::{simulate, Scenario, SimulatedTrack};
-use jmpp_io::observations::write_observations;
-use jmpp_io::scenario::{read_scenario, scenario_to_toml};
-use jmpp_io::states::{write_truth_profiles, write_truth_states};
-use std::path::{Path, PathBuf};
+use jmpp_args::output::{print_json, Format};
+use jmpp_core::sim::simulation::simulate;
+use jmpp_io::scenario::{load_scenario, scenario_to_toml};
+use jmpp_io::states::write_simulation;
+use std::path::PathBuf;
 
 /// Arguments of `jmpp simulate`.
 #[derive(Args, Debug)]
@@ -38,35 +37,6 @@ pub struct SimulateArgs {
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
-}
-
-/// The built-in scenario by name, or a scenario file.
-pub fn load_scenario(name: &str) -> anyhow::Result<Scenario> {
-    if name == "paper" {
-        return Ok(Scenario::paper());
-    }
-    Ok(read_scenario(Path::new(name))?)
-}
-
-/// Write observations, truth states and truth profiles of simulated tracks.
-pub fn write_simulation(
-    scenario: &Scenario,
-    seed: u64,
-    tracks: &[SimulatedTrack],
-    observations: &Path,
-    truth: &Path,
-    profiles: &Path,
-) -> anyhow::Result<()> {
-    let ids: Vec<String> = tracks.iter().map(|t| t.id.to_string()).collect();
-    write_observations(
-        create_file(observations)?,
-        ids.iter()
-            .zip(tracks)
-            .map(|(id, t)| (id.as_str(), t.rows.as_slice())),
-    )?;
-    write_truth_states(create_file(truth)?, scenario, tracks)?;
-    write_truth_profiles(create_file(profiles)?, scenario, seed, tracks)?;
-    Ok(())
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {

@@ -1,16 +1,16 @@
 //! `jmpp track`: Step 1 on an observations CSV.
 
 use crate::input::InputArgs;
-use crate::model_args::ModelArgs;
-use crate::report::{create_file, print_json, Format};
 use anyhow::Context;
 use clap::Args;
+use jmpp_args::model::ModelArgs;
+use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::filter::tracking::{
     estimate_track, estimate_track_gated, predict_ahead, predictor_for, Gate, GateReport,
     TrackEstimates,
 };
 use jmpp_core::model::geodesy::Geodetic;
-use jmpp_core::model::observation::Observation;
+use jmpp_core::model::observation::median_interval;
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
 use rayon::prelude::*;
 use std::io::Write;
@@ -48,16 +48,6 @@ pub struct TrackArgs {
     pub format: Format,
     #[command(flatten)]
     pub model: ModelArgs,
-}
-
-/// The median interval between consecutive rows (1 s for a track of one row).
-pub fn median_step(rows: &[Observation]) -> f64 {
-    let mut d: Vec<f64> = rows.windows(2).map(|w| w[1].t - w[0].t).collect();
-    if d.is_empty() {
-        return 1.0;
-    }
-    d.sort_by(f64::total_cmp);
-    d[d.len() / 2]
 }
 
 /// Parse `LAT,LON[,ALT]`.
@@ -148,7 +138,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         writeln!(out, "{PREDICTIONS_HEADER}")?;
         let mut buffer = Vec::with_capacity(args.horizon);
         for (t, e) in tracks.iter().zip(&estimates) {
-            let step = args.step.unwrap_or_else(|| median_step(&t.rows));
+            let step = args.step.unwrap_or_else(|| median_interval(&t.rows));
             for (i, g) in &e.states {
                 let t0 = t.rows[*i].t;
                 predict_ahead(&predictor, g, step, args.horizon, &mut buffer);

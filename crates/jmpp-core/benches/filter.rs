@@ -1,8 +1,8 @@
 //! Filter throughput on the CV-3D workload (dt 1, Q = I6, R = I3, 20% missing):
 //! the axis-separated filter against the dense textbook filter, one thread.
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use jmpp_core::eval::workload::{cv3d_model, cv3d_workload, filter_final_states};
 use jmpp_core::filter::kalman::{AxisKalman, DenseKalman};
+use jmpp_core::sim::cv3d::{cv3d_model, cv3d_workload, filter_final_states};
 
 fn bench(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new()

@@ -13,7 +13,7 @@ use jmpp_core::model::linear::LinearModel;
 use jmpp_core::predict::class_aware::{
     predict_mixture, FilterBank, InputMoments, ProfileAwareKalman,
 };
-use jmpp_core::profile::acceleration::calibrate_noise;
+use jmpp_core::sim::calibration::calibrate_noise;
 use jmpp_core::sim::simulation::{simulate, simulate_track, Scenario};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -9,10 +9,10 @@
 use jmpp_core::classify::scorer::{argmax, posterior};
 use jmpp_core::filter::tracking::predictor_for;
 use jmpp_core::model::linear::LinearModel;
-use jmpp_core::profile::acceleration::calibrate_noise;
 use jmpp_core::profile::fit::FitOptions;
 use jmpp_core::profile::online::{OnlineProfiler, OnlineSettings};
 use jmpp_core::profile::posterior::{PriorOnGrid, SampleDensity};
+use jmpp_core::sim::calibration::calibrate_noise;
 use jmpp_core::sim::simulation::{simulate_track, Scenario};
 
 fn main() {

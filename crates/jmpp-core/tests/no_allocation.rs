@@ -1,9 +1,9 @@
 //! The filter's hot loop allocates nothing: a counting global allocator sees zero allocations
 //! while `run_track` filters a whole track with the axis-separated and the dense filter.
 
-use jmpp_core::eval::workload::{cv3d_model, cv3d_workload};
 use jmpp_core::filter::kalman::{AxisKalman, DenseKalman};
 use jmpp_core::filter::tracking::run_track;
+use jmpp_core::sim::cv3d::{cv3d_model, cv3d_workload};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 

@@ -14,6 +14,7 @@
 
 use crate::error::{InputError, Problem};
 use jmpp_core::classify::scorer::ClassLibrary;
+use jmpp_core::discover::batch::SavedClasses;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -41,9 +42,25 @@ pub struct DiscoveryRecord {
 }
 
 impl DiscoveryRecord {
-    /// Whether class `c` holds surface movers (false where the file does not say).
-    pub fn is_surface_class(&self, c: usize) -> bool {
-        self.surface.get(c).copied().unwrap_or(false)
+    /// The saved classes, as the core's discovery reads them.
+    pub fn saved_classes(&self) -> SavedClasses {
+        SavedClasses {
+            features: self.features.clone(),
+            centres: self.centres.clone(),
+            members: self.members.clone(),
+            surface: self.surface.clone(),
+        }
+    }
+
+    /// The record of `saved` classes, with the settings of the run that found them.
+    pub fn new(saved: SavedClasses, settings: serde_json::Value) -> Self {
+        DiscoveryRecord {
+            features: saved.features,
+            centres: saved.centres,
+            members: saved.members,
+            surface: saved.surface,
+            settings,
+        }
     }
 }
 

@@ -5,31 +5,10 @@
 
 use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
-use jmpp_core::model::observation::{Measurement, Observation, ObservedAxes};
+use jmpp_core::model::observation::{Measurement, Observation, Track};
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::Path;
-
-/// The rows of one track, in file order.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Track {
-    /// The track id as written in the file.
-    pub id: String,
-    /// Its rows.
-    pub rows: Vec<Observation>,
-    /// Extra columns (beyond the position columns) of the track's first row, e.g. a label.
-    pub attributes: Vec<(String, String)>,
-}
-
-impl Track {
-    /// Whether every measured row is horizontal-only (no height: a 2D track, e.g. AIS).
-    pub fn is_horizontal_only(&self) -> bool {
-        self.rows
-            .iter()
-            .filter_map(|r| r.measurement)
-            .all(|m| m.axes == ObservedAxes::Horizontal)
-    }
-}
 
 /// What to do with a bad row.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

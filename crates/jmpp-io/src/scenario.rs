@@ -109,3 +109,11 @@ mod shipped_file {
         assert_eq!(read_scenario(&path).unwrap(), expected);
     }
 }
+
+/// The built-in scenario `paper` (Table 1), or the scenario file at `name`.
+pub fn load_scenario(name: &str) -> Result<Scenario, InputError> {
+    if name == "paper" {
+        return Ok(Scenario::paper());
+    }
+    read_scenario(Path::new(name))
+}

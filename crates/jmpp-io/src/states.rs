@@ -93,3 +93,31 @@ pub fn write_truth_profiles(
     writeln!(w)?;
     w.flush()
 }
+
+/// Create `path` for writing, the path in the error.
+fn create(path: &std::path::Path) -> io::Result<std::fs::File> {
+    std::fs::File::create(path)
+        .map_err(|e| io::Error::new(e.kind(), format!("cannot create {}: {e}", path.display())))
+}
+
+/// Write a simulation's three files: the observations CSV, the true states
+/// ([`write_truth_states`]) and the true classes and profiles ([`write_truth_profiles`]).
+pub fn write_simulation(
+    scenario: &Scenario,
+    seed: u64,
+    tracks: &[SimulatedTrack],
+    observations: &std::path::Path,
+    truth: &std::path::Path,
+    profiles: &std::path::Path,
+) -> io::Result<()> {
+    let ids: Vec<String> = tracks.iter().map(|t| t.id.to_string()).collect();
+    crate::observations::write_observations(
+        create(observations)?,
+        ids.iter()
+            .zip(tracks)
+            .map(|(id, t)| (id.as_str(), t.rows.as_slice())),
+    )?;
+    write_truth_states(create(truth)?, scenario, tracks)?;
+    write_truth_profiles(create(profiles)?, scenario, seed, tracks)?;
+    Ok(())
+}

@@ -18,8 +18,9 @@
 use crate::adsb::{read_adsb, AdsbFormat, AdsbOptions};
 use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
-use crate::observations::{read_observations_from, BadRows, ReadReport, Track};
+use crate::observations::{read_observations_from, BadRows, ReadReport};
 use jmpp_core::model::geodesy::{EnuFrame, Geodetic};
+use jmpp_core::model::observation::Track;
 use jmpp_core::model::observation::{Measurement, Observation};
 use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read};

@@ -2,6 +2,10 @@
 //!
 //! * [`scorer`]: the [`scorer::ClassScorer`] trait, the class library, and the scorers: the
 //!   paper's eqs. (7)–(8), the class-marginal likelihood, QDA;
+//! * [`registry`]: the classifiers by name ([`registry::Method`]) and their training sets;
+//! * [`recorded`]: Steps 1–3 on recorded tracks with a class library (`jmpp profile`);
+//! * [`online`]: each track's class from its history so far as its segments close
+//!   (`jmpp profile --online`);
 //! * [`rate_aware`]: the class of a track at any observation rate, learned from simulated
 //!   objects at that rate.
 //!
@@ -11,5 +15,8 @@
 //! assert_eq!(argmax(&p), 1);
 //! ```
 
+pub mod online;
 pub mod rate_aware;
+pub mod recorded;
+pub mod registry;
 pub mod scorer;

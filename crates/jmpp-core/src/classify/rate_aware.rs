@@ -38,7 +38,7 @@ pub struct RateAwareClassifier {
 
 impl RateAwareClassifier {
     /// An untrained classifier: `noise` is the estimation noise of RTS-smoothed states at the
-    /// data's rate ([`crate::profile::acceleration::calibrate_noise`] with smoothing), `channels` those
+    /// data's rate ([`crate::sim::calibration::calibrate_noise`] with smoothing), `channels` those
     /// whose EM profiles are features, `bank` the class-aware filters of every class. Until
     /// [`train`](Self::train) it scores by the filter bank alone.
     pub fn new(
@@ -108,7 +108,7 @@ mod tests {
     use super::*;
     use crate::model::mobility::{table1_classes, GammaParameterisation};
     use crate::predict::class_aware::InputMoments;
-    use crate::profile::acceleration::calibrate_noise;
+    use crate::sim::calibration::calibrate_noise;
     use crate::sim::simulation::{simulate, Scenario};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;

@@ -46,6 +46,7 @@
 use crate::discover::hyper_fit::{fit_beta_moments, fit_gamma_moments, BetaMoments};
 use crate::discover::recognition::{score_counts, ClassEvent, Criterion};
 use crate::model::mobility::{ChannelPrior, GammaParameterisation};
+use crate::numeric::log_sum_exp::{ln_add, ln_sum_exp};
 use crate::profile::posterior::{
     grid_point, GridLikelihood, PriorOnGrid, GRID_POINTS, N_LOGIT as LOGIT_POINTS,
 };
@@ -321,15 +322,6 @@ fn prior_from_posterior(agg: &[f64], gamma: GammaParameterisation) -> Option<Cha
     prior.validate().ok().map(|_| prior)
 }
 
-/// `ln Σ exp(x)`.
-fn ln_sum_exp(x: &[f64]) -> f64 {
-    let m = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if m == f64::NEG_INFINITY {
-        return m;
-    }
-    m + x.iter().map(|v| (v - m).exp()).sum::<f64>().ln()
-}
-
 /// A fitted mixture.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mixture {
@@ -393,7 +385,7 @@ pub fn fit_mixture(
             for (c, class) in classes.iter().enumerate() {
                 row[c] = class.weight.ln() + lnp[c][i];
             }
-            let total = ln_sum_exp(&row);
+            let total = ln_sum_exp(row.iter().copied());
             log_likelihood += total;
             for c in 0..classes.len() {
                 resp[c][i] = (row[c] - total).exp();
@@ -509,16 +501,6 @@ fn ln_marginals_from(
         &mut lnp,
     );
     lnp
-}
-
-/// `ln(e^a + e^b)`.
-#[inline]
-fn ln_add(a: f64, b: f64) -> f64 {
-    let m = a.max(b);
-    if m == f64::NEG_INFINITY {
-        return m;
-    }
-    m + ((a - m).exp() + (b - m).exp()).ln()
 }
 
 /// `ln((1 − π) e^{known} + π e^{extra})`.

@@ -1,6 +1,8 @@
 //! **Step 4** of the paper's section IV: classes learned without labels, and new classes
 //! recognised as they appear.
 //!
+//! * [`batch`]: classes of recorded tracks from their rate-invariant profiles, and the
+//!   nearest-centre classification by a saved library (`jmpp profile --discover`);
 //! * [`recognition`]: re-clustering of profiles with a cluster-count criterion (BIC, or the
 //!   paper's), stable class ids, births and deaths;
 //! * [`class_mixture`]: classes as a mixture of the paper's class priors over each object's
@@ -17,6 +19,7 @@
 //! assert_eq!(clustering.centres.len(), 2);
 //! ```
 
+pub mod batch;
 pub mod class_mixture;
 pub mod hyper_fit;
 pub mod novelty_test;

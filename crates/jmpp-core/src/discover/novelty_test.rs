@@ -19,6 +19,8 @@
 //! population gives no support to a new component. No recogniser that learns Ψ from the same
 //! likelihoods can expect to detect the new class earlier at the same false-birth rate.
 
+use crate::numeric::log_sum_exp::ln_sum_exp;
+
 /// `ln((1 − π) + π e^{ln_r})`, stable for any `ln_r` (`π` in `[0, 1]`).
 #[inline]
 fn ln_mixture(pi: f64, ln_r: f64) -> f64 {
@@ -81,19 +83,15 @@ pub fn new_class_statistic(ln_ratios: &[f64]) -> (f64, f64) {
 /// (weights summing to 1), by log-sum-exp. −∞ under the new class gives −∞; no known class,
 /// or −∞ under all of them, gives +∞ (the object fits nothing known).
 pub fn ln_ratio(ln_new: f64, known: &[(f64, f64)]) -> f64 {
-    let best = known
-        .iter()
-        .map(|&(w, l)| w.ln() + l)
-        .fold(f64::NEG_INFINITY, f64::max);
-    if best == f64::NEG_INFINITY {
+    let ln_known = ln_sum_exp(known.iter().map(|&(w, l)| w.ln() + l));
+    if ln_known == f64::NEG_INFINITY {
         return if ln_new == f64::NEG_INFINITY {
             f64::NEG_INFINITY
         } else {
             f64::INFINITY
         };
     }
-    let sum: f64 = known.iter().map(|&(w, l)| (w.ln() + l - best).exp()).sum();
-    ln_new - (best + sum.ln())
+    ln_new - ln_known
 }
 
 /// The threshold of a test at false-alarm rate `alpha` from the statistic's values `null`

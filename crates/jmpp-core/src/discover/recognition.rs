@@ -16,9 +16,9 @@
 //!   scale**. The background keeps a few scattered objects from each getting a class. Meant for
 //!   profiles without boundary piles, such as [`crate::profile::posterior`]'s posterior means.
 //! * [`Criterion::Bic`]: the same without the background, on `(logit λ, ln(σ² + 0.01))`
-//!   ([`features`]); what `jmpp profile --discover` uses on its own features.
+//!   ([`shifted_features`]); what `jmpp profile --discover` uses on its own features.
 //! * [`Criterion::Paper`]: the paper's `f = α Σ_w + (1 − α) β n_C` with K-means and
-//!   `Σ_w = Σ_c Σ_i ‖Θ_i − μ_c‖² / (n_C N)`, on z-scored [`features`] multiplied by `scale`.
+//!   `Σ_w = Σ_c Σ_i ‖Θ_i − μ_c‖² / (n_C N)`, on z-scored [`shifted_features`] multiplied by `scale`.
 //!   The paper does not give the scale and the result depends on it entirely (the notes: only
 //!   a factor between about 18.5 and 37 picks 4 clusters at the start); 35 is the notes' value.
 //!
@@ -42,7 +42,7 @@ pub fn natural_features(p: &MotionProfile) -> [f64; 2] {
 }
 
 /// Clustering features of a profile: heading channel `(logit λ, ln(σ² + 0.01))`.
-pub fn features(p: &MotionProfile) -> [f64; 2] {
+pub fn shifted_features(p: &MotionProfile) -> [f64; 2] {
     let lam = p.heading.rate.clamp(1e-6, 1.0 - 1e-6);
     [(lam / (1.0 - lam)).ln(), (p.heading.variance + 0.01).ln()]
 }
@@ -71,11 +71,11 @@ pub enum Criterion {
 
 impl Criterion {
     /// The features this criterion clusters a profile on: [`natural_features`] for
-    /// [`Criterion::BicWithBackground`], [`features`] for the others.
+    /// [`Criterion::BicWithBackground`], [`shifted_features`] for the others.
     pub fn features_of(&self, p: &MotionProfile) -> [f64; 2] {
         match self {
             Criterion::BicWithBackground => natural_features(p),
-            _ => features(p),
+            _ => shifted_features(p),
         }
     }
 

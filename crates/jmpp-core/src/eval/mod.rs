@@ -1,6 +1,6 @@
 //! Scores of the paper's section V: the MSE ratio and RMSE ([`metrics`]), k-step prediction
 //! error against truth and calibrated prediction regions ([`prediction`]), agreement of a
-//! clustering with labels ([`cluster_agreement`]); and the benchmark workload ([`workload`]).
+//! clustering with labels ([`cluster_agreement`]).
 //!
 //! ```
 //! use jmpp_core::eval::cluster_agreement::adjusted_rand_index;
@@ -11,4 +11,3 @@
 pub mod cluster_agreement;
 pub mod metrics;
 pub mod prediction;
-pub mod workload;

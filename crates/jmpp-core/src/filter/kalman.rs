@@ -282,10 +282,10 @@ impl KalmanFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::workload::{cv3d_model, cv3d_workload};
     use crate::filter::tracking::run_track;
     use crate::model::linear::{InputTreatment, MeasurementNoise, TrackInitiation};
     use crate::model::observation::Observation;
+    use crate::sim::cv3d::{cv3d_model, cv3d_workload};
 
     fn assert_close(a: &Gaussian, b: &Gaussian, tol: f64) {
         for i in 0..6 {

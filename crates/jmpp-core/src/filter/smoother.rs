@@ -49,11 +49,11 @@ pub fn rts_smooth(model: &LinearModel, times: &[f64], filtered: &[Gaussian]) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::eval::workload::cv3d_model;
     use crate::filter::kalman::AxisKalman;
     use crate::filter::tracking::filter_track;
     use crate::model::linear::{transition, StateVector};
     use crate::model::observation::{Measurement, Observation};
+    use crate::sim::cv3d::cv3d_model;
     use rand::{Rng, SeedableRng};
     use rand_distr::StandardNormal;
 

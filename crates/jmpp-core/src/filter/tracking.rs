@@ -1,6 +1,8 @@
 //! Running a [`Filter`] along one track: initiate at the first measurement, then a time update
 //! per row and a measurement update where the row has a measurement.
 
+use crate::numeric::chi_square::chi2_quantile;
+
 use crate::filter::kalman::{DenseKalman, Filter, Gaussian, KalmanFilter};
 use crate::filter::smoother::rts_smooth;
 use crate::filter::unknown_input::{DelayedInputEstimator, InputEstimate};
@@ -164,14 +166,6 @@ impl Default for Gate {
             restart_after: 3,
         }
     }
-}
-
-/// Chi-square quantile with `dof` degrees of freedom at upper tail `p` (statrs' inverse CDF).
-pub fn chi2_quantile(dof: usize, p: f64) -> f64 {
-    use statrs::distribution::{ChiSquared, ContinuousCDF};
-    ChiSquared::new(dof as f64)
-        .expect("positive dof")
-        .inverse_cdf(1.0 - p)
 }
 
 /// What the gate did on one track.
@@ -524,11 +518,5 @@ mod tests {
             (q / 4.0 - 1.0).abs() < 3.0 * (2.0f64 / 1200.0).sqrt(),
             "q = {q}"
         );
-    }
-
-    #[test]
-    fn chi2_quantiles() {
-        assert!((chi2_quantile(3, 0.001) - 16.266).abs() < 1e-3);
-        assert!((chi2_quantile(2, 0.001) - 13.816).abs() < 1e-3);
     }
 }

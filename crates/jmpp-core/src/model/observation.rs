@@ -57,3 +57,31 @@ pub struct Observation {
     /// The measurement, `None` when the observation is missing.
     pub measurement: Option<Measurement>,
 }
+
+/// The rows of one recorded track, in time order, with the attributes its source gave it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    /// The track id as written in the file.
+    pub id: String,
+    /// Its rows.
+    pub rows: Vec<Observation>,
+    /// Extra columns (beyond the position columns) of the track's first row, e.g. a label.
+    pub attributes: Vec<(String, String)>,
+}
+
+impl Track {
+    /// Whether every measured row is horizontal-only (no height: a 2D track, e.g. AIS).
+    pub fn is_horizontal_only(&self) -> bool {
+        self.rows
+            .iter()
+            .filter_map(|r| r.measurement)
+            .all(|m| m.axes == ObservedAxes::Horizontal)
+    }
+}
+
+/// The typical interval between consecutive rows: the higher median of the intervals
+/// ([`crate::numeric::median::median_high`]); 1 s for a track of fewer than two rows.
+pub fn median_interval(rows: &[Observation]) -> f64 {
+    let mut d: Vec<f64> = rows.windows(2).map(|w| w[1].t - w[0].t).collect();
+    crate::numeric::median::median_high(&mut d).unwrap_or(1.0)
+}

@@ -1,5 +1,6 @@
-//! Numerical building blocks shared by the stages: the Hungarian method ([`assignment`]) and
-//! seeded k-means++ ([`kmeans`]).
+//! Numerical building blocks shared by the stages: the Hungarian method ([`assignment`]),
+//! seeded k-means++ ([`kmeans`]), log-sum-exp ([`log_sum_exp`]), medians ([`median`]) and
+//! chi-square quantiles ([`chi_square`]).
 //!
 //! ```
 //! use jmpp_core::numeric::assignment::min_cost_assignment;
@@ -8,4 +9,7 @@
 //! ```
 
 pub mod assignment;
+pub mod chi_square;
 pub mod kmeans;
+pub mod log_sum_exp;
+pub mod median;

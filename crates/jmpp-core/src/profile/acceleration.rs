@@ -18,11 +18,6 @@
 //! variance of the increments of its estimate; the simulation measures exactly that.
 
 use crate::filter::kalman::Gaussian;
-use crate::filter::tracking::estimate_track;
-use crate::model::linear::LinearModel;
-use crate::model::mobility::MotionProfile;
-use crate::profile::reference_step::{profile_states, CalibrationSampling};
-use crate::sim::simulation::{simulate_track_with_profile, Scenario};
 use serde::{Deserialize, Serialize};
 
 /// Wrap an angle difference to (−π, π].
@@ -126,85 +121,6 @@ pub fn noise_variances(series: &AccelerationSeries, noise: &EstimationNoise) -> 
     [vec![noise.speed; n], heading, vec![noise.vertical; n]]
 }
 
-/// Calibrate the estimation noise on `tracks` pulse-free tracks of `scenario` (its noises,
-/// dt, steps, speed, dimensions and observation rate) filtered with `model` — and RTS-smoothed
-/// when `smooth`, to match how the profiled states are made — seeded. The first 10 samples of
-/// each track (filter start-up) are left out.
-pub fn calibrate_noise(
-    scenario: &Scenario,
-    model: &LinearModel,
-    smooth: bool,
-    tracks: usize,
-    seed: u64,
-) -> EstimationNoise {
-    calibrate_on(scenario, 1, model, smooth, tracks, seed, |states, _| {
-        states.to_vec()
-    })
-}
-
-/// [`calibrate_noise`] for rate-invariant profiles: accelerations taken as
-/// [`crate::profile::reference_step::profile_states`] takes them (states at least `min_interval`
-/// apart, each with its window's mean velocity), on tracks of `sampling`'s scenario observed
-/// every `sampling.observe_every`-th step ([`crate::profile::reference_step::calibration_scenario`]).
-pub fn calibrate_noise_spaced(
-    sampling: &CalibrationSampling,
-    model: &LinearModel,
-    smooth: bool,
-    tracks: usize,
-    seed: u64,
-    min_interval: f64,
-) -> EstimationNoise {
-    let scenario = &sampling.scenario;
-    calibrate_on(
-        scenario,
-        sampling.observe_every,
-        model,
-        smooth,
-        tracks,
-        seed,
-        |states, times| profile_states(states, times, min_interval),
-    )
-}
-
-/// The calibration of both: `states_for` turns a track's estimates into the states whose
-/// differences are the acceleration samples.
-fn calibrate_on(
-    scenario: &Scenario,
-    observe_every: usize,
-    model: &LinearModel,
-    smooth: bool,
-    tracks: usize,
-    seed: u64,
-    states_for: impl Fn(&[(usize, Gaussian)], &[f64]) -> Vec<(usize, Gaussian)>,
-) -> EstimationNoise {
-    let profile = MotionProfile::PULSE_FREE;
-    let s = scenario;
-    let burn_in = 10;
-    let (mut n, mut ss, mut sh, mut sv) = (0.0, 0.0, 0.0, 0.0);
-    for id in 0..tracks {
-        let t = simulate_track_with_profile(s, 0, id, seed, profile);
-        let rows: Vec<_> = t.rows.iter().step_by(observe_every).cloned().collect();
-        let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
-        let Ok(e) = estimate_track(model, &rows, smooth) else {
-            continue;
-        };
-        let a = extract(&states_for(&e.states, &times), &times);
-        for k in burn_in.min(a.len())..a.len() {
-            n += 1.0;
-            ss += a.speed[k] * a.speed[k];
-            let v = a.horizontal_speed[k];
-            sh += a.heading[k] * a.heading[k] * v * v;
-            sv += a.vertical[k] * a.vertical[k];
-        }
-    }
-    EstimationNoise {
-        speed: ss / n,
-        heading_coefficient: sh / n,
-        vertical: sv / n,
-        min_speed: (ss / n).sqrt().max(1e-3),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -217,17 +133,5 @@ mod tests {
         assert_eq!(wrap_angle(PI), PI);
         assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
         assert_eq!(wrap_angle(0.25), 0.25);
-    }
-
-    /// Calibration on the paper scenario: the speed-change noise variance is a few (m/s²)²
-    /// (4.2 measured; the notes, with their own filter settings, found ~8) and the heading
-    /// coefficient matches it (an isotropic velocity error has equal along- and cross-track
-    /// variance; the ratio's sampling error over ~5,800 samples is a few percent).
-    #[test]
-    fn calibration_gives_isotropic_noise_of_the_expected_size() {
-        let noise = calibrate_noise(&Scenario::paper(), &LinearModel::paper(10.0), false, 20, 1);
-        assert!((4.0..16.0).contains(&noise.speed), "{noise:?}");
-        let ratio = noise.heading_coefficient / noise.speed;
-        assert!((0.7..1.4).contains(&ratio), "{noise:?}");
     }
 }

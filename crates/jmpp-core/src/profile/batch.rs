@@ -9,6 +9,7 @@ use crate::filter::tracking::{
 use crate::model::linear::LinearModel;
 use crate::model::mobility::{ChannelProfile, MotionProfile};
 use crate::model::observation::Observation;
+use crate::numeric::median::median_high;
 use crate::profile::acceleration::{extract, EstimationNoise};
 use crate::profile::fit::{log_likelihood, ChannelFit, FitOptions};
 use crate::profile::reference_step::{
@@ -103,17 +104,8 @@ pub const START_UP_STATES: usize = 5;
 /// `λ → 1, μ → 0, σ² → 0`, fits noise alone equally well and means nothing).
 pub const PULSE_EVIDENCE: f64 = 11.34;
 
-/// The median of `v` (0 when empty).
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// Profile one recorded track; `noise` must be calibrated for its sampling and spacing
-/// ([`crate::profile::acceleration::calibrate_noise_spaced`]).
+/// ([`crate::sim::calibration::calibrate_noise_spaced`]).
 pub fn track_profile(
     rows: &[Observation],
     model: &LinearModel,
@@ -141,8 +133,8 @@ pub fn track_profile_gated(
     // Leave out the filter's start-up (its velocity is the prior's until a few fixes).
     let settled = &e.states[START_UP_STATES.min(e.states.len())..];
     let series = extract(&profile_states(settled, &times, PROFILE_SPACING), &times);
-    let interval = median(series.dt.clone());
-    let median_speed = median(series.horizontal_speed.clone());
+    let interval = median_high(&mut series.dt.clone()).unwrap_or(0.0);
+    let median_speed = median_high(&mut series.horizontal_speed.clone()).unwrap_or(0.0);
     let samples = series.len();
     let evidence = object_evidence(series, noise, options);
     let channels = [Channel::Speed, Channel::Heading, Channel::Vertical];

@@ -232,9 +232,9 @@ mod tests {
     use super::*;
     use crate::filter::kalman::AxisKalman;
     use crate::model::linear::LinearModel;
-    use crate::profile::acceleration::calibrate_noise;
     use crate::profile::fit::fit_channel;
     use crate::profile::posterior::grid_likelihood;
+    use crate::sim::calibration::calibrate_noise;
     use crate::sim::simulation::{simulate, Scenario};
 
     /// Interleaving tracks changes nothing, and each segment's fit is exactly the batch fit

@@ -48,7 +48,6 @@
 
 use crate::filter::kalman::Gaussian;
 use crate::model::mobility::ChannelProfile;
-use crate::sim::simulation::Scenario;
 
 /// The reference step of profiles (s): the paper's sampling interval.
 pub const REFERENCE_STEP: f64 = 1.0;
@@ -106,35 +105,6 @@ pub fn window_mean_velocities(
         .collect()
 }
 
-/// How to simulate the calibration tracks of data sampled every `dt` seconds: movers of
-/// `base` simulated at a step `h ≤ base.dt` that divides `dt` (`h = dt / m`,
-/// `m = ⌈dt / base.dt⌉`) with `base`'s process noise per second, observed every `m`-th step,
-/// for at least 1800 s and 120 observations (at most 40,000 steps).
-#[derive(Clone, Debug)]
-pub struct CalibrationSampling {
-    /// The scenario at step `h`.
-    pub scenario: Scenario,
-    /// Every how many simulated steps an observation is kept (`m`).
-    pub observe_every: usize,
-}
-
-/// [`CalibrationSampling`] for data sampled every `dt` seconds.
-pub fn calibration_scenario(base: &Scenario, dt: f64) -> CalibrationSampling {
-    let every = (dt / base.dt - 1e-9).ceil().max(1.0) as usize;
-    let step = dt / every as f64;
-    let per_second = step / base.dt;
-    let mut s = base.clone();
-    s.dt = step;
-    s.process_noise_position = base.process_noise_position * per_second;
-    s.process_noise_velocity = base.process_noise_velocity * per_second;
-    let duration = 1800f64.max(120.0 * dt);
-    s.steps = ((duration / step).ceil() as usize).clamp(120, 40_000);
-    CalibrationSampling {
-        scenario: s,
-        observe_every: every,
-    }
-}
-
 /// `(E[N | N ≥ 1], Var[N | N ≥ 1])` for `N ~ Binomial(k, λ)` continued to real `k ≥ 1`.
 fn conditional_count(k: f64, rate: f64) -> (f64, f64) {
     let p_any = 1.0 - (1.0 - rate).powf(k);
@@ -186,8 +156,9 @@ mod tests {
     use crate::filter::tracking::estimate_track;
     use crate::model::linear::LinearModel;
     use crate::model::mobility::MotionProfile;
-    use crate::profile::acceleration::{calibrate_noise_spaced, extract};
+    use crate::profile::acceleration::extract;
     use crate::profile::fit::FitOptions;
+    use crate::sim::calibration::{calibrate_noise_spaced, calibration_scenario};
     use crate::sim::simulation::{simulate_track_with_profile, Scenario};
 
     #[test]

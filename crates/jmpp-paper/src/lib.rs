@@ -1,6 +1,18 @@
-//! `jmpp reproduce`: the paper's figures and tables, one file per experiment.
+//! # jmpp-paper
+//!
+//! The paper's experiments, one module per figure or table, each reading like the experiment
+//! it reproduces: [`fig7`] (state estimation), [`fig8`] (prediction against the observation
+//! rate), [`table2`] and [`table3`] (classification, with the baselines), [`fig9`] (against
+//! the measurement noise), [`fig10`] and [`fig11`] (online learning of hyper-parameters and of
+//! new classes); [`classes`] is the labelled-set experiment behind Tables 2–3 and Fig. 9. Beside
+//! them: the [`demo`] that tours the pipeline on the Table 1 scenario, and the filter
+//! throughput [`bench`]. `jmpp reproduce`, `jmpp demo` and `jmpp bench` call this crate; no
+//! product command (`simulate`, `track`, `profile`) depends on it, so a change made for a
+//! figure cannot change what jmpp writes on a user's data.
 
+pub mod bench;
 pub mod classes;
+pub mod demo;
 pub mod fig10;
 pub mod fig11;
 pub mod fig7;
@@ -18,8 +30,8 @@ pub struct OutputArgs {
     #[arg(long, default_value = "jmpp-reproduce")]
     pub out: std::path::PathBuf,
     /// Output format on standard output.
-    #[arg(long, value_enum, default_value_t = crate::report::Format::Table)]
-    pub format: crate::report::Format,
+    #[arg(long, value_enum, default_value_t = jmpp_args::output::Format::Table)]
+    pub format: jmpp_args::output::Format,
 }
 
 /// `--seed N` or `--seeds A..B` (inclusive) for experiments reported as mean ± std over seeds.

@@ -3,9 +3,9 @@
 //! class 2), Step 1 run on each with both treatments of the unknown input, and the paper's
 //! MSE ratio `Σ(x − x̂)² / Σx²` on the full state (the paper's definition) and on positions.
 
-use crate::model_args::{ModelArgs, UnknownInput};
-use crate::report::{create_dir, print_json, Format};
 use clap::Args;
+use jmpp_args::model::{ModelArgs, UnknownInput};
+use jmpp_args::output::{create_dir, print_json, Format};
 use jmpp_core::eval::metrics::MseRatio;
 use jmpp_core::filter::tracking::estimate_track;
 use jmpp_core::model::linear::{InputTreatment, LinearModel};
@@ -20,7 +20,7 @@ pub struct Fig7Args {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     #[command(flatten)]
-    pub output: super::OutputArgs,
+    pub output: crate::OutputArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }

@@ -2,10 +2,10 @@
 //! 300 objects): the paper's baselines (K-means, FCM, MPO, GP), the paper's pipeline (jmpp)
 //! and the stronger jmpp methods.
 
-use super::classes::all_methods;
-use super::{mean_std, SeedArgs};
-use crate::report::{create_dir, create_file, print_json, Format};
+use crate::classes::all_methods;
+use crate::{mean_std, SeedArgs};
 use clap::Args;
+use jmpp_args::output::{create_dir, create_file, print_json, Format};
 use jmpp_core::model::linear::LinearModel;
 use jmpp_core::sim::simulation::Scenario;
 use std::io::Write;
@@ -16,7 +16,7 @@ pub struct Table3Args {
     #[command(flatten)]
     pub seeds: SeedArgs,
     #[command(flatten)]
-    pub output: super::OutputArgs,
+    pub output: crate::OutputArgs,
 }
 
 /// The paper's CSR per method, where it gives one.

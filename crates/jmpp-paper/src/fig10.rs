@@ -43,10 +43,9 @@
 //! marginal likelihood under the true-states fit minus under the truth: a gap near 0 with
 //! numbers far apart means the data cannot tell the two priors apart (docs/REPRODUCING.md).
 
-use super::classes::calibration;
-use crate::model_args::ModelArgs;
-use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
+use jmpp_args::model::ModelArgs;
+use jmpp_args::output::{create_dir, create_file, print_json, progress, Format};
 use jmpp_core::discover::class_mixture::{
     birth_test, fit_class_prior_marginal, fit_mixture, ln_mixture_density, MixtureClass, Population,
 };
@@ -67,6 +66,7 @@ use jmpp_core::profile::acceleration::{
 use jmpp_core::profile::fit::FitOptions;
 use jmpp_core::profile::online::{OnlineProfiler, OnlineSettings};
 use jmpp_core::profile::posterior::{accumulate_grids, GridLikelihood, SampleDensity};
+use jmpp_core::sim::calibration::calibrate;
 use jmpp_core::sim::simulation::{simulate, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use rayon::prelude::*;
@@ -76,7 +76,7 @@ use std::io::Write;
 #[derive(Args, Debug)]
 pub struct Fig10Args {
     #[command(flatten)]
-    pub seeds: super::SeedArgs,
+    pub seeds: crate::SeedArgs,
     /// Segment lengths L (points per segment).
     #[arg(long, value_delimiter = ',', default_value = "20,40,80")]
     pub segment_lengths: Vec<usize>,
@@ -105,7 +105,7 @@ pub struct Fig10Args {
     #[arg(long, value_enum, default_value_t = ClassesBy::Recognizer)]
     pub classes_by: ClassesBy,
     #[command(flatten)]
-    pub output: super::OutputArgs,
+    pub output: crate::OutputArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }
@@ -409,7 +409,7 @@ pub fn compute(
     let mut truth_grids: Vec<[Option<GridLikelihood>; 3]> = vec![[None, None, None]; tracks.len()];
     let settings = OnlineSettings {
         segment_duration: segment_length as f64 * s.dt,
-        noise: calibration(&s, model, false, seed),
+        noise: calibrate(&s, model, false, seed),
         fit: FitOptions::default(),
         grid_laws: (refit == RefitArg::Marginal).then_some(laws),
     };
@@ -611,18 +611,9 @@ pub fn compute(
     Ok(Fig10Run { rows, components })
 }
 
-/// The median (the mean of the middle two for an even count).
+/// The median (the mean of the middle two for an even count; NaN when empty).
 fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
+    jmpp_core::numeric::median::median(v).unwrap_or(f64::NAN)
 }
 
 /// One point over seeds.
@@ -639,7 +630,7 @@ struct Cell {
 
 pub fn run(args: Fig10Args) -> anyhow::Result<()> {
     let model = args.model.model()?;
-    let scenario = crate::simulate::load_scenario(&args.scenario)?;
+    let scenario = jmpp_io::scenario::load_scenario(&args.scenario)?;
     let classes_by = args.classes_by;
     anyhow::ensure!(
         classes_by == ClassesBy::Recognizer || args.refit == RefitArg::Marginal,
@@ -713,13 +704,13 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             "{},{},{},{},{},{},{},{},{},{}",
             c.segment_length,
             c.segments,
-            super::mean_std(&c.mse).0,
-            super::mean_std(&c.mse).1,
-            super::mean_std(&c.mse_true).0,
-            super::mean_std(&c.mse_floor).0,
-            super::mean_std(&c.mse_states).0,
-            super::mean_std(&c.classes).0,
-            super::mean_std(&c.ari).0,
+            crate::mean_std(&c.mse).0,
+            crate::mean_std(&c.mse).1,
+            crate::mean_std(&c.mse_true).0,
+            crate::mean_std(&c.mse_floor).0,
+            crate::mean_std(&c.mse_states).0,
+            crate::mean_std(&c.classes).0,
+            crate::mean_std(&c.ari).0,
             c.mse.len()
         )?;
     }
@@ -730,7 +721,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             cells
                 .iter()
                 .filter(|c| c.segment_length == l)
-                .map(|c| (c.segments as f64, super::mean_std(f(c)).0))
+                .map(|c| (c.segments as f64, crate::mean_std(f(c)).0))
                 .collect()
         };
         series.push(Series {
@@ -758,7 +749,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             points: cells
                 .iter()
                 .filter(|c| c.segment_length == l)
-                .map(|c| (c.segments as f64, super::mean_std(&c.mse_floor).0))
+                .map(|c| (c.segments as f64, crate::mean_std(&c.mse_floor).0))
                 .collect(),
             style: Style::Dashed,
             colour: args.segment_lengths.len(),
@@ -784,16 +775,16 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             "channels": args.channels.iter().map(|c| format!("{c:?}").to_lowercase()).collect::<Vec<_>>(),
             "rows": cells.iter().map(|c| serde_json::json!({
                 "segment_length": c.segment_length, "segments": c.segments,
-                "mse_ratio": super::mean_std(&c.mse).0, "mse_ratio_std": super::mean_std(&c.mse).1,
-                "mse_ratio_true_membership": super::mean_std(&c.mse_true).0,
-                "mse_ratio_true_profiles": super::mean_std(&c.mse_floor).0,
-                "mse_ratio_true_profiles_std": super::mean_std(&c.mse_floor).1,
-                "mse_ratio_true_states": super::mean_std(&c.mse_states).0,
-                "mse_ratio_true_states_std": super::mean_std(&c.mse_states).1,
+                "mse_ratio": crate::mean_std(&c.mse).0, "mse_ratio_std": crate::mean_std(&c.mse).1,
+                "mse_ratio_true_membership": crate::mean_std(&c.mse_true).0,
+                "mse_ratio_true_profiles": crate::mean_std(&c.mse_floor).0,
+                "mse_ratio_true_profiles_std": crate::mean_std(&c.mse_floor).1,
+                "mse_ratio_true_states": crate::mean_std(&c.mse_states).0,
+                "mse_ratio_true_states_std": crate::mean_std(&c.mse_states).1,
                 "mse_ratio_median": median(&c.mse),
                 "mse_ratio_true_states_median": median(&c.mse_states),
-                "classes_found": super::mean_std(&c.classes).0,
-                "membership_ari": super::mean_std(&c.ari).0,
+                "classes_found": crate::mean_std(&c.classes).0,
+                "membership_ari": crate::mean_std(&c.ari).0,
             })).collect::<Vec<_>>(),
             "components": runs.iter().flat_map(|r| &r.components).collect::<Vec<_>>(),
         })),
@@ -816,12 +807,12 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                     "{:>4} {:>9} {:>10.4} {:>16.4} {:>14.4} {:>12.4} {:>8.1} {:>6.3}",
                     c.segment_length,
                     c.segments,
-                    super::mean_std(&c.mse).0,
-                    super::mean_std(&c.mse_true).0,
-                    super::mean_std(&c.mse_floor).0,
-                    super::mean_std(&c.mse_states).0,
-                    super::mean_std(&c.classes).0,
-                    super::mean_std(&c.ari).0
+                    crate::mean_std(&c.mse).0,
+                    crate::mean_std(&c.mse_true).0,
+                    crate::mean_std(&c.mse_floor).0,
+                    crate::mean_std(&c.mse_states).0,
+                    crate::mean_std(&c.classes).0,
+                    crate::mean_std(&c.ari).0
                 );
             }
             println!(

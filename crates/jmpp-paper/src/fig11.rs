@@ -4,9 +4,8 @@
 //! objects, and the false-birth rate (5 or more classes before any new object). 2D, as the
 //! paper's figure. The paper does not give classes 4 and 5; `scenarios/fig11.toml` defines them.
 
-use super::classes::calibration;
-use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::{Args, ValueEnum};
+use jmpp_args::output::{create_dir, create_file, print_json, progress, Format};
 use jmpp_core::discover::class_mixture::{MixtureRecognizer, MixtureSettings, Population};
 use jmpp_core::discover::novelty_test::{self, ln_ratio, new_class_statistic};
 use jmpp_core::discover::recognition::{
@@ -21,6 +20,7 @@ use jmpp_core::profile::fit::{fit_channel, FitOptions};
 use jmpp_core::profile::posterior::{
     grid_likelihood, posterior_mean_profile_with, GridLikelihood, PriorOnGrid, SampleDensity,
 };
+use jmpp_core::sim::calibration::calibrate;
 use jmpp_core::sim::simulation::{simulate, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use rayon::prelude::*;
@@ -28,7 +28,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 /// The shipped scenario (also in `scenarios/fig11.toml`).
-pub const FIG11_SCENARIO: &str = include_str!("../../../../scenarios/fig11.toml");
+pub const FIG11_SCENARIO: &str = include_str!("../../../scenarios/fig11.toml");
 
 /// Which cluster-count criterion.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -107,7 +107,7 @@ pub struct Fig11Args {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     #[command(flatten)]
-    pub output: super::OutputArgs,
+    pub output: crate::OutputArgs,
 }
 
 /// What one repetition gives.
@@ -210,7 +210,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         measurement: MeasurementNoise::Isotropic(scenario.measurement_noise),
         ..LinearModel::paper(10.0)
     };
-    let noise = calibration(&scenario, &model, false, args.seed);
+    let noise = calibrate(&scenario, &model, false, args.seed);
     let mixture = args.criterion == CriterionArg::Default && !args.oracle;
     anyhow::ensure!(
         !(mixture && args.true_profiles),

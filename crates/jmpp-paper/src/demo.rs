@@ -3,12 +3,10 @@
 //! every object (Steps 2–3), reproduces Figs. 7 and 8, and writes everything into one
 //! directory.
 
-use crate::model_args::ModelArgs;
-use crate::report::{create_dir, create_file, print_json, Format};
-use crate::reproduce::classes::calibration;
-use crate::reproduce::{fig7, fig8};
-use crate::simulate::write_simulation;
+use crate::{fig7, fig8};
 use clap::Args;
+use jmpp_args::model::ModelArgs;
+use jmpp_args::output::{create_dir, create_file, print_json, Format};
 use jmpp_core::classify::scorer::{
     argmax, object_evidence, Channel, ClassLibrary, ClassScorer, ProfileBayes,
 };
@@ -16,7 +14,9 @@ use jmpp_core::filter::tracking::{estimate_track, predict_ahead, predictor_for};
 use jmpp_core::profile::acceleration::extract;
 use jmpp_core::profile::batch::Confusion;
 use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::sim::calibration::calibrate;
 use jmpp_core::sim::simulation::{simulate, Scenario};
+use jmpp_io::states::write_simulation;
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
 use rayon::prelude::*;
 use std::io::Write;
@@ -86,7 +86,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     predictions.flush()?;
 
     // Steps 2–3: profile every track and classify it with the paper's pipeline.
-    let noise = calibration(&scenario, &model, false, args.seed);
+    let noise = calibrate(&scenario, &model, false, args.seed);
     let times: Vec<Vec<f64>> = tracks
         .iter()
         .map(|t| t.rows.iter().map(|r| r.t).collect())

@@ -4,11 +4,11 @@
 //! at a higher one), Step 1 on every track, and the position RMSE of the 1-, 5- and 10-step
 //! predictions made from every estimated row, per class.
 
-use super::classes::{calibration, channels, TRAINING_SEED_OFFSET};
-use crate::model_args::ModelArgs;
-use crate::report::{create_dir, create_file, print_json, progress, Format};
 use clap::Args;
+use jmpp_args::model::ModelArgs;
+use jmpp_args::output::{create_dir, create_file, print_json, progress, Format};
 use jmpp_core::classify::rate_aware::RateAwareClassifier;
+use jmpp_core::classify::registry::{channels, TRAINING_SEED_OFFSET};
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::eval::metrics::PredictionScore;
 use jmpp_core::eval::prediction::{
@@ -21,6 +21,7 @@ use jmpp_core::model::linear::LinearModel;
 use jmpp_core::predict::class_aware::{
     predict_mixture, FilterBank, InputMoments, ProfileAwareKalman,
 };
+use jmpp_core::sim::calibration::calibrate;
 use jmpp_core::sim::simulation::{simulate, Scenario, SimulatedTrack};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use nalgebra::Matrix3;
@@ -39,14 +40,14 @@ pub const HORIZONS: [usize; 3] = [1, 5, 10];
 #[derive(Args, Debug)]
 pub struct Fig8Args {
     #[command(flatten)]
-    pub seeds: super::SeedArgs,
+    pub seeds: crate::SeedArgs,
     /// Add class-aware predictors beside the class-blind one, with the coverage of the 95%
     /// prediction ellipsoids: with the class estimated from the track (single filter, mixture,
     /// calibrated mixture) and with the true class.
     #[arg(long)]
     pub class_aware: bool,
     #[command(flatten)]
-    pub output: super::OutputArgs,
+    pub output: crate::OutputArgs,
     #[command(flatten)]
     pub model: ModelArgs,
 }
@@ -100,11 +101,11 @@ pub struct Fig8Cell {
 impl Fig8Cell {
     /// Mean and std of the RMSE over seeds.
     pub fn rmse(&self) -> (f64, f64) {
-        super::mean_std(&self.rmse)
+        crate::mean_std(&self.rmse)
     }
     /// Mean and std of the coverage over seeds.
     pub fn coverage(&self) -> (f64, f64) {
-        super::mean_std(&self.coverage)
+        crate::mean_std(&self.coverage)
     }
 }
 
@@ -291,8 +292,8 @@ impl<'a> ClassAwareSetup<'a> {
         };
         let mut classifier = RateAwareClassifier::new(
             model,
-            calibration(s, model, true, seed),
-            channels(s),
+            calibrate(s, model, true, seed),
+            channels(s.dimensions),
             FilterBank::new(model, mixtures.to_vec(), s.dt),
         );
         let train = side_set(TRAINING_SEED_OFFSET)?;
@@ -522,7 +523,7 @@ pub fn class_accuracy(per_seed: &[Fig8Run]) -> Vec<(f64, (f64, f64))> {
                 .flat_map(|run| run.class_accuracy.iter().filter(|(r, _)| *r == rate))
                 .map(|(_, a)| *a)
                 .collect();
-            (!v.is_empty()).then(|| (rate, super::mean_std(&v)))
+            (!v.is_empty()).then(|| (rate, crate::mean_std(&v)))
         })
         .collect()
 }

@@ -1,10 +1,10 @@
 //! `jmpp bench filter`: throughput of Step 1 on the CV-3D workload (dt 1, Q = I6, R = I3, 20%
 //! of observations missing at random, random initial velocity).
 
-use crate::report::{create_file, print_json, Format};
 use clap::{Args, Subcommand, ValueEnum};
-use jmpp_core::eval::workload::{cv3d_model, cv3d_workload, filter_final_states, Workload};
+use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::filter::kalman::{AxisKalman, DenseKalman, Filter};
+use jmpp_core::sim::cv3d::{cv3d_model, cv3d_workload, filter_final_states, Workload};
 use jmpp_io::observations::{read_observations, write_observations, BadRows};
 use std::path::{Path, PathBuf};
 use std::time::Instant;

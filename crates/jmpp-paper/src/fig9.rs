@@ -4,10 +4,10 @@
 //! uses the true R and the estimation noise is calibrated anew. The paper's figure has no
 //! numbers on its axis; we report CSR against the noise standard deviation σ_R (m).
 
-use super::classes::all_methods;
-use super::{mean_std, SeedArgs};
-use crate::report::{create_dir, create_file, print_json, progress, Format};
+use crate::classes::all_methods;
+use crate::{mean_std, SeedArgs};
 use clap::Args;
+use jmpp_args::output::{create_dir, create_file, print_json, progress, Format};
 use jmpp_core::model::linear::{LinearModel, MeasurementNoise};
 use jmpp_core::sim::simulation::{Dimensions, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -22,7 +22,7 @@ pub struct Fig9Args {
     #[command(flatten)]
     pub seeds: SeedArgs,
     #[command(flatten)]
-    pub output: super::OutputArgs,
+    pub output: crate::OutputArgs,
 }
 
 pub fn run(args: Fig9Args) -> anyhow::Result<()> {

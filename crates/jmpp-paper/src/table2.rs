@@ -2,10 +2,10 @@
 //! held at its calibrated level, heading channel, Bayes classification under the Table 1
 //! priors) on 300 objects, 100 per class, 3D. Rows predicted, columns actual, as the paper.
 
-use super::classes::all_methods;
-use super::{mean_std, SeedArgs};
-use crate::report::{create_dir, create_file, print_json, Format};
+use crate::classes::all_methods;
+use crate::{mean_std, SeedArgs};
 use clap::Args;
+use jmpp_args::output::{create_dir, create_file, print_json, Format};
 use jmpp_core::model::linear::LinearModel;
 use jmpp_core::sim::simulation::Scenario;
 use std::io::Write;
@@ -19,7 +19,7 @@ pub struct Table2Args {
     #[arg(long, default_value = "jmpp")]
     pub method: String,
     #[command(flatten)]
-    pub output: super::OutputArgs,
+    pub output: crate::OutputArgs,
 }
 
 pub fn run(args: Table2Args) -> anyhow::Result<()> {

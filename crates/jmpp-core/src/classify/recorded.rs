@@ -1,0 +1,124 @@
+//! Steps 1–3 on recorded tracks with a class library: the library call behind
+//! `jmpp profile FILES --classes LIB`. The estimation noise is calibrated on pulse-free movers
+//! like the data (its median interval, its dimensionality, the model's noises,
+//! [`crate::sim::calibration`]); each track is filtered, its accelerations extracted and its
+//! profile fitted (Steps 1–2), and the chosen [`Method`] gives its class posterior (Step 3).
+
+use crate::classify::registry::{build_scorer, channels, training_set, Method, TrainingError};
+use crate::classify::scorer::{posterior, ClassLibrary, ObjectEvidence};
+use crate::filter::tracking::EstimationError;
+use crate::model::linear::LinearModel;
+use crate::model::observation::{median_interval, Track};
+use crate::profile::acceleration::EstimationNoise;
+use crate::profile::batch::evidence_for_tracks;
+use crate::profile::fit::FitOptions;
+use crate::sim::calibration::{calibrate, scenario_for_model, UnsimulatedNoise};
+use crate::sim::simulation::{ClassSpec, Dimensions, Scenario};
+
+/// Why tracks could not be classified.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordedError {
+    /// No tracks.
+    #[error("no tracks in the input")]
+    NoTracks,
+    /// The model's noises cannot be simulated for calibration.
+    #[error(transparent)]
+    Noise(#[from] UnsimulatedNoise),
+    /// The training set could not be made.
+    #[error(transparent)]
+    Training(#[from] TrainingError),
+    /// A track could not be filtered.
+    #[error(transparent)]
+    Estimation(#[from] EstimationError),
+}
+
+/// The calibration scenario for `tracks` under `library`: the paper's movers with the model's
+/// noises, at the tracks' median interval (the median over tracks of each track's median
+/// interval), planar when every track is horizontal-only, with the library's classes (300
+/// objects each, for a training set).
+pub fn calibration_scenario_for(
+    tracks: &[Track],
+    model: &LinearModel,
+    library: &ClassLibrary,
+) -> Result<Scenario, RecordedError> {
+    if tracks.is_empty() {
+        return Err(RecordedError::NoTracks);
+    }
+    let mut steps: Vec<f64> = tracks.iter().map(|t| median_interval(&t.rows)).collect();
+    steps.sort_by(f64::total_cmp);
+    let planar = tracks.iter().all(|t| t.is_horizontal_only());
+    let mut scenario = scenario_for_model(model)?;
+    scenario.dt = steps[steps.len() / 2];
+    scenario.dimensions = if planar {
+        Dimensions::Planar
+    } else {
+        Dimensions::Spatial
+    };
+    scenario.gamma = library.gamma;
+    scenario.classes = library
+        .names
+        .iter()
+        .zip(&library.priors)
+        .map(|(name, prior)| ClassSpec {
+            name: name.clone(),
+            objects: crate::classify::registry::TRAINING_OBJECTS_PER_CLASS,
+            prior: *prior,
+        })
+        .collect();
+    Ok(scenario)
+}
+
+/// Every track's evidence and class posterior.
+#[derive(Clone, Debug)]
+pub struct Classified {
+    /// The calibration scenario ([`calibration_scenario_for`]).
+    pub scenario: Scenario,
+    /// The calibrated estimation noise.
+    pub noise: EstimationNoise,
+    /// Each track's Step 2 evidence.
+    pub objects: Vec<ObjectEvidence>,
+    /// Each track's posterior over the library's classes.
+    pub posteriors: Vec<Vec<f64>>,
+}
+
+/// Classify `tracks` under `library` with `method`; `seed` seeds the calibration, the Monte
+/// Carlo draws and the training set.
+pub fn classify_tracks(
+    tracks: &[Track],
+    model: &LinearModel,
+    library: &ClassLibrary,
+    method: Method,
+    seed: u64,
+) -> Result<Classified, RecordedError> {
+    let scenario = calibration_scenario_for(tracks, model, library)?;
+    let noise = calibrate(&scenario, model, false, seed);
+    let train = if method.needs_training() {
+        Some(training_set(&scenario, model, &noise, seed)?)
+    } else {
+        None
+    };
+    let scorer = build_scorer(
+        method,
+        library,
+        &channels(scenario.dimensions),
+        train.as_ref(),
+        seed,
+    )
+    .expect("a training set is made for the methods that need one");
+    let objects = evidence_for_tracks(
+        tracks.iter().map(|t| t.rows.as_slice()).collect::<Vec<_>>(),
+        model,
+        &noise,
+        &FitOptions::default(),
+    )?;
+    let posteriors = objects
+        .iter()
+        .map(|o| posterior(&scorer.log_likelihoods(o)))
+        .collect();
+    Ok(Classified {
+        scenario,
+        noise,
+        objects,
+        posteriors,
+    })
+}

@@ -1,0 +1,522 @@
+//! Classes of recorded tracks learned with no labels: the library call behind
+//! `jmpp profile --discover`, and the nearest-centre classification of new tracks by a
+//! library it saved.
+//!
+//! Every track gets a rate-invariant motion profile
+//! ([`crate::profile::batch::track_profile_gated`], one noise calibration per sampling
+//! interval and dimensionality); the profiles' [`track_features`] (median speed and the heading
+//! channel's pulse intensity) are clustered with the scale-free BIC criterion
+//! ([`Criterion::Bic`]), air movers (tracks with an altitude) and surface movers (without one,
+//! as AIS gives them) apart, so that no class holds both; each class's Ψ_c is fitted to its
+//! members' profiles ([`fit_class_prior`], the paper's Step 4 refit). Started from a saved
+//! library, each group searches `C ± ΔC` clusters around its `C` saved classes and matches
+//! clusters to them by the Hungarian method on the centres; the rest are new classes.
+//!
+//! Departs from the paper, which clusters per-step EM profiles of simulated objects at one
+//! sampling interval: recorded tracks come at any interval, so the profile is taken at a
+//! reference step, and the clustering runs on two features rather than on Θ̂.
+
+use crate::classify::scorer::ClassLibrary;
+use crate::discover::hyper_fit::fit_class_prior;
+use crate::discover::recognition::{choose_clusters, match_identities, Criterion};
+use crate::eval::cluster_agreement::{adjusted_rand_index, purity};
+use crate::filter::tracking::{Gate, GateReport};
+use crate::model::linear::LinearModel;
+use crate::model::mobility::{ChannelProfile, ClassPrior, GammaParameterisation};
+use crate::model::observation::{median_interval, Observation, Track};
+use crate::numeric::kmeans::dist2;
+use crate::profile::acceleration::EstimationNoise;
+use crate::profile::batch::{track_profile_gated, TrackProfile};
+use crate::profile::fit::FitOptions;
+use crate::profile::reference_step::PROFILE_SPACING;
+use crate::sim::calibration::{calibrate_noise_spaced, calibration_scenario};
+use crate::sim::simulation::{Dimensions, Scenario};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+
+/// Names of the clustering features, as recorded in saved libraries.
+pub const FEATURE_NAMES: [&str; 2] = [
+    "ln(median_speed + 0.5)",
+    "ln(heading rate * (mean^2 + variance) + 1e-8)",
+];
+
+/// Classes searched around a starting library's count (the paper's ΔC).
+pub const CLASS_SEARCH_DELTA: usize = 3;
+
+/// Added to every pulse intensity before its logarithm.
+const INTENSITY_FLOOR: f64 = 1e-8;
+
+/// Clustering features of a recorded track: `ln` of its median horizontal speed, and `ln` of
+/// the pulse intensity `λ(μ² + σ²) + 10⁻⁸` of its heading channel (per second at the
+/// reference step; a channel without pulses gives `ln 10⁻⁸`).
+///
+/// The speed and vertical channels are profiled and reported but not clustered on: AIS has
+/// no altitude, ADS-B switches between barometric and GNSS altitude row by row and has
+/// altitude spikes of tens of kilometres, which make the vertical channel's intensity a
+/// property of the receiver rather than of the mover; and on the development set adding the
+/// speed channel gave a lower purity (docs/REAL_DATA.md).
+pub fn track_features(p: &TrackProfile) -> Vec<f64> {
+    let intensity =
+        |c: &ChannelProfile| (c.rate * (c.mean * c.mean + c.variance) + INTENSITY_FLOOR).ln();
+    vec![(p.median_speed + 0.5).ln(), intensity(&p.profile.heading)]
+}
+
+/// The sampling interval class of a track: its median row interval to two significant
+/// digits, in ms (tracks in one class share one noise calibration).
+fn interval_key(rows: &[Observation]) -> u64 {
+    let dt = median_interval(rows).max(1e-3);
+    let digits = 10f64.powf(dt.log10().floor() - 1.0);
+    ((dt / digits).round() * digits * 1e3).round() as u64
+}
+
+/// Every track's rate-invariant profile ([`track_profile_gated`]) with one noise calibration
+/// per (sampling interval, dimensionality), `None` where a track cannot be profiled or has
+/// fewer than `min_samples` acceleration samples; and what the gate did over every track.
+/// `base` gives the calibration movers' noises and speed
+/// ([`crate::sim::calibration::scenario_for_model`]).
+pub fn rate_invariant_profiles(
+    tracks: &[Track],
+    model: &LinearModel,
+    base: &Scenario,
+    gate: Option<&Gate>,
+    seed: u64,
+    min_samples: usize,
+) -> (Vec<Option<TrackProfile>>, GateReport) {
+    let keys: Vec<(u64, bool)> = tracks
+        .iter()
+        .map(|t| (interval_key(&t.rows), t.is_horizontal_only()))
+        .collect();
+    let mut distinct = keys.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    let noises: Vec<EstimationNoise> = distinct
+        .par_iter()
+        .map(|&(key, flat)| {
+            let mut s = calibration_scenario(base, key as f64 / 1e3);
+            s.scenario.dimensions = if flat {
+                Dimensions::Planar
+            } else {
+                Dimensions::Spatial
+            };
+            calibrate_noise_spaced(&s, model, false, 20, seed, PROFILE_SPACING)
+        })
+        .collect();
+    let calibrations: BTreeMap<(u64, bool), EstimationNoise> =
+        distinct.iter().copied().zip(noises).collect();
+    let options = FitOptions::default();
+    let results: Vec<Option<(TrackProfile, GateReport)>> = tracks
+        .par_iter()
+        .zip(&keys)
+        .map(|(t, k)| track_profile_gated(&t.rows, model, &calibrations[k], &options, gate).ok())
+        .collect();
+    let mut gated = GateReport::default();
+    for (_, g) in results.iter().flatten() {
+        gated.add(g);
+    }
+    let profiles: Vec<Option<TrackProfile>> = results
+        .into_iter()
+        .map(|r| r.map(|(p, _)| p).filter(|p| p.samples >= min_samples))
+        .collect();
+    (profiles, gated)
+}
+
+/// The classes a discovery saved beside their Ψ_c, so that a later run can start from them
+/// or classify by them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SavedClasses {
+    /// Names of the clustering features ([`FEATURE_NAMES`] for this version).
+    pub features: Vec<String>,
+    /// Centre of each class in feature space.
+    pub centres: Vec<Vec<f64>>,
+    /// Member tracks of each class, over every run that added to it.
+    pub members: Vec<usize>,
+    /// Whether each class holds surface movers.
+    pub surface: Vec<bool>,
+}
+
+impl SavedClasses {
+    /// Whether class `c` holds surface movers (false where the record does not say).
+    pub fn is_surface_class(&self, c: usize) -> bool {
+        self.surface.get(c).copied().unwrap_or(false)
+    }
+
+    /// The features must be this version's.
+    pub fn check_features(&self) -> Result<(), DiscoveryError> {
+        if self.features == FEATURE_NAMES {
+            Ok(())
+        } else {
+            Err(DiscoveryError::Features {
+                found: self.features.clone(),
+            })
+        }
+    }
+}
+
+/// Settings of a discovery run.
+#[derive(Clone, Debug)]
+pub struct DiscoverySettings {
+    /// Innovation gate of the filter (outliers filtered as missing), or none.
+    pub gate: Option<Gate>,
+    /// Least acceleration samples of a track to be profiled at all.
+    pub min_samples: usize,
+    /// Largest number of classes searched (without a starting library).
+    pub max_classes: usize,
+    /// Seed of calibration and clustering.
+    pub seed: u64,
+}
+
+/// Why discovery could not run.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum DiscoveryError {
+    /// Too few tracks could be profiled.
+    #[error(
+        "only {profiled} {} at least {min_samples} acceleration samples; nothing to discover",
+        if *profiled == 1 { "track has" } else { "tracks have" }
+    )]
+    TooFewTracks {
+        /// Tracks profiled.
+        profiled: usize,
+        /// The least samples asked.
+        min_samples: usize,
+    },
+    /// A saved library's features are not this version's.
+    #[error("the library's features {found:?} are not this discovery's {FEATURE_NAMES:?}")]
+    Features {
+        /// The library's features.
+        found: Vec<String>,
+    },
+}
+
+/// What a discovery run found.
+#[derive(Clone, Debug)]
+pub struct Discovery {
+    /// Every track's profile (`None`: not profiled, too few samples).
+    pub profiles: Vec<Option<TrackProfile>>,
+    /// What the gate did.
+    pub gated: GateReport,
+    /// The profiled tracks (indices into the input), in input order.
+    pub used: Vec<usize>,
+    /// Their features ([`track_features`]), one per used track.
+    pub points: Vec<Vec<f64>>,
+    /// Their classes, one per used track (index into `names`).
+    pub assignment: Vec<usize>,
+    /// Each class's centre in feature space.
+    pub centres: Vec<Vec<f64>>,
+    /// Each class's starting-library class it was matched to, if any.
+    pub origin: Vec<Option<usize>>,
+    /// Whether each class is of surface movers.
+    pub surface: Vec<bool>,
+    /// Each class's name: a matched library class's, else `discovered N`.
+    pub names: Vec<String>,
+    /// Each class's member count in this run.
+    pub sizes: Vec<usize>,
+    /// The library to save: every starting class (updated where this data matched it), then
+    /// the new classes.
+    pub library: ClassLibrary,
+    /// Its centres, member counts and groups.
+    pub saved: SavedClasses,
+    /// Starting-library classes this data did not show (kept as they were).
+    pub unseen: Vec<String>,
+}
+
+impl Discovery {
+    /// The class of input track `i`, if it was profiled.
+    pub fn class_of(&self, i: usize) -> Option<usize> {
+        self.used.binary_search(&i).ok().map(|k| self.assignment[k])
+    }
+}
+
+/// Discover classes among `tracks` (cleaned, in one frame each), optionally starting from a
+/// saved library and its record.
+pub fn discover(
+    tracks: &[Track],
+    model: &LinearModel,
+    base: &Scenario,
+    settings: &DiscoverySettings,
+    start: Option<(&ClassLibrary, &SavedClasses)>,
+) -> Result<Discovery, DiscoveryError> {
+    let (profiles, gated) = rate_invariant_profiles(
+        tracks,
+        model,
+        base,
+        settings.gate.as_ref(),
+        settings.seed,
+        settings.min_samples,
+    );
+    let used: Vec<usize> = (0..tracks.len())
+        .filter(|&i| profiles[i].is_some())
+        .collect();
+    if used.len() < 2 {
+        return Err(DiscoveryError::TooFewTracks {
+            profiled: used.len(),
+            min_samples: settings.min_samples,
+        });
+    }
+    let points: Vec<Vec<f64>> = used
+        .iter()
+        .map(|&i| track_features(profiles[i].as_ref().expect("used tracks are profiled")))
+        .collect();
+    if let Some((_, record)) = start {
+        record.check_features()?;
+    }
+    // Air and surface movers are clustered apart. In each group: without a library
+    // 1..=max_classes; from a library with C classes of that group C ± ΔC, and each cluster
+    // is matched to one of them (Hungarian method on the centres) or is new.
+    let surface_of: Vec<bool> = used
+        .iter()
+        .map(|&i| tracks[i].is_horizontal_only())
+        .collect();
+    let mut assignment = vec![0usize; used.len()];
+    let mut centres: Vec<Vec<f64>> = Vec::new();
+    let mut origin: Vec<Option<usize>> = Vec::new();
+    let mut class_surface: Vec<bool> = Vec::new();
+    for surface in [false, true] {
+        let members: Vec<usize> = (0..used.len())
+            .filter(|&k| surface_of[k] == surface)
+            .collect();
+        if members.is_empty() {
+            continue;
+        }
+        let group_points: Vec<Vec<f64>> = members.iter().map(|&k| points[k].clone()).collect();
+        let library_classes: Vec<usize> = start.map_or_else(Vec::new, |(lib, record)| {
+            (0..lib.len())
+                .filter(|&o| record.is_surface_class(o) == surface)
+                .collect()
+        });
+        // (choose_clusters cuts the range to what the group's points can carry.)
+        let (lo, hi) = if library_classes.is_empty() {
+            (1, settings.max_classes)
+        } else {
+            let c = library_classes.len();
+            (
+                c.saturating_sub(CLASS_SEARCH_DELTA).max(1),
+                c + CLASS_SEARCH_DELTA,
+            )
+        };
+        let clustering = choose_clusters(&group_points, lo..=hi, Criterion::Bic, settings.seed);
+        let offset = centres.len();
+        for (&k, &a) in members.iter().zip(&clustering.assignment) {
+            assignment[k] = offset + a;
+        }
+        let matched: Vec<Option<usize>> = match start {
+            Some((_, record)) => {
+                let old: Vec<Vec<f64>> = library_classes
+                    .iter()
+                    .map(|&o| record.centres[o].clone())
+                    .collect();
+                match_identities(&clustering.centres, &old)
+                    .into_iter()
+                    .map(|m| m.map(|j| library_classes[j]))
+                    .collect()
+            }
+            None => vec![None; clustering.centres.len()],
+        };
+        class_surface.extend(std::iter::repeat_n(surface, clustering.centres.len()));
+        centres.extend(clustering.centres);
+        origin.extend(matched);
+    }
+    let classes = centres.len();
+    let known: Vec<String> = start.map_or_else(Vec::new, |(lib, _)| lib.names.clone());
+    let mut names: Vec<String> = Vec::with_capacity(classes);
+    let mut next = known.len() + 1;
+    for o in &origin {
+        names.push(match o {
+            Some(o) => known[*o].clone(),
+            None => loop {
+                let name = format!("discovered {next}");
+                next += 1;
+                if !known.contains(&name) {
+                    break name;
+                }
+            },
+        });
+    }
+    let mut sizes = vec![0usize; classes];
+    for &c in &assignment {
+        sizes[c] += 1;
+    }
+    // Ψ_c of every class from its members' profiles.
+    let fitted: Vec<ClassPrior> = (0..classes)
+        .map(|c| {
+            let members: Vec<_> = used
+                .iter()
+                .zip(&assignment)
+                .filter(|(_, &a)| a == c)
+                .map(|(&i, _)| profiles[i].as_ref().expect("profiled").profile)
+                .collect();
+            fit_class_prior(&members, GammaParameterisation::ShapeScale)
+        })
+        .collect();
+    let (library, saved) = merged_library(
+        start,
+        &names,
+        &origin,
+        &fitted,
+        &sizes,
+        &centres,
+        &class_surface,
+    );
+    let unseen: Vec<String> = known
+        .iter()
+        .filter(|n| !names.contains(n))
+        .cloned()
+        .collect();
+    Ok(Discovery {
+        profiles,
+        gated,
+        used,
+        points,
+        assignment,
+        centres,
+        origin,
+        surface: class_surface,
+        names,
+        sizes,
+        library,
+        saved,
+        unseen,
+    })
+}
+
+/// The library a discovery run saves: every starting class (updated where this data matched
+/// it: Ψ refitted on this run's members, which are added to its count, and the centre moved to
+/// the count-weighted mean), then the new classes.
+fn merged_library(
+    start: Option<(&ClassLibrary, &SavedClasses)>,
+    names: &[String],
+    origin: &[Option<usize>],
+    fitted: &[ClassPrior],
+    sizes: &[usize],
+    centres: &[Vec<f64>],
+    surface: &[bool],
+) -> (ClassLibrary, SavedClasses) {
+    let mut library = ClassLibrary {
+        names: Vec::new(),
+        priors: Vec::new(),
+        gamma: GammaParameterisation::ShapeScale,
+    };
+    let mut saved = SavedClasses {
+        features: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
+        centres: Vec::new(),
+        members: Vec::new(),
+        surface: Vec::new(),
+    };
+    if let Some((lib, old)) = start {
+        for o in 0..lib.len() {
+            library.names.push(lib.names[o].clone());
+            saved.surface.push(old.is_surface_class(o));
+            match origin.iter().position(|m| *m == Some(o)) {
+                Some(c) => {
+                    let (n_old, n_new) = (old.members[o] as f64, sizes[c] as f64);
+                    library.priors.push(fitted[c]);
+                    saved.members.push(old.members[o] + sizes[c]);
+                    saved.centres.push(
+                        old.centres[o]
+                            .iter()
+                            .zip(&centres[c])
+                            .map(|(a, b)| (a * n_old + b * n_new) / (n_old + n_new).max(1.0))
+                            .collect(),
+                    );
+                }
+                None => {
+                    library.priors.push(lib.priors[o]);
+                    saved.members.push(old.members[o]);
+                    saved.centres.push(old.centres[o].clone());
+                }
+            }
+        }
+    }
+    for c in (0..names.len()).filter(|&c| origin[c].is_none()) {
+        library.names.push(names[c].clone());
+        library.priors.push(fitted[c]);
+        saved.members.push(sizes[c]);
+        saved.centres.push(centres[c].clone());
+        saved.surface.push(surface[c]);
+    }
+    (library, saved)
+}
+
+/// Purity and adjusted Rand index of classes against labels (both `None` with fewer items
+/// than they need).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct AgreementScore {
+    /// Items scored.
+    pub items: usize,
+    /// Purity.
+    pub purity: Option<f64>,
+    /// Adjusted Rand index.
+    pub ari: Option<f64>,
+}
+
+impl AgreementScore {
+    /// The score of `classes` against `labels` (same length).
+    pub fn of(classes: &[usize], labels: &[&str]) -> Self {
+        AgreementScore {
+            items: classes.len(),
+            purity: purity(classes, labels),
+            ari: adjusted_rand_index(classes, labels),
+        }
+    }
+}
+
+/// One track classified by a discovered library.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct LibraryClass {
+    /// The track's rate-invariant profile's samples.
+    pub samples: usize,
+    /// Its clustering features ([`track_features`]).
+    pub features: Vec<f64>,
+    /// Its class: the library class of its group (air or surface) whose discovery centre is
+    /// nearest in the features; `None` when the library has no class of that group.
+    pub class: Option<usize>,
+    /// Squared distance to every class's centre (`None` for a class of the other group).
+    pub squared_distances: Vec<Option<f64>>,
+}
+
+/// Classify tracks with the classes a discovery saved, the way that discovery grouped its
+/// own tracks: each track's rate-invariant profile and clustering features, as discovery
+/// computes them, and the class of its group (air or surface) whose centre is nearest in those
+/// features. (Classifying by the library's Ψ_c instead would compare a per-step profile
+/// against priors fitted to 10 s-window profiles; on the development set it agreed with
+/// discovery's own classes for 19 of 80 tracks, the nearest centre for 72.) `None` for a track
+/// that cannot be profiled or has fewer than `min_samples` samples.
+pub fn classify_by_centres(
+    tracks: &[Track],
+    model: &LinearModel,
+    base: &Scenario,
+    saved: &SavedClasses,
+    seed: u64,
+    min_samples: usize,
+) -> Result<Vec<Option<LibraryClass>>, DiscoveryError> {
+    saved.check_features()?;
+    let (profiles, _) = rate_invariant_profiles(tracks, model, base, None, seed, min_samples);
+    Ok(tracks
+        .iter()
+        .zip(profiles)
+        .map(|(t, p)| {
+            let p = p?;
+            let f = track_features(&p);
+            let surface = t.is_horizontal_only();
+            let squared_distances: Vec<Option<f64>> = saved
+                .centres
+                .iter()
+                .enumerate()
+                .map(|(c, centre)| {
+                    (saved.is_surface_class(c) == surface).then(|| dist2(&f, centre))
+                })
+                .collect();
+            let class = squared_distances
+                .iter()
+                .enumerate()
+                .filter_map(|(c, d)| d.map(|d| (c, d)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(c, _)| c);
+            Some(LibraryClass {
+                samples: p.samples,
+                features: f,
+                class,
+                squared_distances,
+            })
+        })
+        .collect())
+}
