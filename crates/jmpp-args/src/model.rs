@@ -1,6 +1,7 @@
 //! Filter settings shared by `track`, `demo` and `reproduce`.
 
 use clap::{Args, ValueEnum};
+use jmpp_core::filter::tracking::Gate;
 use jmpp_core::model::linear::{
     InputTreatment, LinearModel, MeasurementNoise, ProcessNoise, TrackInitiation,
 };
@@ -83,4 +84,20 @@ impl ModelArgs {
             },
         })
     }
+}
+
+/// The innovation gate of a `--gate TAIL` option (`None` when not given); the error names the
+/// option when the tail probability is not in (0, 1).
+pub fn gate_from_tail(tail: Option<f64>) -> anyhow::Result<Option<Gate>> {
+    tail.map(|tail| {
+        anyhow::ensure!(
+            tail > 0.0 && tail < 1.0,
+            "--gate is a tail probability in (0, 1), got {tail}"
+        );
+        Ok(Gate {
+            tail,
+            ..Gate::default()
+        })
+    })
+    .transpose()
 }

@@ -1,7 +1,6 @@
 //! The input side shared by `jmpp track` and `jmpp profile`: which files (or live sources) to
 //! read, in which frame, and how to clean them; every row read is counted.
 
-use crate::track::parse_origin;
 use clap::Args;
 use jmpp_core::filter::track_cleaning::{
     clean_track, CleaningReport, CleaningSettings, RepeatedPositions,
@@ -9,7 +8,7 @@ use jmpp_core::filter::track_cleaning::{
 use jmpp_core::model::geodesy::Geodetic;
 use jmpp_core::model::observation::Track;
 use jmpp_io::adsb::AdsbOptions;
-use jmpp_io::observations::{BadRows, ReadReport};
+use jmpp_io::read_report::{BadRows, ReadReport};
 use jmpp_io::tracks::{read_tracks, ReadOptions};
 use std::path::PathBuf;
 
@@ -164,4 +163,25 @@ impl CleanInput {
             "gap_splits": self.cleaning.gap_splits,
         })
     }
+}
+
+/// Parse `LAT,LON[,ALT]`.
+pub fn parse_origin(s: &str) -> Result<Geodetic, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{p}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    let (lat, lon, alt) = match *v.as_slice() {
+        [lat, lon] => (lat, lon, 0.0),
+        [lat, lon, alt] => (lat, lon, alt),
+        _ => return Err("expected LAT,LON or LAT,LON,ALT".into()),
+    };
+    if lat.abs() > 90.0 || lon.abs() > 180.0 {
+        return Err("latitude must be within ±90 and longitude within ±180".into());
+    }
+    Ok(Geodetic { lat, lon, alt })
 }

@@ -153,7 +153,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
                 truth_column: args.truth_column,
                 min_points: args.min_points,
                 score_labels: args.score_labels,
-                gate: crate::track::gate_from_tail(args.gate)?,
+                gate: jmpp_args::model::gate_from_tail(args.gate)?,
                 min_samples: args.min_samples,
                 max_classes: args.max_classes,
                 seed: args.seed,

@@ -6,10 +6,8 @@ use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::filter::tracking::{
-    estimate_track, estimate_track_gated, predict_ahead, predictor_for, Gate, GateReport,
-    TrackEstimates,
+    estimate_track, estimate_track_gated, predict_ahead, predictor_for, GateReport, TrackEstimates,
 };
-use jmpp_core::model::geodesy::Geodetic;
 use jmpp_core::model::observation::median_interval;
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
 use rayon::prelude::*;
@@ -50,43 +48,6 @@ pub struct TrackArgs {
     pub model: ModelArgs,
 }
 
-/// Parse `LAT,LON[,ALT]`.
-pub fn parse_origin(s: &str) -> Result<Geodetic, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("'{p}' is not a number"))
-        })
-        .collect::<Result<_, _>>()?;
-    let (lat, lon, alt) = match *v.as_slice() {
-        [lat, lon] => (lat, lon, 0.0),
-        [lat, lon, alt] => (lat, lon, alt),
-        _ => return Err("expected LAT,LON or LAT,LON,ALT".into()),
-    };
-    if lat.abs() > 90.0 || lon.abs() > 180.0 {
-        return Err("latitude must be within ±90 and longitude within ±180".into());
-    }
-    Ok(Geodetic { lat, lon, alt })
-}
-
-/// The innovation gate of a `--gate TAIL` option (`None` when not given); the error names the
-/// option when the tail probability is not in (0, 1).
-pub fn gate_from_tail(tail: Option<f64>) -> anyhow::Result<Option<Gate>> {
-    tail.map(|tail| {
-        anyhow::ensure!(
-            tail > 0.0 && tail < 1.0,
-            "--gate is a tail probability in (0, 1), got {tail}"
-        );
-        Ok(Gate {
-            tail,
-            ..Gate::default()
-        })
-    })
-    .transpose()
-}
-
 pub fn run(args: TrackArgs) -> anyhow::Result<()> {
     let model = args.model.model()?;
     if let Some(step) = args.step {
@@ -95,7 +56,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             "--step must be positive, got {step}"
         );
     }
-    let gate = gate_from_tail(args.gate)?;
+    let gate = jmpp_args::model::gate_from_tail(args.gate)?;
     anyhow::ensure!(
         gate.is_none() || !args.smooth,
         "--gate and --smooth cannot be combined yet"

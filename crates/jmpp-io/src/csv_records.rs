@@ -2,7 +2,7 @@
 //! or skipped under a [`Problem`], and every error names file, line and field.
 
 use crate::error::{InputError, Problem};
-use crate::observations::{BadRows, ReadReport};
+use crate::read_report::{BadRows, ReadReport};
 use std::path::Path;
 
 /// A CSV reader (header row, flexible field counts: checked per row) and its header.

@@ -9,14 +9,17 @@
 //! * [`library`]: class library JSON files (names and hyper-parameters Ψ);
 //! * [`tracks`]: recorded tracks from geodetic CSV, local CSV and ADS-B, in one ENU frame;
 //! * [`adsb`]: SBS-1 text, and Beast and AVR Mode S frames (feature `adsb`, with rs1090);
+//! * [`read_report`]: what readers do with bad rows, and what they count;
 //! * [`error`]: errors naming file, line and field.
 #![warn(missing_docs)]
 
 pub mod adsb;
 mod csv_records;
 pub mod error;
+mod geodetic_rows;
 pub mod library;
 pub mod observations;
+pub mod read_report;
 pub mod scenario;
 pub mod states;
 pub mod tracks;

@@ -18,7 +18,9 @@
 use crate::adsb::{read_adsb, AdsbFormat, AdsbOptions};
 use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
 use crate::error::{InputError, Problem};
-use crate::observations::{read_observations_from, BadRows, ReadReport};
+use crate::geodetic_rows::{GeodeticRow, GeodeticTrack};
+use crate::observations::read_observations_from;
+use crate::read_report::{BadRows, ReadReport};
 use jmpp_core::model::geodesy::{EnuFrame, Geodetic};
 use jmpp_core::model::observation::Track;
 use jmpp_core::model::observation::{Measurement, Observation};
@@ -113,22 +115,6 @@ impl Read for ListenFor {
             }
         }
     }
-}
-
-/// One geodetic row before conversion to the local frame: time, and latitude, longitude
-/// (degrees) and height (m, `None` when unknown), or no position (a missing observation).
-#[derive(Debug)]
-pub(crate) struct GeodeticRow {
-    pub(crate) t: f64,
-    pub(crate) position: Option<(f64, f64, Option<f64>)>,
-}
-
-/// A track of geodetic rows, from a geodetic CSV or an ADS-B decoder.
-#[derive(Debug)]
-pub(crate) struct GeodeticTrack {
-    pub(crate) id: String,
-    pub(crate) rows: Vec<GeodeticRow>,
-    pub(crate) attributes: Vec<(String, String)>,
 }
 
 /// What one file gave.

@@ -5,7 +5,8 @@ use clap::{Args, Subcommand, ValueEnum};
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::filter::kalman::{AxisKalman, DenseKalman, Filter};
 use jmpp_core::sim::cv3d::{cv3d_model, cv3d_workload, filter_final_states, Workload};
-use jmpp_io::observations::{read_observations, write_observations, BadRows};
+use jmpp_io::observations::{read_observations, write_observations};
+use jmpp_io::read_report::BadRows;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

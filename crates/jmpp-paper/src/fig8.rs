@@ -10,10 +10,8 @@ use jmpp_args::output::{create_dir, create_file, print_json, progress, Format};
 use jmpp_core::classify::rate_aware::RateAwareClassifier;
 use jmpp_core::classify::registry::{channels, TRAINING_SEED_OFFSET};
 use jmpp_core::classify::scorer::ClassLibrary;
-use jmpp_core::eval::metrics::PredictionScore;
-use jmpp_core::eval::prediction::{
-    for_each_prediction, mahalanobis_squared, prediction_errors, region_scale,
-};
+use jmpp_core::eval::metrics::{mahalanobis_squared, PredictionScore};
+use jmpp_core::eval::prediction::{for_each_prediction, prediction_errors, region_scale};
 use jmpp_core::filter::kalman::Gaussian;
 use jmpp_core::filter::tracking::filter_track;
 use jmpp_core::filter::tracking::{estimate_track, predictor_for};

@@ -1,6 +1,8 @@
 //! Error measures of the paper's section V.
 
 use crate::model::linear::StateVector;
+use crate::numeric::chi_square::CHI2_3_95;
+use nalgebra::Matrix3;
 
 /// Running sums for the paper's MSE ratio `Σ‖x − x̂‖² / Σ‖x‖²` (Fig. 7), on the full state and
 /// on positions only.
@@ -81,15 +83,19 @@ pub struct PredictionScore {
     pub inside: usize,
 }
 
-/// `χ²₃(0.95)`, the 95% quantile of the chi-square distribution with 3 degrees of freedom.
-pub const CHI2_3_95: f64 = 7.814_727_903_251_178;
+/// The squared Mahalanobis distance `eᵀ P⁻¹ e` (infinite when `P` is not positive definite).
+pub fn mahalanobis_squared(e: [f64; 3], p: &Matrix3<f64>) -> f64 {
+    let e = nalgebra::Vector3::from(e);
+    p.cholesky()
+        .map_or(f64::INFINITY, |ch| ch.solve(&e).dot(&e))
+}
 
 impl PredictionScore {
     /// Add one prediction: the error `e` and the position covariance `p` (row-major 3×3).
     pub fn add(&mut self, e: [f64; 3], p: &nalgebra::Matrix3<f64>) {
         self.rmse
             .add_squared(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
-        if crate::eval::prediction::mahalanobis_squared(e, p) <= CHI2_3_95 {
+        if mahalanobis_squared(e, p) <= CHI2_3_95 {
             self.inside += 1;
         }
     }

@@ -2,10 +2,11 @@
 //! `x̂(k+h | k)` against the true positions, from every row that has an estimate, and the
 //! coverage of their 95% ellipsoids.
 
-use crate::eval::metrics::{PredictionScore, CHI2_3_95};
+use crate::eval::metrics::PredictionScore;
 use crate::filter::kalman::{Filter, Gaussian};
 use crate::filter::tracking::predict_ahead;
 use crate::model::linear::StateVector;
+use crate::numeric::chi_square::CHI2_3_95;
 use nalgebra::Matrix3;
 
 /// Accumulate, for each horizon in `horizons` (steps of `step` seconds), the squared position
@@ -70,13 +71,6 @@ pub fn for_each_prediction(
             }
         }
     }
-}
-
-/// The squared Mahalanobis distance `eᵀ P⁻¹ e` (infinite when `P` is not positive definite).
-pub fn mahalanobis_squared(e: [f64; 3], p: &Matrix3<f64>) -> f64 {
-    let e = nalgebra::Vector3::from(e);
-    p.cholesky()
-        .map_or(f64::INFINITY, |ch| ch.solve(&e).dot(&e))
 }
 
 /// The factor `κ` by which predicted covariances must be scaled for their 95% ellipsoids to

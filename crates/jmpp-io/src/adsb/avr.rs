@@ -7,8 +7,8 @@
 use super::mode_s::ModeSDecoder;
 use super::{decode_hex, AdsbOptions, FrameClock};
 use crate::error::{InputError, Problem};
-use crate::observations::{BadRows, ReadReport};
-use crate::tracks::GeodeticTrack;
+use crate::geodetic_rows::GeodeticTrack;
+use crate::read_report::{BadRows, ReadReport};
 use std::io::BufRead;
 use std::path::Path;
 

@@ -36,8 +36,8 @@ pub mod mode_s;
 pub mod sbs;
 
 use crate::error::{InputError, Problem};
-use crate::observations::{BadRows, ReadReport};
-use crate::tracks::{GeodeticRow, GeodeticTrack};
+use crate::geodetic_rows::{GeodeticRow, GeodeticTrack};
+use crate::read_report::{BadRows, ReadReport};
 use std::collections::HashMap;
 use std::path::Path;
 

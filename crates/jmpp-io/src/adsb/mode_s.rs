@@ -9,8 +9,8 @@
 
 use super::{AircraftFix, AircraftTracks, AltitudeSource, FOOT};
 use crate::error::Problem;
-use crate::observations::ReadReport;
-use crate::tracks::GeodeticTrack;
+use crate::geodetic_rows::GeodeticTrack;
+use crate::read_report::ReadReport;
 use rs1090::decode::bds::bds05::Source;
 use rs1090::decode::cpr::{
     airborne_position_with_reference, decode_position, AircraftState, Position,

@@ -11,8 +11,8 @@
 
 use super::{AircraftFix, AircraftTracks, AltitudeSource, FOOT};
 use crate::error::{InputError, Problem};
-use crate::observations::{BadRows, ReadReport};
-use crate::tracks::GeodeticTrack;
+use crate::geodetic_rows::GeodeticTrack;
+use crate::read_report::{BadRows, ReadReport};
 use crate::utc_time::unix_seconds;
 use std::io::BufRead;
 use std::path::Path;
