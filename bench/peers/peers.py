@@ -4,9 +4,10 @@
     peers.py report WORKDIR BENCHMARKS.md NAME=RSS_KIB... COMMAND
 
 Every library runs the same model as jmpp: A = [I I; 0 I] (dt 1), H = [I 0], Q = I6, R = I3;
-a track starts at its first measurement with position = measurement (variance R) and velocity
-0 (variance 1e4); a missing observation means predict only. Only the filtering is timed, not
-reading the file.
+a track starts from the prior x = 0, P = diag(1, 1, 1, 100, 100, 100) at step 0 (jmpp's
+--prior-mean and --prior-variance), which the step-0 observation updates; then predict and
+update at every step, a missing observation meaning predict only. Only the filtering is timed,
+not reading the file.
 """
 import csv
 import json
@@ -20,7 +21,8 @@ A = np.block([[np.eye(3), DT * np.eye(3)], [np.zeros((3, 3)), np.eye(3)]])
 H = np.hstack([np.eye(3), np.zeros((3, 3))])
 Q = np.eye(6)
 R = np.eye(3)
-V0 = 1e4
+P0 = np.diag([1.0, 1.0, 1.0, 100.0, 100.0, 100.0])
+TOLERANCE = 1e-9
 
 
 def read_workload(path):
@@ -33,12 +35,6 @@ def read_workload(path):
     return np.array(list(rows.values()))
 
 
-def initial(z0):
-    x = np.concatenate([z0, np.zeros(3)])
-    p = np.diag([1.0, 1.0, 1.0, V0, V0, V0])
-    return x, p
-
-
 def run_filterpy(obs):
     from filterpy.kalman import KalmanFilter
 
@@ -48,10 +44,10 @@ def run_filterpy(obs):
     for i in range(n):
         kf = KalmanFilter(dim_x=6, dim_z=3)
         kf.F, kf.H, kf.Q, kf.R = A, H, Q, R
-        kf.x, kf.P = initial(obs[i, 0])
-        out[i, 0] = kf.x
-        for k in range(1, t):
-            kf.predict()
+        kf.x, kf.P = np.zeros(6), P0.copy()
+        for k in range(t):
+            if k > 0:
+                kf.predict()
             z = obs[i, k]
             if not np.isnan(z[0]):
                 kf.update(z)
@@ -65,17 +61,15 @@ def run_simdkalman(obs):
     kf = simdkalman.KalmanFilter(
         state_transition=A, process_noise=Q, observation_model=H, observation_noise=R
     )
-    # simdkalman updates its prior with the first observation. A prior at that observation with
-    # a large position variance makes the update give position = z0 exactly (zero innovation)
-    # and variance R to ~1e-8 relative.
+    # simdkalman updates its prior with the first observation, as jmpp does with a prior.
     n = obs.shape[0]
-    x0 = np.concatenate([obs[:, 0], np.zeros((n, 3))], axis=1)
+    x0 = np.zeros((n, 6))
     start = time.perf_counter()
     res = kf.compute(
         obs,
         0,
         initial_value=x0[:, :, None],
-        initial_covariance=np.diag([1e8, 1e8, 1e8, V0, V0, V0]),
+        initial_covariance=P0,
         smoothed=False,
         filtered=True,
         covariances=False,
@@ -89,12 +83,12 @@ def run_numpy(obs):
     n, t, _ = obs.shape
     out = np.empty((n, t, 6))
     start = time.perf_counter()
-    x = np.concatenate([obs[:, 0], np.zeros((n, 3))], axis=1)
-    p = np.broadcast_to(np.diag([1.0, 1.0, 1.0, V0, V0, V0]), (n, 6, 6)).copy()
-    out[:, 0] = x
-    for k in range(1, t):
-        x = x @ A.T
-        p = A @ p @ A.T + Q
+    x = np.zeros((n, 6))
+    p = np.broadcast_to(P0, (n, 6, 6)).copy()
+    for k in range(t):
+        if k > 0:
+            x = x @ A.T
+            p = A @ p @ A.T + Q
         z = obs[:, k]
         seen = ~np.isnan(z[:, 0])
         s = p[:, :3, :3] + R
@@ -147,16 +141,17 @@ def main():
             means = np.load(f"{work}/{lib}.npy")
             rel = np.abs(means - ref) / np.maximum(np.abs(ref), 1.0)
             worst = float(rel.max())
-            if worst > 1e-6:
-                sys.exit(f"{lib} disagrees with jmpp: max relative difference {worst:.3e} > 1e-6")
+            if worst > TOLERANCE:
+                sys.exit(f"{lib} disagrees with jmpp: max relative difference {worst:.3e} > {TOLERANCE:g}")
             rows.append((label, timing["track_updates_per_s"], rss[lib], worst))
         base = rows[0][1]
         lines = [
             "<!-- peers:begin (written by bench/peers/run.sh) -->",
             f"Workload: CV-3D, {tracks} tracks × {steps} steps, dt 1 s, Q = I6, R = I3, 20% of observations",
-            "missing at random, random initial velocity; the same file for every library. Every filtered",
-            "state of every peer agrees with jmpp's to 1e-6 relative (checked by the script; the largest",
-            "difference is in the table). Only filtering is timed (best of 3; FilterPy: 1 run), one thread.",
+            "missing at random, random initial velocity; the same file for every library. Every track starts",
+            "from the prior x = 0, P = diag(1, 1, 1, 100, 100, 100) at step 0. Every filtered state of every",
+            f"peer, from the first step on, agrees with jmpp's to {TOLERANCE:g} relative (checked by the script;",
+            "the largest difference is in the table). Only filtering is timed (best of 3; FilterPy: 1 run), one thread.",
             "",
             "| implementation | track-updates/s | jmpp is × faster | peak memory (RSS) | max rel. diff. to jmpp |",
             "|---|---:|---:|---:|---:|",

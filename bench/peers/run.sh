@@ -5,7 +5,8 @@
 #
 # Makes a Python venv in bench/peers/.venv, installs filterpy, simdkalman and numpy from
 # PyPI, writes the workload with `jmpp bench workload`, filters it with each library, checks
-# that every filtered state agrees with jmpp's to 1e-6 (relative, floor 1 m or 1 m/s), measures
+# that every filtered state, from the first step on, agrees with jmpp's to 1e-9 (relative,
+# floor 1 m or 1 m/s), measures
 # updates/s and peak memory (max RSS of each process), and rewrites the side-by-side section of
 # docs/BENCHMARKS.md.
 set -euo pipefail
@@ -29,8 +30,10 @@ py="$here/.venv/bin/python"
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 
 "$jmpp" bench workload --tracks "$tracks" --steps "$steps" --out "$work/workload.csv"
-# Same model as the peers: Q = I6, R = I3, no folded input, velocity variance 1e4 at start.
-"$jmpp" track "$work/workload.csv" --input-variance 0 --out "$work/jmpp_states.csv" > /dev/null
+# Same model as the peers: Q = I6, R = I3, no folded input, the prior x = 0,
+# P = diag(1, 1, 1, 100, 100, 100) at step 0.
+"$jmpp" track "$work/workload.csv" --input-variance 0 --prior-mean 0,0,0,0,0,0 \
+  --prior-variance 1,1,1,100,100,100 --out "$work/jmpp_states.csv" > /dev/null
 
 peak() { # peak RSS (KiB) of a command, its stdout to $1
   local out="$1"; shift

@@ -3,7 +3,7 @@
 use clap::{Args, ValueEnum};
 use jmpp_core::filter::tracking::Gate;
 use jmpp_core::model::linear::{
-    InputTreatment, LinearModel, MeasurementNoise, ProcessNoise, TrackInitiation,
+    InputTreatment, LinearModel, MeasurementNoise, ProcessNoise, StatePrior, TrackInitiation,
 };
 
 /// How the unknown input is handled.
@@ -38,9 +38,61 @@ pub struct ModelArgs {
     /// Velocity variance at track start, (m/s)².
     #[arg(long, default_value_t = 1.0e4)]
     pub initial_velocity_variance: f64,
+    /// Start every track from this prior state mean `x,y,z,vx,vy,vz` (m, m/s) instead of its
+    /// first measurement (with --prior-variance): the row at the prior's time is then its
+    /// first measurement update, as in FilterPy with `x` and `P` set.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "X,Y,Z,VX,VY,VZ",
+        allow_negative_numbers = true,
+        requires = "prior_variance"
+    )]
+    pub prior_mean: Option<Vec<f64>>,
+    /// The prior's variances of `x,y,z,vx,vy,vz` (m², (m/s)²); its covariance is diagonal.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "VAR_X,..,VAR_VZ",
+        requires = "prior_mean"
+    )]
+    pub prior_variance: Option<Vec<f64>>,
+    /// Time (s) the prior applies at; default: each track's first row.
+    #[arg(long, requires = "prior_mean")]
+    pub prior_time: Option<f64>,
 }
 
 impl ModelArgs {
+    /// The state prior of `--prior-mean`, `--prior-variance` and `--prior-time`, validated.
+    pub fn prior(&self) -> anyhow::Result<Option<StatePrior>> {
+        let (Some(mean), Some(variances)) = (&self.prior_mean, &self.prior_variance) else {
+            return Ok(None);
+        };
+        let six = |name: &str, v: &[f64]| -> anyhow::Result<[f64; 6]> {
+            <[f64; 6]>::try_from(v).map_err(|_| {
+                anyhow::anyhow!("{name} takes 6 comma-separated numbers, got {}", v.len())
+            })
+        };
+        let mean = six("--prior-mean", mean)?;
+        let variances = six("--prior-variance", variances)?;
+        anyhow::ensure!(
+            mean.iter().all(|v| v.is_finite()),
+            "--prior-mean must be finite, got {mean:?}"
+        );
+        anyhow::ensure!(
+            variances.iter().all(|v| v.is_finite() && *v > 0.0),
+            "--prior-variance must be finite and > 0, got {variances:?}"
+        );
+        if let Some(t) = self.prior_time {
+            anyhow::ensure!(t.is_finite(), "--prior-time must be finite, got {t}");
+        }
+        Ok(Some(StatePrior {
+            t: self.prior_time,
+            mean,
+            variances,
+        }))
+    }
+
     /// The linear model these options describe.
     pub fn model(&self) -> anyhow::Result<LinearModel> {
         for (name, v) in [
@@ -81,6 +133,7 @@ impl ModelArgs {
             },
             initiation: TrackInitiation {
                 velocity_variance: self.initial_velocity_variance,
+                prior: self.prior()?,
             },
         })
     }

@@ -161,6 +161,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
                 "restarts": gated.restarts,
             },
             "rows_before_first_measurement": unestimated,
+            "process_noise": process_noise_json(&model),
             "states": states,
             "states_file": args.out,
             "predictions": prediction_rows,
@@ -221,4 +222,17 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The process noise the filter adds over one second, with the folded input in it: `Q` of the
+/// model plus the input's velocity random walk (`--input-variance`), as a 6×6 matrix.
+fn process_noise_json(model: &jmpp_core::model::linear::LinearModel) -> serde_json::Value {
+    let input = model.input.folded_variance();
+    let q = model.process.matrix(1.0, input);
+    serde_json::json!({
+        "dt": 1.0,
+        "folded_input_variance": input,
+        "effective_q": (0..6).map(|i| (0..6).map(|j| q[(i, j)]).collect::<Vec<f64>>()).collect::<Vec<_>>(),
+        "prior": model.initiation.prior,
+    })
 }

@@ -21,7 +21,7 @@
 
 use crate::model::linear::{
     axis_blocks_to_dense, measurement_matrix, transition, LinearModel, ProcessNoise,
-    StateCovariance, StateVector,
+    StateCovariance, StatePrior, StateVector,
 };
 use crate::model::observation::{Measurement, ObservedAxes};
 use nalgebra::Matrix3;
@@ -46,6 +46,13 @@ pub trait Filter: Sync {
     /// Start a track at its first measurement: position from the measurement with the
     /// measurement variance, velocity zero with the model's initiation variance.
     fn initiate(&self, z: &Measurement) -> Self::State;
+
+    /// Start a track from a prior: its mean, and its variances on the diagonal.
+    fn start(&self, prior: &StatePrior) -> Self::State;
+
+    /// The prior tracks start from, if the model sets one (else each track starts at its
+    /// first measurement, [`Filter::initiate`]).
+    fn prior(&self) -> Option<StatePrior>;
 
     /// Time update over `dt` seconds: `x ← A(dt) x`, `P ← A P Aᵀ + Q(dt)`.
     fn predict(&self, state: &mut Self::State, dt: f64);
@@ -91,6 +98,17 @@ impl Filter for DenseKalman {
             cov[(i, i)] = self.model.initiation.velocity_variance;
         }
         Gaussian { mean, cov }
+    }
+
+    fn prior(&self) -> Option<StatePrior> {
+        self.model.initiation.prior
+    }
+
+    fn start(&self, prior: &StatePrior) -> Gaussian {
+        Gaussian {
+            mean: StateVector::from_column_slice(&prior.mean),
+            cov: StateCovariance::from_diagonal(&StateVector::from_column_slice(&prior.variances)),
+        }
     }
 
     fn predict(&self, s: &mut Gaussian, dt: f64) {
@@ -176,6 +194,7 @@ pub struct AxisKalman {
     noise: AxisNoise,
     r: [f64; 3],
     velocity_variance: f64,
+    prior: Option<StatePrior>,
 }
 
 impl AxisKalman {
@@ -199,6 +218,7 @@ impl AxisKalman {
             noise,
             r,
             velocity_variance: model.initiation.velocity_variance,
+            prior: model.initiation.prior,
         })
     }
 
@@ -229,6 +249,18 @@ impl Filter for AxisKalman {
             cov[i][0] = self.r[i];
         }
         AxisState { mean, cov }
+    }
+
+    fn prior(&self) -> Option<StatePrior> {
+        self.prior
+    }
+
+    fn start(&self, prior: &StatePrior) -> AxisState {
+        let v = prior.variances;
+        AxisState {
+            mean: prior.mean,
+            cov: [[v[0], 0.0, v[3]], [v[1], 0.0, v[4]], [v[2], 0.0, v[5]]],
+        }
     }
 
     #[inline(always)]
@@ -336,6 +368,7 @@ mod tests {
             input: InputTreatment::Folded { variance: 3.0 },
             initiation: TrackInitiation {
                 velocity_variance: 400.0,
+                prior: None,
             },
         };
         let mut t = 0.0;

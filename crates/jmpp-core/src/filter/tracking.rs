@@ -1,5 +1,6 @@
-//! Running a [`Filter`] along one track: initiate at the first measurement, then a time update
-//! per row and a measurement update where the row has a measurement.
+//! Running a [`Filter`] along one track: start at the first measurement (or from the model's
+//! prior, [`crate::model::linear::StatePrior`]), then a time update per row and a measurement
+//! update where the row has a measurement.
 
 use crate::numeric::chi_square::chi2_quantile;
 
@@ -8,6 +9,34 @@ use crate::filter::smoother::rts_smooth;
 use crate::filter::unknown_input::{DelayedInputEstimator, InputEstimate};
 use crate::model::linear::{InputTreatment, LinearModel};
 use crate::model::observation::Observation;
+
+/// The start of a track: the index of its first estimated row and the state after that row.
+/// Without a prior, the first measured row initiates the state ([`Filter::initiate`]). With
+/// one, the state starts from the prior at its time (each track's first row when the prior
+/// has none); the first row at or after that time is its first estimate: a time update to it
+/// when it is later, and a measurement update when it is measured. `None`: no such row.
+#[inline]
+pub fn begin_track<F: Filter>(filter: &F, rows: &[Observation]) -> Option<(usize, F::State)> {
+    match filter.prior() {
+        None => {
+            let first = rows.iter().position(|r| r.measurement.is_some())?;
+            let z = rows[first].measurement.as_ref().expect("measured row");
+            Some((first, filter.initiate(z)))
+        }
+        Some(prior) => {
+            let t0 = prior.t.unwrap_or(rows.first()?.t);
+            let first = rows.iter().position(|r| r.t >= t0)?;
+            let mut state = filter.start(&prior);
+            if rows[first].t > t0 {
+                filter.predict(&mut state, rows[first].t - t0);
+            }
+            if let Some(z) = &rows[first].measurement {
+                filter.update(&mut state, z);
+            }
+            Some((first, state))
+        }
+    }
+}
 
 /// Run `filter` along `rows` (in time order) and call `sink(row_index, state)` after each row
 /// from the first measured one on. Rows before the first measurement have no estimate and are
@@ -20,10 +49,9 @@ pub fn run_track<F: Filter>(
     rows: &[Observation],
     mut sink: impl FnMut(usize, &F::State),
 ) -> usize {
-    let Some(first) = rows.iter().position(|r| r.measurement.is_some()) else {
+    let Some((first, mut state)) = begin_track(filter, rows) else {
         return rows.len();
     };
-    let mut state = filter.initiate(rows[first].measurement.as_ref().expect("measured row"));
     let mut t_prev = rows[first].t;
     sink(first, &state);
     for (i, row) in rows.iter().enumerate().skip(first + 1) {
@@ -54,11 +82,10 @@ pub fn track_log_likelihood<F: Filter>(
     rows: &[Observation],
     r: &nalgebra::Matrix3<f64>,
 ) -> f64 {
-    let Some(first) = rows.iter().position(|r| r.measurement.is_some()) else {
+    let Some((first, mut state)) = begin_track(filter, rows) else {
         return 0.0;
     };
     let ln_2pi = (2.0 * std::f64::consts::PI).ln();
-    let mut state = filter.initiate(rows[first].measurement.as_ref().expect("measured row"));
     let mut t_prev = rows[first].t;
     let mut total = 0.0;
     for row in &rows[first + 1..] {
@@ -198,11 +225,10 @@ pub fn filter_track_gated<F: Filter>(
 ) -> (Vec<(usize, Gaussian)>, GateReport) {
     let mut out = Vec::with_capacity(rows.len());
     let mut report = GateReport::default();
-    let Some(first) = rows.iter().position(|r| r.measurement.is_some()) else {
+    let Some((first, mut state)) = begin_track(filter, rows) else {
         return (out, report);
     };
     let limits = [chi2_quantile(2, gate.tail), chi2_quantile(3, gate.tail)];
-    let mut state = filter.initiate(rows[first].measurement.as_ref().expect("measured row"));
     let mut t_prev = rows[first].t;
     let mut misses = 0;
     out.push((first, filter.gaussian(&state)));
@@ -283,13 +309,14 @@ pub enum EstimationError {
         "the innovation gate applies to the folded-input Kalman filter, not to the estimated input"
     )]
     GateNeedsFoldedInput,
+    /// A state prior was set for the input estimator, which starts at the first measurement.
+    #[error("a state prior applies to the folded-input Kalman filter, not to the estimated input")]
+    PriorNeedsFoldedInput,
 }
 
-/// Index of the first row with a measurement (`rows.len()` when there is none).
-fn first_measured(rows: &[Observation]) -> usize {
-    rows.iter()
-        .position(|r| r.measurement.is_some())
-        .unwrap_or(rows.len())
+/// Index of the first estimated row (`rows.len()` when there is none).
+fn first_estimated(states: &[(usize, Gaussian)], rows: &[Observation]) -> usize {
+    states.first().map_or(rows.len(), |s| s.0)
 }
 
 /// Step 1 on one track: the folded-input Kalman filter (axis or dense form, whichever is exact
@@ -299,7 +326,6 @@ pub fn estimate_track(
     rows: &[Observation],
     smooth: bool,
 ) -> Result<TrackEstimates, EstimationError> {
-    let first = first_measured(rows);
     match model.input {
         InputTreatment::Folded { .. } => {
             let mut states = match KalmanFilter::for_model(*model) {
@@ -314,21 +340,28 @@ pub fn estimate_track(
                 }
             }
             Ok(TrackEstimates {
+                rows_before_first_measurement: first_estimated(&states, rows),
                 states,
                 inputs: None,
-                rows_before_first_measurement: first,
             })
         }
         InputTreatment::Estimated { fallback_variance } => {
             if smooth {
                 return Err(EstimationError::SmoothingNeedsFoldedInput);
             }
+            if model.initiation.prior.is_some() {
+                return Err(EstimationError::PriorNeedsFoldedInput);
+            }
             let out = DelayedInputEstimator::new(*model, fallback_variance).run(rows);
-            let (states, inputs) = out.into_iter().map(|(i, g, a)| ((i, g), a)).unzip();
+            let (states, inputs): (Vec<_>, Vec<_>) =
+                out.into_iter().map(|(i, g, a)| ((i, g), a)).unzip();
             Ok(TrackEstimates {
+                rows_before_first_measurement: rows
+                    .iter()
+                    .position(|r| r.measurement.is_some())
+                    .unwrap_or(rows.len()),
                 states,
                 inputs: Some(inputs),
-                rows_before_first_measurement: first,
             })
         }
     }
@@ -349,12 +382,11 @@ pub fn estimate_track_gated(
         KalmanFilter::Axis(f) => filter_track_gated(&f, rows, &r, gate),
         KalmanFilter::Dense(f) => filter_track_gated(&f, rows, &r, gate),
     };
-    let first = first_measured(rows);
     Ok((
         TrackEstimates {
+            rows_before_first_measurement: first_estimated(&states, rows),
             states,
             inputs: None,
-            rows_before_first_measurement: first,
         },
         report,
     ))
@@ -517,6 +549,62 @@ mod tests {
         assert!(
             (q / 4.0 - 1.0).abs() < 3.0 * (2.0f64 / 1200.0).sqrt(),
             "q = {q}"
+        );
+    }
+
+    /// A track started from a prior (FilterPy's way: `x`, `P` set at the first row's time,
+    /// then update, predict, update, ...): the first estimate is the prior updated with the
+    /// first measurement, by the textbook formulas written out here, and the axis and dense
+    /// filters agree along the whole track.
+    #[test]
+    fn a_prior_starts_the_track_before_its_first_measurement() {
+        use crate::model::linear::{StatePrior, TrackInitiation};
+        use crate::model::observation::Measurement;
+        let prior = StatePrior {
+            t: None,
+            mean: [0.0; 6],
+            variances: [1.0, 1.0, 1.0, 100.0, 100.0, 100.0],
+        };
+        let model = LinearModel {
+            initiation: TrackInitiation {
+                prior: Some(prior),
+                ..TrackInitiation::default()
+            },
+            ..LinearModel::paper(0.0)
+        };
+        let rows: Vec<Observation> = (0..30)
+            .map(|k| Observation {
+                t: k as f64,
+                measurement: (k % 4 != 1)
+                    .then(|| Measurement::full(3.0 + 2.0 * k as f64, -1.0 + 0.5 * k as f64, 7.0)),
+            })
+            .collect();
+        let KalmanFilter::Axis(axis) = KalmanFilter::for_model(model) else {
+            panic!("axis form")
+        };
+        let dense = DenseKalman::new(model);
+        let a = filter_track(&axis, &rows);
+        let d = filter_track(&dense, &rows);
+        assert_eq!(a.len(), rows.len());
+        // First row: x = P Hᵀ (H P Hᵀ + R)⁻¹ z with P = diag(1, .., 100, ..), R = I, mean 0.
+        assert!((a[0].1.mean[0] - 3.0 * 0.5).abs() < 1e-12);
+        assert!((a[0].1.cov[(0, 0)] - 0.5).abs() < 1e-12);
+        assert_eq!(a[0].1.mean[3], 0.0);
+        for ((ia, ga), (id, gd)) in a.iter().zip(&d) {
+            assert_eq!(ia, id);
+            assert!((ga.mean - gd.mean).amax() < 1e-9, "{ia}");
+            assert!((ga.cov - gd.cov).amax() < 1e-9, "{ia}");
+        }
+        // The estimated-input path refuses a prior rather than ignoring it.
+        let estimated = LinearModel {
+            input: InputTreatment::Estimated {
+                fallback_variance: 1.0,
+            },
+            ..model
+        };
+        assert_eq!(
+            estimate_track(&estimated, &rows, false).err(),
+            Some(EstimationError::PriorNeedsFoldedInput)
         );
     }
 }

@@ -200,11 +200,28 @@ impl InputTreatment {
     }
 }
 
-/// Prior used to start a track from its first observation.
+/// A Gaussian prior on the state at a time, before any measurement at that time: how a
+/// textbook filter (FilterPy's `KalmanFilter` with `x`, `P` set) starts. Diagonal covariance.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StatePrior {
+    /// Time the prior applies at (s); `None`: each track's first row.
+    pub t: Option<f64>,
+    /// Prior mean `(x, y, z, vx, vy, vz)`.
+    pub mean: [f64; 6],
+    /// Prior variances of the same components (m², (m/s)²).
+    pub variances: [f64; 6],
+}
+
+/// How a track's filter starts.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrackInitiation {
-    /// Variance of each velocity component at the first observation ((m/s)²).
+    /// Variance of each velocity component at the first observation ((m/s)²), when a track
+    /// starts at its first measurement (position from it, with the measurement variance).
     pub velocity_variance: f64,
+    /// A prior to start from instead: the filter starts at the prior's time with its mean and
+    /// covariance, and the row at that time (if measured) is its first measurement update.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior: Option<StatePrior>,
 }
 
 impl Default for TrackInitiation {
@@ -212,6 +229,7 @@ impl Default for TrackInitiation {
         // 100 m/s standard deviation: covers drones to airliners without being a diffuse prior.
         TrackInitiation {
             velocity_variance: 1.0e4,
+            prior: None,
         }
     }
 }

@@ -19,6 +19,7 @@
 //! prior, so the averages give the class's exact one-step moments.
 
 use crate::filter::kalman::{DenseKalman, Filter, Gaussian};
+use crate::model::linear::StatePrior;
 use crate::model::linear::{InputTreatment, LinearModel, StateCovariance};
 use crate::model::mobility::{ChannelProfile, ClassPrior, GammaParameterisation, MotionProfile};
 use crate::model::observation::Measurement;
@@ -152,6 +153,14 @@ impl Filter for ProfileAwareKalman {
 
     fn initiate(&self, z: &Measurement) -> Gaussian {
         self.dense.initiate(z)
+    }
+
+    fn start(&self, prior: &StatePrior) -> Gaussian {
+        self.dense.start(prior)
+    }
+
+    fn prior(&self) -> Option<StatePrior> {
+        self.dense.prior()
     }
 
     fn predict(&self, g: &mut Gaussian, dt: f64) {
