@@ -4,13 +4,15 @@
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::online::{replay, Replay, SegmentEvent};
 use jmpp_core::model::observation::Track;
-use std::io::Write;
+use jmpp_io::sink::{EventSink, SegmentCsv};
+use jmpp_io::source::TrackReplay;
 use std::path::Path;
 
 /// Run the replay and report: the events as CSV (`out`), and a summary (per track its last
 /// event; per class how many tracks end in it) as a table or JSON with every event.
 pub fn run(
-    tracks: &[(String, Track)],
+    tracks: &[Track],
+    files: &[String],
     how: &Replay,
     out: &Path,
     format: Format,
@@ -20,54 +22,20 @@ pub fn run(
         segment_duration.is_finite() && segment_duration > 0.0,
         "--online must be a positive number of seconds, got {segment_duration}"
     );
-    let events = replay(tracks, how);
-    let mut csv = create_file(out)?;
-    write!(csv, "t,file,track_id,segment,class")?;
-    for n in &library.names {
-        write!(csv, ",p[{n}]")?;
-    }
-    for n in &library.names {
-        write!(csv, ",p_profile[{n}]")?;
-    }
-    for ch in ["speed", "heading", "vertical"] {
-        write!(csv, ",{ch}_rate,{ch}_mean,{ch}_variance")?;
-    }
-    writeln!(csv)?;
+    let arrivals = TrackReplay::new(tracks).map(|a| (a.track, a.observation));
+    let events = replay(tracks, files, arrivals, how);
+    let mut csv = SegmentCsv::new(create_file(out)?, &library.names)?;
     for e in &events {
-        write!(
-            csv,
-            "{:?},{},{},{},{}",
-            e.t,
-            e.file,
-            e.track_id,
-            e.segment,
-            e.class.as_deref().unwrap_or("")
-        )?;
-        for post in [&e.posterior, &e.posterior_profile] {
-            if post.is_empty() {
-                write!(csv, "{}", ",".repeat(library.len()))?;
-            }
-            for p in post {
-                write!(csv, ",{p:?}")?;
-            }
-        }
-        match &e.profile {
-            Some(p) => {
-                for c in [p.speed, p.heading, p.vertical] {
-                    write!(csv, ",{:?},{:?},{:?}", c.rate, c.mean, c.variance)?;
-                }
-            }
-            None => write!(csv, "{}", ",".repeat(9))?,
-        }
-        writeln!(csv)?;
+        csv.send(e)?;
     }
-    csv.flush()?;
+    csv.finish()?;
     // Per track, the class of its last event with a profile.
     let mut last: Vec<Option<&SegmentEvent>> = vec![None; tracks.len()];
     let index: std::collections::HashMap<(&str, &str), usize> = tracks
         .iter()
+        .zip(files)
         .enumerate()
-        .map(|(i, (f, t))| ((f.as_str(), t.id.as_str()), i))
+        .map(|(i, (t, f))| ((f.as_str(), t.id.as_str()), i))
         .collect();
     for e in events.iter().filter(|e| e.class.is_some()) {
         last[index[&(e.file.as_str(), e.track_id.as_str())]] = Some(e);

@@ -12,7 +12,6 @@ use jmpp_core::classify::scorer::{argmax, ClassLibrary};
 use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
 use jmpp_core::sim::simulation::{Dimensions, Scenario};
 
-use jmpp_core::model::observation::Track;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -180,8 +179,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             segment_duration: seconds,
             dt: scenario.dt,
         };
-        let tracks: Vec<(String, Track)> = files.into_iter().zip(input.tracks).collect();
-        return crate::online_profile::run(&tracks, &how, &args.out, args.format);
+        return crate::online_profile::run(&input.tracks, &files, &how, &args.out, args.format);
     }
     let method = Method::from_name(&args.method).expect("clap checks the method's name");
     let Classified {

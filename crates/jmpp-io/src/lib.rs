@@ -9,6 +9,8 @@
 //! * [`library`]: class library JSON files (names and hyper-parameters Ψ);
 //! * [`tracks`]: recorded tracks from geodetic CSV, local CSV and ADS-B, in one ENU frame;
 //! * [`adsb`]: SBS-1 text, and Beast and AVR Mode S frames (feature `adsb`, with rs1090);
+//! * [`source`]: observation sources, one observation at a time in arrival order;
+//! * [`sink`]: event sinks (JSON Lines, CSV);
 //! * [`read_report`]: what readers do with bad rows, and what they count;
 //! * [`error`]: errors naming file, line and field.
 #![warn(missing_docs)]
@@ -21,6 +23,8 @@ pub mod library;
 pub mod observations;
 pub mod read_report;
 pub mod scenario;
+pub mod sink;
+pub mod source;
 pub mod states;
 pub mod tracks;
 mod utc_time;

@@ -21,7 +21,7 @@ use crate::classify::scorer::{argmax, ln_profile_prior, posterior, ClassLibrary}
 use crate::filter::tracking::predictor_for;
 use crate::model::linear::LinearModel;
 use crate::model::mobility::MotionProfile;
-use crate::model::observation::Track;
+use crate::model::observation::{Observation, Track};
 use crate::profile::acceleration::EstimationNoise;
 use crate::profile::fit::FitOptions;
 use crate::profile::online::{OnlineProfiler, OnlineSettings};
@@ -60,22 +60,6 @@ fn profile_log_likelihoods(p: &MotionProfile, library: &ClassLibrary) -> Vec<f64
         .collect()
 }
 
-/// Every track's rows in arrival order: by time, ties in track order (a stable sort of the
-/// tracks' rows, each track already in time order).
-fn arrival_order(tracks: &[(String, Track)]) -> Vec<(usize, usize)> {
-    let mut order: Vec<(usize, usize)> = tracks
-        .iter()
-        .enumerate()
-        .flat_map(|(i, (_, t))| (0..t.rows.len()).map(move |k| (i, k)))
-        .collect();
-    order.sort_by(|a, b| {
-        tracks[a.0].1.rows[a.1]
-            .t
-            .total_cmp(&tracks[b.0].1.rows[b.1].t)
-    });
-    order
-}
-
 /// How to replay.
 #[derive(Clone, Copy, Debug)]
 pub struct Replay<'a> {
@@ -91,56 +75,102 @@ pub struct Replay<'a> {
     pub dt: f64,
 }
 
-/// Replay `tracks` through the online profiler.
-pub fn replay(tracks: &[(String, Track)], how: &Replay) -> Vec<SegmentEvent> {
-    let Replay {
-        model,
-        noise,
-        library,
-        segment_duration,
-        dt,
-    } = *how;
-    let settings = OnlineSettings {
-        segment_duration,
-        noise,
-        fit: FitOptions::default(),
-        grid_laws: Some(SampleDensity::channel_laws(dt)),
-    };
-    let heading_priors: Vec<PriorOnGrid> = library
-        .priors
-        .iter()
-        .map(|p| PriorOnGrid::new(&p.heading, library.gamma))
-        .collect();
-    let mut profiler = OnlineProfiler::new(predictor_for(model), settings);
+/// A segment's classification, as [`OnlineClassifier::push`] reports it.
+#[derive(Clone, Debug)]
+pub struct SegmentClass {
+    /// The segment's index within its track (1-based).
+    pub segment: usize,
+    /// The running profile after eq. (9), once every channel has had a fit.
+    pub profile: Option<MotionProfile>,
+    /// The most probable class (index into the library) under `posterior`.
+    pub class: Option<usize>,
+    /// The class-marginal posterior of the heading changes so far (empty before the heading
+    /// channel has a segment of at least 10 samples).
+    pub posterior: Vec<f64>,
+    /// `P(c | Θ̂^(s))` by eqs. (7)–(8) on the running profile (empty without a profile).
+    pub posterior_profile: Vec<f64>,
+}
+
+/// The online profiler with a class library: fed one observation at a time, it reports each
+/// track's classes whenever one of its segments closes.
+pub struct OnlineClassifier<'a, K> {
+    profiler: OnlineProfiler<K, crate::filter::kalman::DenseKalman>,
+    library: &'a ClassLibrary,
+    heading_priors: Vec<PriorOnGrid>,
+}
+
+impl<'a, K: std::hash::Hash + Eq + Clone> OnlineClassifier<'a, K> {
+    /// A classifier replaying as `how` says.
+    pub fn new(how: &Replay<'a>) -> Self {
+        let settings = OnlineSettings {
+            segment_duration: how.segment_duration,
+            noise: how.noise,
+            fit: FitOptions::default(),
+            grid_laws: Some(SampleDensity::channel_laws(how.dt)),
+        };
+        OnlineClassifier {
+            profiler: OnlineProfiler::new(predictor_for(how.model), settings),
+            library: how.library,
+            heading_priors: how
+                .library
+                .priors
+                .iter()
+                .map(|p| PriorOnGrid::new(&p.heading, how.library.gamma))
+                .collect(),
+        }
+    }
+
+    /// Feed one observation of `track`; its classes when it closed a segment.
+    pub fn push(&mut self, track: &K, row: &Observation) -> Option<SegmentClass> {
+        let update = self.profiler.push(track, row)?;
+        let posterior_marginal = self
+            .profiler
+            .heading_grid(track)
+            .map(|g| {
+                posterior(
+                    &self
+                        .heading_priors
+                        .iter()
+                        .map(|p| g.ln_marginal(p))
+                        .collect::<Vec<_>>(),
+                )
+            })
+            .unwrap_or_default();
+        let posterior_profile = update
+            .profile
+            .map(|p| posterior(&profile_log_likelihoods(&p, self.library)))
+            .unwrap_or_default();
+        Some(SegmentClass {
+            segment: update.segment,
+            profile: update.profile,
+            class: (!posterior_marginal.is_empty()).then(|| argmax(&posterior_marginal)),
+            posterior: posterior_marginal,
+            posterior_profile,
+        })
+    }
+}
+
+/// Replay the rows of `tracks` (`sources[i]` names the source of track `i`) in the order
+/// `arrivals` gives (track index, observation), through the [`OnlineClassifier`].
+pub fn replay(
+    tracks: &[Track],
+    sources: &[String],
+    arrivals: impl IntoIterator<Item = (usize, Observation)>,
+    how: &Replay,
+) -> Vec<SegmentEvent> {
+    let mut classifier = OnlineClassifier::new(how);
     let mut events = Vec::new();
-    for (i, k) in arrival_order(tracks) {
-        let (file, track) = &tracks[i];
-        let row = &track.rows[k];
-        if let Some(update) = profiler.push(&i, row) {
-            let marginal = profiler
-                .heading_grid(&i)
-                .map(|g| {
-                    posterior(
-                        &heading_priors
-                            .iter()
-                            .map(|p| g.ln_marginal(p))
-                            .collect::<Vec<_>>(),
-                    )
-                })
-                .unwrap_or_default();
-            let by_profile = update
-                .profile
-                .map(|p| posterior(&profile_log_likelihoods(&p, library)))
-                .unwrap_or_default();
+    for (i, row) in arrivals {
+        if let Some(c) = classifier.push(&i, &row) {
             events.push(SegmentEvent {
                 t: row.t,
-                file: file.clone(),
-                track_id: track.id.clone(),
-                segment: update.segment,
-                profile: update.profile,
-                class: (!marginal.is_empty()).then(|| library.names[argmax(&marginal)].clone()),
-                posterior: marginal,
-                posterior_profile: by_profile,
+                file: sources[i].clone(),
+                track_id: tracks[i].id.clone(),
+                segment: c.segment,
+                profile: c.profile,
+                class: c.class.map(|k| how.library.names[k].clone()),
+                posterior: c.posterior,
+                posterior_profile: c.posterior_profile,
             });
         }
     }

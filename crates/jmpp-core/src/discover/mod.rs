@@ -3,6 +3,7 @@
 //!
 //! * [`batch`]: classes of recorded tracks from their rate-invariant profiles, and the
 //!   nearest-centre classification by a saved library (`jmpp profile --discover`);
+//! * [`recognizer`]: the [`recognizer::ClassRecognizer`] trait that the online recognizers share;
 //! * [`recognition`]: re-clustering of profiles with a cluster-count criterion (BIC, or the
 //!   paper's), stable class ids, births and deaths;
 //! * [`class_mixture`]: classes as a mixture of the paper's class priors over each object's
@@ -24,3 +25,4 @@ pub mod class_mixture;
 pub mod hyper_fit;
 pub mod novelty_test;
 pub mod recognition;
+pub mod recognizer;

@@ -10,37 +10,104 @@ use crate::filter::unknown_input::{DelayedInputEstimator, InputEstimate};
 use crate::model::linear::{InputTreatment, LinearModel};
 use crate::model::observation::Observation;
 
-/// The start of a track: the index of its first estimated row and the state after that row.
-/// Without a prior, the first measured row initiates the state ([`Filter::initiate`]). With
-/// one, the state starts from the prior at its time (each track's first row when the prior
-/// has none); the first row at or after that time is its first estimate: a time update to it
-/// when it is later, and a measurement update when it is measured. `None`: no such row.
-#[inline]
-pub fn begin_track<F: Filter>(filter: &F, rows: &[Observation]) -> Option<(usize, F::State)> {
-    match filter.prior() {
-        None => {
-            let first = rows.iter().position(|r| r.measurement.is_some())?;
-            let z = rows[first].measurement.as_ref().expect("measured row");
-            Some((first, filter.initiate(z)))
-        }
-        Some(prior) => {
-            let t0 = prior.t.unwrap_or(rows.first()?.t);
-            let first = rows.iter().position(|r| r.t >= t0)?;
-            let mut state = filter.start(&prior);
-            if rows[first].t > t0 {
-                filter.predict(&mut state, rows[first].t - t0);
-            }
-            if let Some(z) = &rows[first].measurement {
-                filter.update(&mut state, z);
-            }
-            Some((first, state))
+/// One track's filter fed one row at a time: the push form of Step 1 that the batch run
+/// ([`run_track`]), the online profiler and a streaming engine share, so they cannot disagree.
+///
+/// Without a prior, rows before the first measurement give no estimate and the first
+/// measurement initiates the state ([`Filter::initiate`]). With the model's prior
+/// ([`Filter::prior`]), the state starts from it at its time (the track's first row when the
+/// prior has none); rows before that time give no estimate, and the first row at or after it
+/// gets a time update to it when it is later and a measurement update when it is measured.
+/// Every later row: a time update over the interval, then a measurement update when measured.
+/// Time must not decrease (the readers reject rows that go back).
+#[derive(Clone, Copy, Debug)]
+pub struct TrackFilter<S> {
+    state: Option<S>,
+    last_t: f64,
+    /// The prior's time once the first row fixed it.
+    start_t: Option<f64>,
+}
+
+impl<S> Default for TrackFilter<S> {
+    fn default() -> Self {
+        TrackFilter {
+            state: None,
+            last_t: f64::NEG_INFINITY,
+            start_t: None,
         }
     }
 }
 
+impl<S: Copy> TrackFilter<S> {
+    /// A track that has seen no row.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Whether the track has an estimate yet.
+    pub fn is_started(&self) -> bool {
+        self.state.is_some()
+    }
+
+    /// The current estimate, if any.
+    pub fn state(&self) -> Option<&S> {
+        self.state.as_ref()
+    }
+
+    /// Time of the last row that updated the estimate.
+    pub fn last_time(&self) -> f64 {
+        self.last_t
+    }
+
+    /// Feed one row; the estimate after it, when there is one.
+    #[inline]
+    pub fn push<F: Filter<State = S>>(&mut self, filter: &F, row: &Observation) -> Option<&S> {
+        match &mut self.state {
+            Some(state) => {
+                filter.predict(state, row.t - self.last_t);
+                if let Some(z) = &row.measurement {
+                    filter.update(state, z);
+                }
+            }
+            None => match filter.prior() {
+                None => {
+                    let z = row.measurement.as_ref()?;
+                    self.state = Some(filter.initiate(z));
+                }
+                Some(prior) => {
+                    let t0 = *self.start_t.get_or_insert(prior.t.unwrap_or(row.t));
+                    if row.t < t0 {
+                        return None;
+                    }
+                    let mut state = filter.start(&prior);
+                    if row.t > t0 {
+                        filter.predict(&mut state, row.t - t0);
+                    }
+                    if let Some(z) = &row.measurement {
+                        filter.update(&mut state, z);
+                    }
+                    self.state = Some(state);
+                }
+            },
+        }
+        self.last_t = row.t;
+        self.state.as_ref()
+    }
+}
+
+/// The start of a track: the index of its first estimated row and the state after that row
+/// ([`TrackFilter`]'s rules). `None`: no such row.
+#[inline]
+pub fn begin_track<F: Filter>(filter: &F, rows: &[Observation]) -> Option<(usize, F::State)> {
+    let mut track = TrackFilter::new();
+    rows.iter()
+        .enumerate()
+        .find_map(|(i, row)| track.push(filter, row).map(|s| (i, *s)))
+}
+
 /// Run `filter` along `rows` (in time order) and call `sink(row_index, state)` after each row
-/// from the first measured one on. Rows before the first measurement have no estimate and are
-/// not passed to `sink`; the number of such rows is returned so callers can report them.
+/// from the first estimated one on ([`TrackFilter`]). Rows before it have no estimate and are
+/// not passed to `sink`; their number is returned so callers can report them.
 ///
 /// No allocation happens here: the per-row work is one `predict` and at most one `update`.
 #[inline]
@@ -49,20 +116,15 @@ pub fn run_track<F: Filter>(
     rows: &[Observation],
     mut sink: impl FnMut(usize, &F::State),
 ) -> usize {
-    let Some((first, mut state)) = begin_track(filter, rows) else {
-        return rows.len();
-    };
-    let mut t_prev = rows[first].t;
-    sink(first, &state);
-    for (i, row) in rows.iter().enumerate().skip(first + 1) {
-        filter.predict(&mut state, row.t - t_prev);
-        if let Some(z) = &row.measurement {
-            filter.update(&mut state, z);
+    let mut track = TrackFilter::new();
+    let mut first = None;
+    for (i, row) in rows.iter().enumerate() {
+        if let Some(state) = track.push(filter, row) {
+            first.get_or_insert(i);
+            sink(i, state);
         }
-        t_prev = row.t;
-        sink(i, &state);
     }
-    first
+    first.unwrap_or(rows.len())
 }
 
 /// The filtered estimates of a track as Gaussians, with the index of the row each belongs to.

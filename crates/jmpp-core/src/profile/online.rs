@@ -26,6 +26,7 @@
 
 use crate::classify::scorer::object_evidence;
 use crate::filter::kalman::{Filter, Gaussian};
+use crate::filter::tracking::TrackFilter;
 use crate::model::mobility::{ChannelProfile, MotionProfile};
 use crate::model::observation::Observation;
 use crate::profile::acceleration::{extract, EstimationNoise};
@@ -63,8 +64,7 @@ pub struct ProfileUpdate<K> {
 
 #[derive(Clone, Debug)]
 struct TrackState<S> {
-    filter: Option<S>,
-    last_t: f64,
+    filter: TrackFilter<S>,
     segment_start: f64,
     /// Row times and estimates of the current segment.
     times: Vec<f64>,
@@ -133,8 +133,7 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
             .tracks
             .entry(track.clone())
             .or_insert_with(|| TrackState {
-                filter: None,
-                last_t: row.t,
+                filter: TrackFilter::new(),
                 segment_start: row.t,
                 times: Vec::new(),
                 states: Vec::new(),
@@ -143,23 +142,11 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
                 sums: [([0.0; 3], 0); 3],
                 grids: [None, None, None],
             });
-        match (&mut entry.filter, &row.measurement) {
-            (None, None) => return None,
-            (None, Some(z)) => {
-                entry.filter = Some(self.filter.initiate(z));
-                entry.segment_start = row.t;
-            }
-            (Some(s), z) => {
-                self.filter.predict(s, row.t - entry.last_t);
-                if let Some(z) = z {
-                    self.filter.update(s, z);
-                }
-            }
+        let was_started = entry.filter.is_started();
+        let g = self.filter.gaussian(entry.filter.push(&self.filter, row)?);
+        if !was_started {
+            entry.segment_start = row.t;
         }
-        entry.last_t = row.t;
-        let g = self
-            .filter
-            .gaussian(entry.filter.as_ref().expect("initiated"));
         entry.times.push(row.t);
         entry.filtered += 1;
         if entry.filtered > START_UP_STATES {

@@ -1,0 +1,103 @@
+//! Event sinks: where a stream of results goes, one event at a time ([`EventSink`]). Two
+//! kinds: [`JsonLines`] (one JSON document a line, any serialisable event) and CSV writers
+//! for one event kind each ([`SegmentCsv`] for the online classifier's segment events).
+
+use jmpp_core::classify::online::SegmentEvent;
+use std::io::{self, Write};
+
+/// Where events go.
+pub trait EventSink<E: ?Sized> {
+    /// Write one event.
+    fn send(&mut self, event: &E) -> io::Result<()>;
+    /// Flush what is buffered; the sink is complete after it.
+    fn finish(&mut self) -> io::Result<()>;
+}
+
+/// One JSON document per line (JSON Lines).
+pub struct JsonLines<W: Write> {
+    out: io::BufWriter<W>,
+}
+
+impl<W: Write> JsonLines<W> {
+    /// Lines into `out`.
+    pub fn new(out: W) -> Self {
+        JsonLines {
+            out: io::BufWriter::new(out),
+        }
+    }
+}
+
+impl<E: serde::Serialize + ?Sized, W: Write> EventSink<E> for JsonLines<W> {
+    fn send(&mut self, event: &E) -> io::Result<()> {
+        serde_json::to_writer(&mut self.out, event)?;
+        self.out.write_all(b"\n")
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// The online classifier's segment events as CSV: `t,file,track_id,segment,class`, the
+/// posterior per class (`p[NAME]`), the profile posterior per class (`p_profile[NAME]`), and
+/// the running profile per channel. Numbers in shortest round-trip form.
+pub struct SegmentCsv<W: Write> {
+    out: io::BufWriter<W>,
+    classes: usize,
+}
+
+impl<W: Write> SegmentCsv<W> {
+    /// A CSV of segment events under the classes `names`, header written.
+    pub fn new(out: W, names: &[String]) -> io::Result<Self> {
+        let mut out = io::BufWriter::new(out);
+        write!(out, "t,file,track_id,segment,class")?;
+        for n in names {
+            write!(out, ",p[{n}]")?;
+        }
+        for n in names {
+            write!(out, ",p_profile[{n}]")?;
+        }
+        for ch in ["speed", "heading", "vertical"] {
+            write!(out, ",{ch}_rate,{ch}_mean,{ch}_variance")?;
+        }
+        writeln!(out)?;
+        Ok(SegmentCsv {
+            out,
+            classes: names.len(),
+        })
+    }
+}
+
+impl<W: Write> EventSink<SegmentEvent> for SegmentCsv<W> {
+    fn send(&mut self, e: &SegmentEvent) -> io::Result<()> {
+        let out = &mut self.out;
+        write!(
+            out,
+            "{:?},{},{},{},{}",
+            e.t,
+            e.file,
+            e.track_id,
+            e.segment,
+            e.class.as_deref().unwrap_or("")
+        )?;
+        for post in [&e.posterior, &e.posterior_profile] {
+            if post.is_empty() {
+                write!(out, "{}", ",".repeat(self.classes))?;
+            }
+            for p in post {
+                write!(out, ",{p:?}")?;
+            }
+        }
+        match &e.profile {
+            Some(p) => {
+                for c in [p.speed, p.heading, p.vertical] {
+                    write!(out, ",{:?},{:?},{:?}", c.rate, c.mean, c.variance)?;
+                }
+            }
+            None => write!(out, "{}", ",".repeat(9))?,
+        }
+        writeln!(out)
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
