@@ -7,7 +7,7 @@
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::discover::batch::{
-    classify_by_centres, discover, AgreementScore, DiscoverySettings, FEATURE_NAMES,
+    classify_by_centres, discover, score_against_labels, DiscoverySettings, FEATURE_NAMES,
 };
 use jmpp_core::filter::tracking::Gate;
 use jmpp_core::model::linear::LinearModel;
@@ -114,38 +114,27 @@ pub fn run(
             "no track has a '{col}' column"
         );
     }
-    // Per class: members by label.
-    let mut members: Vec<BTreeMap<String, usize>> = vec![BTreeMap::new(); classes];
-    for (&i, &c) in &class_of {
-        if let Some(l) = label(&tracks[i]) {
-            *members[c].entry(l).or_default() += 1;
-        }
-    }
-    // Scores over tracks with enough rows.
-    let scored: Vec<usize> = class_of
-        .keys()
-        .copied()
-        .filter(|&i| tracks[i].rows.len() >= settings.min_points && label(&tracks[i]).is_some())
-        .collect();
-    let scored_labels: Vec<String> = scored.iter().map(|&i| label(&tracks[i]).unwrap()).collect();
-    let scored_refs: Vec<&str> = scored_labels.iter().map(String::as_str).collect();
-    let scored_classes: Vec<usize> = scored.iter().map(|i| class_of[i]).collect();
-    let (pur, ari) = if settings.truth_column.is_some() {
-        let score = AgreementScore::of(&scored_classes, &scored_refs);
-        (score.purity, score.ari)
-    } else {
-        (None, None)
-    };
-    // The same over the tracks labelled with one of --score-labels.
-    let subset: Vec<usize> = (0..scored.len())
-        .filter(|&k| settings.score_labels.iter().any(|l| *l == scored_labels[k]))
-        .collect();
-    let subset_score = (!settings.score_labels.is_empty()).then(|| {
-        let classes: Vec<usize> = subset.iter().map(|&k| scored_classes[k]).collect();
-        let labels: Vec<&str> = subset.iter().map(|&k| scored_refs[k]).collect();
-        let score = AgreementScore::of(&classes, &labels);
-        (score.purity, score.ari)
+    let labels: Vec<Option<String>> = tracks.iter().map(label).collect();
+    let scores = settings.truth_column.as_ref().map(|_| {
+        score_against_labels(
+            &found,
+            tracks,
+            &labels,
+            settings.min_points,
+            &settings.score_labels,
+        )
     });
+    let members = scores
+        .as_ref()
+        .map_or_else(|| vec![BTreeMap::new(); classes], |s| s.members.clone());
+    let scored = scores.as_ref().map_or(0, |s| s.scored);
+    let (pur, ari) = scores
+        .as_ref()
+        .map_or((None, None), |s| (s.overall.purity, s.overall.ari));
+    let subset_score = scores
+        .as_ref()
+        .and_then(|s| s.subset)
+        .map(|s| (s.items, s.purity, s.ari));
 
     let mut out = create_file(&settings.out)?;
     write!(
@@ -271,12 +260,12 @@ pub fn run(
             "library_classes_unseen": settings.start.as_ref().map(|_| &unseen),
             "features": FEATURE_NAMES,
             "criterion": "bic",
-            "scored_tracks": scored.len(),
+            "scored_tracks": scored,
             "min_points": settings.min_points,
             "purity": pur,
             "ari": ari,
-            "labelled_subset": subset_score.map(|(p, a)| serde_json::json!({
-                "labels": settings.score_labels, "tracks": subset.len(),
+            "labelled_subset": subset_score.map(|(n, p, a)| serde_json::json!({
+                "labels": settings.score_labels, "tracks": n,
                 "purity": p, "ari": a,
             })),
         })),
@@ -308,15 +297,15 @@ pub fn run(
             if let (Some(p), Some(col)) = (pur, &settings.truth_column) {
                 println!(
                     "against '{col}' over {} tracks with >= {} rows: purity {p:.3}, ARI {}",
-                    scored.len(),
+                    scored,
                     settings.min_points,
                     ari.map_or("n/a".into(), |a| format!("{a:.3}"))
                 );
             }
-            if let Some((p, a)) = subset_score {
+            if let Some((n, p, a)) = subset_score {
                 println!(
                     "over the {} of them labelled {}: purity {}, ARI {}",
-                    subset.len(),
+                    n,
                     settings.score_labels.join(", "),
                     p.map_or("n/a".into(), |p| format!("{p:.3}")),
                     a.map_or("n/a".into(), |a| format!("{a:.3}"))

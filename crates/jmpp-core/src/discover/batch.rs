@@ -459,6 +459,57 @@ impl AgreementScore {
     }
 }
 
+/// A discovery scored against known labels (never used to learn).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LabelScores {
+    /// Per class: its members by label.
+    pub members: Vec<BTreeMap<String, usize>>,
+    /// Profiled, labelled tracks with at least the least rows asked: the ones scored.
+    pub scored: usize,
+    /// The classes' agreement with the labels over the scored tracks.
+    pub overall: AgreementScore,
+    /// The same over the scored tracks whose label is one of a chosen set, when one is given.
+    pub subset: Option<AgreementScore>,
+}
+
+/// Score `found` against `labels` (one per input track, `None` where a track has none) over
+/// the profiled tracks with at least `min_rows` rows, and over those of them labelled with
+/// one of `subset` (none when empty).
+pub fn score_against_labels(
+    found: &Discovery,
+    tracks: &[Track],
+    labels: &[Option<String>],
+    min_rows: usize,
+    subset: &[String],
+) -> LabelScores {
+    let mut members: Vec<BTreeMap<String, usize>> = vec![BTreeMap::new(); found.names.len()];
+    for (&i, &c) in found.used.iter().zip(&found.assignment) {
+        if let Some(l) = &labels[i] {
+            *members[c].entry(l.clone()).or_default() += 1;
+        }
+    }
+    let scored: Vec<(usize, &str)> = found
+        .used
+        .iter()
+        .zip(&found.assignment)
+        .filter(|(&i, _)| tracks[i].rows.len() >= min_rows)
+        .filter_map(|(&i, &c)| labels[i].as_deref().map(|l| (c, l)))
+        .collect();
+    let (classes, names): (Vec<usize>, Vec<&str>) = scored.iter().copied().unzip();
+    let chosen: Vec<(usize, &str)> = scored
+        .iter()
+        .copied()
+        .filter(|(_, l)| subset.iter().any(|s| s == l))
+        .collect();
+    let (sub_classes, sub_names): (Vec<usize>, Vec<&str>) = chosen.into_iter().unzip();
+    LabelScores {
+        members,
+        scored: scored.len(),
+        overall: AgreementScore::of(&classes, &names),
+        subset: (!subset.is_empty()).then(|| AgreementScore::of(&sub_classes, &sub_names)),
+    }
+}
+
 /// One track classified by a discovered library.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct LibraryClass {
