@@ -4,7 +4,7 @@
 //! have different units); the clusters found are turned into one decision per trajectory
 //! (K-means: the majority of its points' clusters; FCM: the largest summed membership), and
 //! clusters are mapped to labels by the assignment that maximises matches
-//! ([`crate::numeric::assignment`]).
+//! ([`crate::assignment`]).
 
 pub use jmpp_core::numeric::kmeans::kmeans;
 use jmpp_core::numeric::kmeans::{dist2, seed_centres};

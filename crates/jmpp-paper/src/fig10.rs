@@ -93,7 +93,7 @@ pub struct Fig10Args {
     pub channels: Vec<ChannelArg>,
     /// How each class's Beta and Gamma are refitted: by marginal likelihood of its members'
     /// data (`marginal`), or by maximum likelihood on their point profiles (`profiles`, the
-    /// paper's wording and the default of sessions 2–7).
+    /// paper's wording).
     #[arg(long, value_enum, default_value_t = RefitArg::Marginal)]
     pub refit: RefitArg,
     /// How the objects are grouped into classes each round: by the recognizer on the running

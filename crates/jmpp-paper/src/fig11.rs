@@ -40,10 +40,9 @@ pub enum CriterionArg {
     /// `--heading-density` says otherwise.
     Default,
     /// BIC over full-covariance Gaussian mixtures with a uniform background component, on
-    /// posterior-mean heading profiles (`jmpp_core::profile::posterior`); no free scale. The
-    /// default of sessions 4–6.
+    /// posterior-mean heading profiles (`jmpp_core::profile::posterior`); no free scale.
     BicBackground,
-    /// BIC over full-covariance Gaussian mixtures on the EM profiles (session 3's default).
+    /// BIC over full-covariance Gaussian mixtures on the EM profiles.
     Bic,
     /// The paper's α Σw + (1 − α) β n_C with α = 0.2, β = 10 and the notes' feature scale 35.
     Paper,
@@ -179,7 +178,7 @@ fn profiles(
                 t.profile.heading
             } else {
                 let fit = if source == ProfileSource::Em {
-                    // The EM fit sees the start-up samples too (as since session 3).
+                    // The EM fit sees the start-up samples too.
                     let (a, n) = heading_changes(model, noise, &t.rows, 0)?;
                     fit_channel(&a, &n, &FitOptions::default()).map(|f| f.profile)
                 } else {

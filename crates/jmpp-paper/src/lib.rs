@@ -6,7 +6,7 @@
 //! the measurement noise), [`fig10`] and [`fig11`] (online learning of hyper-parameters and of
 //! new classes); [`classes`] is the labelled-set experiment behind Tables 2–3 and Fig. 9. Beside
 //! them: the [`demo`] that tours the pipeline on the Table 1 scenario, and the filter
-//! throughput [`bench`]. `jmpp reproduce`, `jmpp demo` and `jmpp bench` call this crate; no
+//! throughput [`bench`](mod@bench). `jmpp reproduce`, `jmpp demo` and `jmpp bench` call this crate; no
 //! product command (`simulate`, `track`, `profile`) depends on it, so a change made for a
 //! figure cannot change what jmpp writes on a user's data.
 

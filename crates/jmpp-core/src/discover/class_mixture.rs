@@ -19,9 +19,8 @@
 //! grid's box, but the M-step fits the unrestricted Beta and Gamma to the moments, ignoring the
 //! mass the box cuts off; the two agree wherever a class's posteriors stay inside the box. The
 //! exact M-step of the restricted priors (a two-parameter exponential family per axis on the
-//! grid, fitted by Newton's method) was tried in session 8 and made both figures worse: Fig. 11's
-//! P(5 classes) plateaued at 0.90, and Fig. 10's ratio after 10 × 80 points went from 201 to
-//! 300 (docs/REPRODUCING.md).
+//! grid, fitted by Newton's method) makes both figures worse: Fig. 11's P(5 classes) plateaus
+//! at 0.90, and Fig. 10's ratio after 10 × 80 points is 300 instead of 201 (docs/design.md).
 //!
 //! **Birth** ([`birth_test`]): with the current classes held fixed, one more class is fitted by
 //! EM (its Beta, Gamma and weight `π`), started on the objects the current classes explain
@@ -29,9 +28,9 @@
 //! `T = Σᵢ ln((1 − π) + π p_i,new / p_i,known)`, as in [`crate::discover::novelty_test`] but with the new
 //! class learned, and the class is born when `T` exceeds the BIC's price of its 5 parameters,
 //! `(5/2) ln N` (Schwarz 1978): no free scale. Holding the current classes fixed is what keeps
-//! the test from splitting a known class whose spread the model does not fit exactly. In our
-//! development runs a joint refit of 5 classes to Fig. 11's 4 known ones was preferred by
-//! ΔBIC 17–27 in 3 of 8 seeds, by splitting class 2 (docs/REPRODUCING.md).
+//! the test from splitting a known class whose spread the model does not fit exactly. A joint refit
+//! of 5 classes to Fig. 11's 4 known ones is preferred by ΔBIC 17–27 in 3 of 8 seeds, by
+//! splitting class 2 (docs/design.md).
 //!
 //! **Online** ([`MixtureRecognizer`]): the first round fits the mixture; every round runs one
 //! birth test, and the youngest class keeps being refitted with the older ones held.
@@ -659,8 +658,8 @@ pub struct MixtureSettings {
 ///
 /// Why the older classes are held: refitting them jointly with a newcomer lets EM split a known
 /// class whose spread the Beta × Gamma family does not fit exactly and hand half of it to the
-/// new class (in development runs, a "fifth class" of 20–40 class-2 objects and 9–14 of class 5,
-/// with a pure class 5 born later as a sixth); the youngest class is the one estimated from
+/// new class (measured: a "fifth class" of 20–40 class-2 objects and 9–14 of class 5, with a
+/// pure class 5 born later as a sixth; docs/design.md); the youngest class is the one estimated from
 /// the fewest objects, so it is the one that keeps learning. Births and deaths are logged with
 /// the round, with stable ids.
 #[derive(Clone, Debug)]

@@ -9,7 +9,7 @@
 //! **Estimation noise.** EM (eq. 6) needs the variance `σ_n²` of `â − a`. The literal
 //! pipeline lets EM estimate it, and then it absorbs the pulses (the reproduction notes: CSR
 //! 0.37–0.53). jmpp holds it fixed, **calibrated on a pulse-free simulation** with the same
-//! noises, time step, speed and filter ([`calibrate_noise`]): the speed and vertical channels
+//! noises, time step, speed and filter ([`crate::sim::calibration::calibrate_noise`]): the speed and vertical channels
 //! get a constant variance, the heading channel `c / v_xy²` (the heading of a velocity
 //! estimate with isotropic error `ε` has error ≈ `ε_⊥ / v_xy`, so its variance scales as
 //! 1/speed²), with `v_xy` the estimated speed at that step. We chose calibration over a

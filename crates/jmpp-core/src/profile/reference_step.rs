@@ -19,7 +19,7 @@
 //!   against the paper's per-step Θ the fitted rate is up to twice and the mean about half
 //!   (heading, simulated λ = 0.05, μ = 0.3: 0.097 and 0.156 at both 1 s and 5 s, the test
 //!   below).
-//! * **Noise calibrated at the data's interval** ([`calibration_scenario`]): the estimation
+//! * **Noise calibrated at the data's interval** ([`crate::sim::calibration::calibration_scenario`]): the estimation
 //!   noise (which includes the mover's own process noise, integrated over a window) is
 //!   measured on pulse-free tracks of the base scenario's movers (simulated at its 1 s step,
 //!   or finer for faster data, with its process noise per second) observed at the track's
@@ -37,8 +37,8 @@
 //! The test `one_mover_sampled_at_1_s_and_5_s_gets_the_same_profile` shows the same
 //! simulated mover sampled at 1 s and at 5 s getting the same speed and heading profile
 //! within three standard errors of 24 tracks (it prints heading rate 0.097 at both rates and
-//! mean 0.156 at both). In a development run (code not kept) the filtered velocities used
-//! before gave 0.058 against 0.075 and 0.264 against 0.204 on 36 tracks.
+//! mean 0.156 at both). The filtered velocities in place of the windows' mean velocities give
+//! 0.058 against 0.075 and 0.264 against 0.204 on 36 tracks (docs/design.md).
 //!
 //! This is our choice where the paper, which samples every 1 s, is silent. Its limits: the
 //! slab of the sum of several pulses is not exactly normal; irregular intervals are converted
