@@ -16,10 +16,9 @@ use jmpp_core::model::linear::{LinearModel, MeasurementNoise};
 use jmpp_core::model::mobility::{ChannelProfile, MotionProfile};
 use jmpp_core::profile::acceleration::extract;
 use jmpp_core::profile::batch::START_UP_STATES;
-use jmpp_core::profile::fit::{fit_channel, FitOptions};
-use jmpp_core::profile::posterior::{
-    grid_likelihood, posterior_mean_profile_with, GridLikelihood, PriorOnGrid, SampleDensity,
-};
+use jmpp_core::profile::channel_profiler::{ChannelProfiler, EmProfiler, PosteriorMeanProfiler};
+use jmpp_core::profile::fit::FitOptions;
+use jmpp_core::profile::posterior::{grid_likelihood, GridLikelihood, PriorOnGrid, SampleDensity};
 use jmpp_core::sim::calibration::calibrate;
 use jmpp_core::sim::simulation::{simulate, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
@@ -130,7 +129,7 @@ enum ProfileSource {
     Truth,
     /// The EM fit of Steps 1–2.
     Em,
-    /// The posterior mean ([`posterior_mean_profile_with`]) of the same acceleration series.
+    /// The grid posterior mean ([`PosteriorMeanProfiler`]) of the same acceleration series.
     PosteriorMean,
 }
 
@@ -171,20 +170,21 @@ fn profiles(
     density: SampleDensity,
 ) -> anyhow::Result<Vec<(usize, MotionProfile)>> {
     let tracks = simulate(scenario, seed)?;
+    let em = EmProfiler(FitOptions::default());
+    let posterior = PosteriorMeanProfiler(density);
     tracks
         .par_iter()
         .map(|t| {
             let h = if source == ProfileSource::Truth {
                 t.profile.heading
             } else {
-                let fit = if source == ProfileSource::Em {
-                    // The EM fit sees the start-up samples too.
-                    let (a, n) = heading_changes(model, noise, &t.rows, 0)?;
-                    fit_channel(&a, &n, &FitOptions::default()).map(|f| f.profile)
-                } else {
-                    let (a, n) = heading_changes(model, noise, &t.rows, START_UP_STATES)?;
-                    posterior_mean_profile_with(&a, &n, density)
+                // The EM fit sees the start-up samples too.
+                let (profiler, skip): (&dyn ChannelProfiler, usize) = match source {
+                    ProfileSource::Em => (&em, 0),
+                    _ => (&posterior, START_UP_STATES),
                 };
+                let (a, n) = heading_changes(model, noise, &t.rows, skip)?;
+                let fit = profiler.profile(&a, &n);
                 fit.ok_or_else(|| anyhow::anyhow!("track {} too short to profile", t.id))?
             };
             Ok((t.class, heading_only(h)))

@@ -2,6 +2,8 @@
 //! filtered states to motion profiles Θ̂.
 //!
 //! * [`acceleration`]: speed, heading and vertical changes and their estimation noise;
+//! * [`channel_profiler`]: the [`channel_profiler::ChannelProfiler`] trait (EM fit, grid
+//!   posterior mean);
 //! * [`fit`]: the EM fit of the spike-and-slab profile, eq. (6), with the noise held fixed;
 //! * [`posterior`]: a channel's grid likelihood of `(logit λ, ln σ²)`: posterior means and
 //!   marginal likelihoods under a class prior;
@@ -25,6 +27,7 @@
 
 pub mod acceleration;
 pub mod batch;
+pub mod channel_profiler;
 pub mod fit;
 pub mod online;
 pub mod posterior;
