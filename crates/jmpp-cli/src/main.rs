@@ -36,7 +36,20 @@ enum Command {
     Bench(jmpp_paper::bench::BenchArgs),
 }
 
+/// Let a closed pipe end the process quietly (status 141 in a shell), as Unix tools do, instead
+/// of every write to standard output failing with `EPIPE` and `println!` panicking. Rust
+/// ignores `SIGPIPE` by default; this restores the default action.
+fn restore_default_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: `signal` with `SIG_DFL` only resets the disposition of SIGPIPE, before any thread
+    // is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() {
+    restore_default_sigpipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo(a) => jmpp_paper::demo::run(a),

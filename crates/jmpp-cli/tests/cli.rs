@@ -213,3 +213,54 @@ fn missing_file_is_an_error_not_a_panic() {
     assert_eq!(out.status.code(), Some(1));
     assert!(stderr.contains("no-such-file.csv: cannot open"), "{stderr}");
 }
+
+/// `jmpp … | head`: when the reader closes the pipe early, jmpp ends quietly (killed by
+/// SIGPIPE, or exit 0), never with a panic. The output (every segment event of 300 tracks,
+/// about a megabyte) is far larger than a pipe's buffer, so jmpp is still writing when the
+/// pipe closes.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::{Command, Stdio};
+    let dir = tempfile::tempdir().unwrap();
+    let sim = jmpp(&["simulate", "--steps", "200", "--seed", "3"], dir.path());
+    assert!(sim.status.success());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_jmpp"))
+        .args([
+            "profile",
+            "observations.csv",
+            "--online",
+            "20",
+            "--format",
+            "json",
+        ])
+        .current_dir(dir.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read one byte, then close the pipe before the rest is written.
+    let mut stdout = child.stdout.take().unwrap();
+    let mut byte = [0u8; 1];
+    stdout.read_exact(&mut byte).unwrap();
+    drop(stdout);
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        status.success() || status.signal() == Some(SIGPIPE),
+        "{status:?}: {stderr}"
+    );
+}
+
+/// The signal number of SIGPIPE on Linux and the BSDs.
+#[cfg(unix)]
+const SIGPIPE: i32 = 13;
