@@ -27,11 +27,95 @@ pub fn create_dir(dir: &Path) -> anyhow::Result<()> {
         .map_err(|e| anyhow::anyhow!("cannot create directory {}: {e}", dir.display()))
 }
 
-/// Create a file for writing, with the path in the error.
-pub fn create_file(path: &Path) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
-    let f = std::fs::File::create(path)
+/// Create an output file, with the path in the error: written to a temporary file beside it
+/// and renamed onto `path` by [`OutputFile::finish`], so a failed run leaves no half-written
+/// file and an existing file is replaced whole or not at all.
+pub fn create_file(path: &Path) -> anyhow::Result<OutputFile> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow::anyhow!("cannot create {}: not a file name", path.display()))?;
+    let mut temp_name = std::ffi::OsString::from(".");
+    temp_name.push(name);
+    temp_name.push(format!(".jmpp-{}.tmp", std::process::id()));
+    let temp = path.with_file_name(temp_name);
+    let f = std::fs::File::create(&temp)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", path.display()))?;
-    Ok(std::io::BufWriter::new(f))
+    Ok(OutputFile {
+        path: path.to_path_buf(),
+        temp,
+        out: Some(std::io::BufWriter::new(f)),
+    })
+}
+
+/// A file being written ([`create_file`]): the data go to a temporary file in the same
+/// directory, which [`OutputFile::finish`] renames onto the target (a symlink there is
+/// replaced, not followed). Dropped without `finish`, it removes the temporary file.
+pub struct OutputFile {
+    path: std::path::PathBuf,
+    temp: std::path::PathBuf,
+    out: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl OutputFile {
+    /// Flush, and put the file in place.
+    pub fn finish(mut self) -> anyhow::Result<()> {
+        let out = self.out.take().expect("an unfinished file");
+        let write_error =
+            |e: std::io::Error| anyhow::anyhow!("writing {}: {e}", self.path.display());
+        let file = out.into_inner().map_err(|e| write_error(e.into_error()))?;
+        file.sync_all().map_err(write_error)?;
+        drop(file);
+        std::fs::rename(&self.temp, &self.path)
+            .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", self.path.display()))
+    }
+}
+
+impl std::io::Write for OutputFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.out.as_mut().expect("an unfinished file").write(buf)
+    }
+    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        self.out
+            .as_mut()
+            .expect("an unfinished file")
+            .write_all(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.out.as_mut().expect("an unfinished file").flush()
+    }
+}
+
+impl Drop for OutputFile {
+    fn drop(&mut self) {
+        if self.out.take().is_some() {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// Refuse, before anything is written, an output path that is one of the `inputs` or that
+/// another output also names (compared after resolving symlinks where the file exists).
+pub fn check_outputs(
+    inputs: &[std::path::PathBuf],
+    outputs: &[(&str, &Path)],
+) -> anyhow::Result<()> {
+    let key = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let inputs: Vec<std::path::PathBuf> = inputs.iter().map(|p| key(p)).collect();
+    for (k, (option, path)) in outputs.iter().enumerate() {
+        let out = key(path);
+        anyhow::ensure!(
+            !inputs.contains(&out),
+            "{option} {}: it is also an input; choose another output",
+            path.display()
+        );
+        if let Some((other, _)) = outputs[..k].iter().find(|(_, p)| key(p) == out) {
+            anyhow::bail!(
+                "{option} and {other} both name {}; choose different outputs",
+                path.display()
+            );
+        }
+    }
+    Ok(())
 }
 
 /// A progress bar on a terminal, hidden when standard error is not one.

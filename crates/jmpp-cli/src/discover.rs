@@ -99,6 +99,7 @@ pub fn run(
             "{}",
             jmpp_io::library::library_to_json(&found.library, Some(&record))
         )?;
+        f.finish()?;
     }
 
     let label = |t: &Track| -> Option<String> {
@@ -177,7 +178,7 @@ pub fn run(
             "input_variance": p.input_variance,
         }));
     }
-    out.flush()?;
+    out.finish()?;
 
     if let Some(path) = &settings.map {
         let mut series = Vec::new();
@@ -398,7 +399,7 @@ pub fn run_classify(
             "squared_distances": c.as_ref().map(|c| &c.squared_distances),
         }));
     }
-    csv.flush()?;
+    csv.finish()?;
     match format {
         Format::Json => print_json(&serde_json::json!({
             "rule": "nearest discovery centre",

@@ -28,7 +28,7 @@ pub fn run(
     for e in &events {
         csv.send(e)?;
     }
-    csv.finish()?;
+    csv.into_inner()?.finish()?;
     // Per track, the class of its last event with a profile.
     let mut last: Vec<Option<&SegmentEvent>> = vec![None; tracks.len()];
     let index: std::collections::HashMap<(&str, &str), usize> = tracks

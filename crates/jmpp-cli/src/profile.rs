@@ -110,6 +110,17 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         println!("{}", jmpp_io::library::library_to_json(&library, None));
         return Ok(());
     }
+    let mut outputs = vec![("--out", args.out.as_path())];
+    for (option, path) in [
+        ("--save-classes", &args.save_classes),
+        ("--map", &args.map),
+        ("--scatter", &args.scatter),
+    ] {
+        if let Some(p) = path {
+            outputs.push((option, p.as_path()));
+        }
+    }
+    jmpp_args::output::check_outputs(&args.input.files, &outputs)?;
     let input = args.input.read_clean()?;
     anyhow::ensure!(!input.tracks.is_empty(), "no tracks in the input");
     // The paper's scenario with the data's noises: the template of every noise calibration.
@@ -239,7 +250,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             "profile": {"speed": o.fits[0], "heading": o.fits[1], "vertical": o.fits[2]},
         }));
     }
-    out.flush()?;
+    out.finish()?;
     match args.format {
         Format::Json => print_json(&serde_json::json!({
             "method": args.method,

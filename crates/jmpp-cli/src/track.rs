@@ -8,6 +8,7 @@ use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::filter::tracking::{
     estimate_track, estimate_track_gated, predict_ahead, predictor_for, GateReport, TrackEstimates,
 };
+use jmpp_core::model::linear::InputTreatment;
 use jmpp_core::model::observation::median_interval;
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
 use rayon::prelude::*;
@@ -61,6 +62,18 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         gate.is_none() || !args.smooth,
         "--gate and --smooth cannot be combined yet"
     );
+    anyhow::ensure!(
+        args.inputs.is_none() || matches!(model.input, InputTreatment::Estimated { .. }),
+        "--inputs needs --unknown-input estimated"
+    );
+    let mut outputs = vec![("--out", args.out.as_path())];
+    if args.horizon > 0 {
+        outputs.push(("--predictions", args.predictions.as_path()));
+    }
+    if let Some(p) = &args.inputs {
+        outputs.push(("--inputs", p.as_path()));
+    }
+    jmpp_args::output::check_outputs(&args.input.files, &outputs)?;
     let input = args.input.read_clean()?;
     let tracks = &input.tracks;
     let results: Vec<(TrackEstimates, GateReport)> = tracks
@@ -89,7 +102,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             write_state_row(&mut out, &t.id, row.t, row.measurement.is_some(), g)?;
         }
     }
-    out.flush()
+    out.finish()
         .with_context(|| format!("writing {}", args.out.display()))?;
 
     let mut prediction_rows = 0usize;
@@ -110,7 +123,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
                 }
             }
         }
-        out.flush()
+        out.finish()
             .with_context(|| format!("writing {}", args.predictions.display()))?;
     }
 
@@ -137,7 +150,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
                 )?;
             }
         }
-        out.flush()?;
+        out.finish()?;
     }
 
     let states: usize = estimates.iter().map(|e| e.states.len()).sum();

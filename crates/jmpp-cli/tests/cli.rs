@@ -264,3 +264,113 @@ fn a_closed_pipe_ends_quietly() {
 /// The signal number of SIGPIPE on Linux and the BSDs.
 #[cfg(unix)]
 const SIGPIPE: i32 = 13;
+
+/// An output that is also an input, or two outputs with one path, is refused before anything
+/// is written; `--inputs` without the estimated input too. The input file is left as it was,
+/// and no output (nor a temporary file) is left behind.
+#[test]
+fn outputs_never_overwrite_inputs_or_each_other() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = jmpp(&["simulate", "--steps", "50", "--seed", "2"], dir.path());
+    assert!(sim.status.success());
+    let obs = dir.path().join("observations.csv");
+    let before = std::fs::read(&obs).unwrap();
+    let listing = |dir: &std::path::Path| {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    let files_before = listing(dir.path());
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["track", "observations.csv", "-o", "observations.csv"],
+            "also an input",
+        ),
+        (
+            &["track", "observations.csv", "-o", "./observations.csv"],
+            "also an input",
+        ),
+        (
+            &[
+                "track",
+                "observations.csv",
+                "--horizon",
+                "3",
+                "-o",
+                "a.csv",
+                "--predictions",
+                "a.csv",
+            ],
+            "--predictions and --out both name",
+        ),
+        (
+            &[
+                "track",
+                "observations.csv",
+                "--inputs",
+                "in.csv",
+                "-o",
+                "s.csv",
+            ],
+            "--inputs needs --unknown-input estimated",
+        ),
+    ];
+    for (args, message) in cases {
+        let out = jmpp(args, dir.path());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(message), "{args:?}: {stderr}");
+        assert_eq!(std::fs::read(&obs).unwrap(), before, "{args:?}");
+        assert_eq!(listing(dir.path()), files_before, "{args:?}");
+    }
+    let out = jmpp(
+        &[
+            "profile",
+            "observations.csv",
+            "--method",
+            "jmpp",
+            "-o",
+            "observations.csv",
+        ],
+        dir.path(),
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read(&obs).unwrap(), before);
+}
+
+/// An output replaces a symlink at its path instead of writing through it into the file the
+/// link points to.
+#[cfg(unix)]
+#[test]
+fn an_output_replaces_a_symlink_and_does_not_follow_it() {
+    let dir = tempfile::tempdir().unwrap();
+    assert!(
+        jmpp(&["simulate", "--steps", "50", "--seed", "2"], dir.path())
+            .status
+            .success()
+    );
+    std::fs::write(dir.path().join("precious.txt"), "keep me").unwrap();
+    std::os::unix::fs::symlink("precious.txt", dir.path().join("states.csv")).unwrap();
+    let out = jmpp(
+        &["track", "observations.csv", "-o", "states.csv"],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("precious.txt")).unwrap(),
+        "keep me"
+    );
+    let states = std::fs::read_to_string(dir.path().join("states.csv")).unwrap();
+    assert!(
+        states.starts_with("track_id,t,observed"),
+        "{}",
+        &states[..40]
+    );
+}

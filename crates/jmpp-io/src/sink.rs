@@ -67,6 +67,13 @@ impl<W: Write> SegmentCsv<W> {
     }
 }
 
+impl<W: Write> SegmentCsv<W> {
+    /// Flush, and give back the writer.
+    pub fn into_inner(self) -> io::Result<W> {
+        self.out.into_inner().map_err(|e| e.into_error())
+    }
+}
+
 impl<W: Write> EventSink<SegmentEvent> for SegmentCsv<W> {
     fn send(&mut self, e: &SegmentEvent) -> io::Result<()> {
         let out = &mut self.out;

@@ -124,13 +124,14 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             );
             let w = cv3d_workload(a.tracks, a.steps, a.missing, a.seed);
             let ids: Vec<String> = (0..w.tracks).map(|i| i.to_string()).collect();
+            let mut out = create_file(&a.out)?;
             write_observations(
-                create_file(&a.out)?,
+                &mut out,
                 ids.iter()
                     .enumerate()
                     .map(|(i, id)| (id.as_str(), w.track(i))),
             )?;
-            Ok(())
+            out.finish()
         }
     }
 }

@@ -82,8 +82,8 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
             }
         }
     }
-    states.flush()?;
-    predictions.flush()?;
+    states.finish()?;
+    predictions.finish()?;
 
     // Steps 2–3: profile every track and classify it with the paper's pipeline.
     let noise = calibrate(&scenario, &model, false, args.seed);
@@ -111,7 +111,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
     for (t, c) in tracks.iter().zip(&decided) {
         writeln!(classes_csv, "{},{},{}", t.id, t.class + 1, c + 1)?;
     }
-    classes_csv.flush()?;
+    classes_csv.finish()?;
 
     let f7 = fig7::compute(args.seed, &model, args.model.input_variance)?;
     fig7::plot(&f7, 0, dir)?;

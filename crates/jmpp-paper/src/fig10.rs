@@ -714,7 +714,7 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             c.mse.len()
         )?;
     }
-    csv.flush()?;
+    csv.finish()?;
     let mut series = Vec::new();
     for (i, &l) in args.segment_lengths.iter().enumerate() {
         let points = |f: fn(&Cell) -> &Vec<f64>| -> Vec<(f64, f64)> {

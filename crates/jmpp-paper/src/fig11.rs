@@ -299,7 +299,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
                 writeln!(f, "{rep},{},{i},{c},{},{}", r.seed, x[0], x[1])?;
             }
         }
-        f.flush()?;
+        f.finish()?;
     }
     let mut f = create_file(&args.output.out.join("fig11_counts.csv"))?;
     writeln!(f, "repetition,seed,n_new,classes")?;
@@ -308,7 +308,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
             writeln!(f, "{rep},{},{n},{k}", r.seed)?;
         }
     }
-    f.flush()?;
+    f.finish()?;
     let composition: Vec<(f64, Option<f64>)> = runs.iter().filter_map(|r| r.composition).collect();
     let mean = |x: Vec<f64>| (!x.is_empty()).then(|| x.iter().sum::<f64>() / x.len() as f64);
     let new_assigned = mean(composition.iter().map(|c| c.0).collect());
@@ -386,7 +386,7 @@ fn report(args: &Fig11Args, curve: Curve, extra: serde_json::Value) -> anyhow::R
     for (n, p) in n_new.iter().zip(&p_detect) {
         writeln!(csv, "{n},{p}")?;
     }
-    csv.flush()?;
+    csv.finish()?;
     line_chart(
         &args.output.out.join("fig11.svg"),
         &Chart {
@@ -613,7 +613,7 @@ fn run_oracle(
             writeln!(f, "{rep},{seed},{n},{x}")?;
         }
     }
-    f.flush()?;
+    f.finish()?;
     let null: Vec<f64> = statistics.iter().map(|(_, t)| t[0]).collect();
     let threshold = novelty_test::threshold(&null, ORACLE_FALSE_ALARM)
         .ok_or_else(|| anyhow::anyhow!("--oracle needs at least one repetition"))?;

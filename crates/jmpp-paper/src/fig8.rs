@@ -405,7 +405,7 @@ pub fn write(rows: &[Fig8Cell], dir: &Path, title: &str) -> anyhow::Result<()> {
             r.predictions
         )?;
     }
-    csv.flush()?;
+    csv.finish()?;
     let classes = rows.iter().map(|r| r.class).max().unwrap_or(0);
     let mut series = Vec::new();
     for class in 1..=classes {

@@ -58,7 +58,7 @@ pub fn run(args: Fig9Args) -> anyhow::Result<()> {
         let (m, s) = mean_std(v);
         writeln!(csv, "{sd},{name},{m},{s},{}", v.len())?;
     }
-    csv.flush()?;
+    csv.finish()?;
     let mut names: Vec<&String> = rows.iter().map(|r| &r.1).collect();
     names.dedup();
     names.sort();

@@ -51,7 +51,7 @@ pub fn run(args: Table2Args) -> anyhow::Result<()> {
             writeln!(csv, "{},{},{n}", p + 1, a + 1)?;
         }
     }
-    csv.flush()?;
+    csv.finish()?;
     match args.output.format {
         Format::Json => print_json(&serde_json::json!({
             "method": args.method,

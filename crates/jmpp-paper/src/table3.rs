@@ -58,7 +58,7 @@ pub fn run(args: Table3Args) -> anyhow::Result<()> {
             writeln!(csv, "{name},{seed},{csr}")?;
         }
     }
-    csv.flush()?;
+    csv.finish()?;
     match args.output.format {
         Format::Json => {
             let methods: serde_json::Map<String, serde_json::Value> = names
