@@ -13,6 +13,7 @@ use jmpp_core::filter::tracking::Gate;
 use jmpp_core::model::linear::LinearModel;
 use jmpp_core::model::observation::Track;
 use jmpp_core::sim::simulation::Scenario;
+use jmpp_io::csv_text::report_field;
 use jmpp_io::library::DiscoveryRecord;
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -143,7 +144,7 @@ pub fn run(
         "track_id,rows,samples,interval_s,median_speed,input_variance,class"
     )?;
     if let Some(c) = &settings.truth_column {
-        write!(out, ",{c}")?;
+        write!(out, ",{}", report_field(c))?;
     }
     for ch in ["speed", "heading", "vertical"] {
         write!(out, ",{ch}_rate,{ch}_mean,{ch}_variance")?;
@@ -156,16 +157,16 @@ pub fn run(
         write!(
             out,
             "{},{},{},{:?},{:?},{:?},{}",
-            t.id,
+            report_field(&t.id),
             t.rows.len(),
             p.samples,
             p.interval,
             p.median_speed,
             p.input_variance,
-            names[c]
+            report_field(&names[c])
         )?;
         if settings.truth_column.is_some() {
-            write!(out, ",{}", label(t).unwrap_or_default())?;
+            write!(out, ",{}", report_field(&label(t).unwrap_or_default()))?;
         }
         for ch in [p.profile.speed, p.profile.heading, p.profile.vertical] {
             write!(out, ",{:?},{:?},{:?}", ch.rate, ch.mean, ch.variance)?;
@@ -354,7 +355,7 @@ pub fn run_classify(
         write!(csv, ",{n}")?;
     }
     for n in &library.names {
-        write!(csv, ",d2[{n}]")?;
+        write!(csv, ",{}", report_field(&format!("d2[{n}]")))?;
     }
     writeln!(csv)?;
     let mut counts = vec![0usize; library.len()];
@@ -371,11 +372,12 @@ pub fn run_classify(
         }
         write!(
             csv,
-            "{file},{},{},{},{}",
-            t.id,
+            "{},{},{},{},{}",
+            report_field(file),
+            report_field(&t.id),
             t.rows.len(),
             c.as_ref().map_or(0, |c| c.samples),
-            name.as_deref().unwrap_or("")
+            report_field(name.as_deref().unwrap_or(""))
         )?;
         match c {
             Some(c) => {

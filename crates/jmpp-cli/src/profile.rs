@@ -11,6 +11,7 @@ use jmpp_core::classify::registry::Method;
 use jmpp_core::classify::scorer::{argmax, ClassLibrary};
 use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
 use jmpp_core::sim::simulation::{Dimensions, Scenario};
+use jmpp_io::csv_text::report_field;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -204,7 +205,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     let mut out = create_file(&args.out)?;
     write!(out, "file,track_id,samples,class")?;
     for n in &library.names {
-        write!(out, ",p[{n}]")?;
+        write!(out, ",{}", report_field(&format!("p[{n}]")))?;
     }
     for ch in ["speed", "heading", "vertical"] {
         write!(out, ",{ch}_rate,{ch}_mean,{ch}_variance,{ch}_status")?;
@@ -222,10 +223,11 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         counts[c] += 1;
         write!(
             out,
-            "{file},{},{},{}",
-            t.id,
+            "{},{},{},{}",
+            report_field(file),
+            report_field(&t.id),
             o.series.len(),
-            library.names[c]
+            report_field(&library.names[c])
         )?;
         for v in p {
             write!(out, ",{v:?}")?;

@@ -10,6 +10,7 @@ use jmpp_core::filter::tracking::{
 };
 use jmpp_core::model::linear::InputTreatment;
 use jmpp_core::model::observation::median_interval;
+use jmpp_io::csv_text::report_field;
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
 use rayon::prelude::*;
 use std::io::Write;
@@ -138,7 +139,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
                 writeln!(
                     out,
                     "{},{},{},{},{},{},{},{},{}",
-                    t.id,
+                    report_field(&t.id),
                     t.rows[*i].t,
                     u8::from(a.estimated),
                     a.input.x,

@@ -374,3 +374,32 @@ fn an_output_replaces_a_symlink_and_does_not_follow_it() {
         &states[..40]
     );
 }
+
+/// Track ids are written as RFC 4180 fields, and what a spreadsheet would run as a formula is
+/// neutralised: an id `a,b` reads back as one field, `=HYPERLINK(…)` as the text `'=HYPERLINK(…)`.
+#[test]
+fn track_ids_are_quoted_and_formulas_neutralised() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("track_id,t,x,y,z\n");
+    for id in ["\"a,b\"", "\"=HYPERLINK(\"\"http://x\"\")\"", "-7"] {
+        for k in 0..5 {
+            text += &format!("{id},{k},{},0,0\n", k * 3);
+        }
+    }
+    std::fs::write(dir.path().join("ids.csv"), text).unwrap();
+    let out = jmpp(&["track", "ids.csv", "--horizon", "1"], dir.path());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for file in ["states.csv", "predictions.csv"] {
+        let mut reader = csv::Reader::from_path(dir.path().join(file)).unwrap();
+        let mut ids: Vec<String> = reader
+            .records()
+            .map(|r| r.unwrap()[0].to_string())
+            .collect();
+        ids.dedup();
+        assert_eq!(ids, ["a,b", "'=HYPERLINK(\"http://x\")", "-7"], "{file}");
+    }
+}

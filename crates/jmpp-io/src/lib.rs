@@ -11,12 +11,14 @@
 //! * [`adsb`]: SBS-1 text, and Beast and AVR Mode S frames (feature `adsb`, with rs1090);
 //! * [`source`]: observation sources, one observation at a time in arrival order;
 //! * [`sink`]: event sinks (JSON Lines, CSV);
+//! * [`csv_text`]: RFC 4180 quoting of text fields, and neutralised spreadsheet formulas;
 //! * [`read_report`]: what readers do with bad rows, and what they count;
 //! * [`error`]: errors naming file, line and field.
 #![warn(missing_docs)]
 
 pub mod adsb;
 mod csv_records;
+pub mod csv_text;
 pub mod error;
 mod geodetic_rows;
 pub mod library;

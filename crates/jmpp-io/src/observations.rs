@@ -4,6 +4,7 @@
 //! Tracks may be interleaved; within a track time must increase.
 
 use crate::csv_records::{column, for_each_row, number, open_csv, time, track_id};
+use crate::csv_text::csv_field;
 use crate::error::{InputError, Problem};
 use crate::read_report::{BadRows, ReadReport};
 use jmpp_core::model::observation::{Measurement, Observation, Track};
@@ -122,6 +123,7 @@ pub fn write_observations<'a, W: Write>(
     let mut w = std::io::BufWriter::new(out);
     writeln!(w, "track_id,t,x,y,z")?;
     for (id, rows) in tracks {
+        let id = csv_field(id);
         for r in rows {
             match &r.measurement {
                 None => writeln!(w, "{id},{},,,", r.t)?,
@@ -227,5 +229,13 @@ mod tests {
         let (tracks, _) =
             read_observations_from(buf.as_slice(), Path::new("mem"), BadRows::Fail).unwrap();
         assert_eq!(tracks[0].rows, rows);
+        // Ids that need quoting read back as written.
+        for id in ["a,b", "say \"x\"", "=1+1"] {
+            let mut buf = Vec::new();
+            write_observations(&mut buf, [(id, rows.as_slice())]).unwrap();
+            let (tracks, _) =
+                read_observations_from(buf.as_slice(), Path::new("mem"), BadRows::Fail).unwrap();
+            assert_eq!(tracks[0].id, id);
+        }
     }
 }

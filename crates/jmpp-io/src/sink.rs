@@ -2,6 +2,7 @@
 //! kinds: [`JsonLines`] (one JSON document a line, any serialisable event) and CSV writers
 //! for one event kind each ([`SegmentCsv`] for the online classifier's segment events).
 
+use crate::csv_text::report_field;
 use jmpp_core::classify::online::SegmentEvent;
 use std::io::{self, Write};
 
@@ -51,10 +52,10 @@ impl<W: Write> SegmentCsv<W> {
         let mut out = io::BufWriter::new(out);
         write!(out, "t,file,track_id,segment,class")?;
         for n in names {
-            write!(out, ",p[{n}]")?;
+            write!(out, ",{}", report_field(&format!("p[{n}]")))?;
         }
         for n in names {
-            write!(out, ",p_profile[{n}]")?;
+            write!(out, ",{}", report_field(&format!("p_profile[{n}]")))?;
         }
         for ch in ["speed", "heading", "vertical"] {
             write!(out, ",{ch}_rate,{ch}_mean,{ch}_variance")?;
@@ -81,10 +82,10 @@ impl<W: Write> EventSink<SegmentEvent> for SegmentCsv<W> {
             out,
             "{:?},{},{},{},{}",
             e.t,
-            e.file,
-            e.track_id,
+            report_field(&e.file),
+            report_field(&e.track_id),
             e.segment,
-            e.class.as_deref().unwrap_or("")
+            report_field(e.class.as_deref().unwrap_or(""))
         )?;
         for post in [&e.posterior, &e.posterior_profile] {
             if post.is_empty() {

@@ -3,6 +3,7 @@
 //! Numbers are written with Rust's shortest round-trip formatting, so a file read back gives
 //! the same `f64` bit for bit, and the same seed gives the same bytes.
 
+use crate::csv_text::report_field;
 use jmpp_core::filter::kalman::Gaussian;
 use jmpp_core::sim::simulation::{Scenario, SimulatedTrack};
 use std::io::{self, Write};
@@ -32,7 +33,7 @@ pub fn write_state_row(
     observed: bool,
     g: &Gaussian,
 ) -> io::Result<()> {
-    write!(w, "{track_id},{t},{}", u8::from(observed))?;
+    write!(w, "{},{t},{}", report_field(track_id), u8::from(observed))?;
     write_gaussian(w, g)
 }
 
@@ -45,7 +46,7 @@ pub fn write_prediction_row(
     t_pred: f64,
     g: &Gaussian,
 ) -> io::Result<()> {
-    write!(w, "{track_id},{t},{horizon},{t_pred}")?;
+    write!(w, "{},{t},{horizon},{t_pred}", report_field(track_id))?;
     write_gaussian(w, g)
 }
 
