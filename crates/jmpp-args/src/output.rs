@@ -62,9 +62,7 @@ impl OutputFile {
         let out = self.out.take().expect("an unfinished file");
         let write_error =
             |e: std::io::Error| anyhow::anyhow!("writing {}: {e}", self.path.display());
-        let file = out.into_inner().map_err(|e| write_error(e.into_error()))?;
-        file.sync_all().map_err(write_error)?;
-        drop(file);
+        drop(out.into_inner().map_err(|e| write_error(e.into_error()))?);
         std::fs::rename(&self.temp, &self.path)
             .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", self.path.display()))
     }
@@ -94,21 +92,34 @@ impl Drop for OutputFile {
 }
 
 /// Refuse, before anything is written, an output path that is one of the `inputs` or that
-/// another output also names (compared after resolving symlinks where the file exists).
+/// another output also names (compared after resolving symlinks: the file's where it exists,
+/// else its directory's).
 pub fn check_outputs(
     inputs: &[std::path::PathBuf],
     outputs: &[(&str, &Path)],
 ) -> anyhow::Result<()> {
-    let key = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let key = |p: &Path| {
+        std::fs::canonicalize(p).unwrap_or_else(|_| {
+            let dir = match p.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d,
+                _ => Path::new("."),
+            };
+            match (std::fs::canonicalize(dir), p.file_name()) {
+                (Ok(d), Some(name)) => d.join(name),
+                _ => p.to_path_buf(),
+            }
+        })
+    };
     let inputs: Vec<std::path::PathBuf> = inputs.iter().map(|p| key(p)).collect();
+    let keys: Vec<std::path::PathBuf> = outputs.iter().map(|(_, p)| key(p)).collect();
     for (k, (option, path)) in outputs.iter().enumerate() {
-        let out = key(path);
         anyhow::ensure!(
-            !inputs.contains(&out),
+            !inputs.contains(&keys[k]),
             "{option} {}: it is also an input; choose another output",
             path.display()
         );
-        if let Some((other, _)) = outputs[..k].iter().find(|(_, p)| key(p) == out) {
+        if let Some(j) = keys[..k].iter().position(|o| *o == keys[k]) {
+            let other = outputs[j].0;
             anyhow::bail!(
                 "{option} and {other} both name {}; choose different outputs",
                 path.display()

@@ -19,15 +19,9 @@ pub const SINUOSITY_WINDOW: usize = 10;
 fn describe(v: &[f64], out: &mut Vec<f64>) {
     let n = v.len().max(1) as f64;
     let mean = v.iter().sum::<f64>() / n;
-    let mut sorted = v.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let median = if sorted.is_empty() {
-        0.0
-    } else if sorted.len() % 2 == 1 {
-        sorted[sorted.len() / 2]
-    } else {
-        0.5 * (sorted[sorted.len() / 2 - 1] + sorted[sorted.len() / 2])
-    };
+    let median = jmpp_core::numeric::median::median(v).unwrap_or(0.0);
+    let min = v.iter().copied().min_by(f64::total_cmp).unwrap_or(0.0);
+    let max = v.iter().copied().max_by(f64::total_cmp).unwrap_or(0.0);
     let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
     let sd = var.sqrt();
     let skew = if sd > 0.0 {
@@ -35,14 +29,7 @@ fn describe(v: &[f64], out: &mut Vec<f64>) {
     } else {
         0.0
     };
-    out.extend([
-        mean,
-        median,
-        sorted.first().copied().unwrap_or(0.0),
-        sorted.last().copied().unwrap_or(0.0),
-        sd,
-        skew,
-    ]);
+    out.extend([mean, median, min, max, sd, skew]);
 }
 
 /// The 24 MPO features of a trajectory given as horizontal fixes `(t, x, y)`.

@@ -79,11 +79,6 @@ pub fn run(
     let gated = found.gated;
     let used = &found.used;
     let points = &found.points;
-    let class_of: BTreeMap<usize, usize> = used
-        .iter()
-        .copied()
-        .zip(found.assignment.iter().copied())
-        .collect();
     let record = DiscoveryRecord::new(
         found.saved.clone(),
         serde_json::json!({
@@ -153,7 +148,7 @@ pub fn run(
     let mut json_tracks = Vec::new();
     for (i, t) in tracks.iter().enumerate() {
         let Some(p) = &profiles[i] else { continue };
-        let c = class_of[&i];
+        let c = found.class_of(i).expect("a profiled track has a class");
         write!(
             out,
             "{},{},{},{:?},{:?},{:?},{}",
@@ -184,7 +179,7 @@ pub fn run(
     if let Some(path) = &settings.map {
         let mut series = Vec::new();
         let mut named = vec![false; classes];
-        for (&i, &c) in &class_of {
+        for (&i, &c) in used.iter().zip(&found.assignment) {
             let points: Vec<(f64, f64)> = tracks[i]
                 .rows
                 .iter()

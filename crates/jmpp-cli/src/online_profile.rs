@@ -18,10 +18,6 @@ pub fn run(
     format: Format,
 ) -> anyhow::Result<()> {
     let (library, segment_duration) = (how.library, how.segment_duration);
-    anyhow::ensure!(
-        segment_duration.is_finite() && segment_duration > 0.0,
-        "--online must be a positive number of seconds, got {segment_duration}"
-    );
     let arrivals = TrackReplay::new(tracks).map(|a| (a.track, a.observation));
     let events = replay(tracks, files, arrivals, how);
     let mut csv = SegmentCsv::new(create_file(out)?, &library.names)?;
@@ -31,14 +27,8 @@ pub fn run(
     csv.into_inner()?.finish()?;
     // Per track, the class of its last event with a profile.
     let mut last: Vec<Option<&SegmentEvent>> = vec![None; tracks.len()];
-    let index: std::collections::HashMap<(&str, &str), usize> = tracks
-        .iter()
-        .zip(files)
-        .enumerate()
-        .map(|(i, (t, f))| ((f.as_str(), t.id.as_str()), i))
-        .collect();
     for e in events.iter().filter(|e| e.class.is_some()) {
-        last[index[&(e.file.as_str(), e.track_id.as_str())]] = Some(e);
+        last[e.track] = Some(e);
     }
     let mut counts = vec![0usize; library.len()];
     for e in last.iter().flatten() {

@@ -111,6 +111,12 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         println!("{}", jmpp_io::library::library_to_json(&library, None));
         return Ok(());
     }
+    if let Some(seconds) = args.online {
+        anyhow::ensure!(
+            seconds.is_finite() && seconds > 0.0,
+            "--online must be a positive number of seconds, got {seconds}"
+        );
+    }
     let mut outputs = vec![("--out", args.out.as_path())];
     for (option, path) in [
         ("--save-classes", &args.save_classes),

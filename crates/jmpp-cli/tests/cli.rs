@@ -302,7 +302,7 @@ fn outputs_never_overwrite_inputs_or_each_other() {
                 "-o",
                 "a.csv",
                 "--predictions",
-                "a.csv",
+                "./a.csv",
             ],
             "--predictions and --out both name",
         ),

@@ -109,3 +109,20 @@ impl<W: Write> EventSink<SegmentEvent> for SegmentCsv<W> {
         self.out.flush()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_lines_writes_one_document_a_line() {
+        let mut buf = Vec::new();
+        {
+            let mut sink = JsonLines::new(&mut buf);
+            sink.send(&serde_json::json!({"a": 1})).unwrap();
+            sink.send(&[1.5, 2.0]).unwrap();
+            EventSink::<[f64; 2]>::finish(&mut sink).unwrap();
+        }
+        assert_eq!(String::from_utf8(buf).unwrap(), "{\"a\":1}\n[1.5,2.0]\n");
+    }
+}

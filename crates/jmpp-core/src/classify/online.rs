@@ -36,6 +36,9 @@ pub struct SegmentEvent {
     pub file: String,
     /// The track.
     pub track_id: String,
+    /// The track's index in the replayed tracks (not written out).
+    #[serde(skip)]
+    pub track: usize,
     /// The segment's index within its track (1-based).
     pub segment: usize,
     /// The running profile after eq. (9), once every channel has had a fit.
@@ -166,6 +169,7 @@ pub fn replay(
                 t: row.t,
                 file: sources[i].clone(),
                 track_id: tracks[i].id.clone(),
+                track: i,
                 segment: c.segment,
                 profile: c.profile,
                 class: c.class.map(|k| how.library.names[k].clone()),

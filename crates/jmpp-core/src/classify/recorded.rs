@@ -9,6 +9,7 @@ use crate::classify::scorer::{posterior, ClassLibrary, ObjectEvidence};
 use crate::filter::tracking::EstimationError;
 use crate::model::linear::LinearModel;
 use crate::model::observation::{median_interval, Track};
+use crate::numeric::median::median_high;
 use crate::profile::acceleration::EstimationNoise;
 use crate::profile::batch::evidence_for_tracks;
 use crate::profile::fit::FitOptions;
@@ -33,22 +34,19 @@ pub enum RecordedError {
 }
 
 /// The calibration scenario for `tracks` under `library`: the paper's movers with the model's
-/// noises, at the tracks' median interval (the median over tracks of each track's median
-/// interval), planar when every track is horizontal-only, with the library's classes (300
+/// noises, at the tracks' typical interval (the higher median over tracks of each track's
+/// median interval), planar when every track is horizontal-only, with the library's classes (300
 /// objects each, for a training set).
 pub fn calibration_scenario_for(
     tracks: &[Track],
     model: &LinearModel,
     library: &ClassLibrary,
 ) -> Result<Scenario, RecordedError> {
-    if tracks.is_empty() {
-        return Err(RecordedError::NoTracks);
-    }
     let mut steps: Vec<f64> = tracks.iter().map(|t| median_interval(&t.rows)).collect();
-    steps.sort_by(f64::total_cmp);
+    let dt = median_high(&mut steps).ok_or(RecordedError::NoTracks)?;
     let planar = tracks.iter().all(|t| t.is_horizontal_only());
     let mut scenario = scenario_for_model(model)?;
-    scenario.dt = steps[steps.len() / 2];
+    scenario.dt = dt;
     scenario.dimensions = if planar {
         Dimensions::Planar
     } else {

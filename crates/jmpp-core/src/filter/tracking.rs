@@ -49,16 +49,6 @@ impl<S: Copy> TrackFilter<S> {
         self.state.is_some()
     }
 
-    /// The current estimate, if any.
-    pub fn state(&self) -> Option<&S> {
-        self.state.as_ref()
-    }
-
-    /// Time of the last row that updated the estimate.
-    pub fn last_time(&self) -> f64 {
-        self.last_t
-    }
-
     /// Feed one row; the estimate after it, when there is one.
     #[inline]
     pub fn push<F: Filter<State = S>>(&mut self, filter: &F, row: &Observation) -> Option<&S> {
