@@ -1,12 +1,34 @@
-//! `jmpp profile --online T`: the events of [`jmpp_core::classify::online::replay`] as CSV,
-//! and a summary per class.
+//! `jmpp profile --online T`: the tracks replayed in arrival order through the streaming
+//! engine (`jmpp-engine`) with profiling and the class library on; each closed segment's
+//! `profile` and `class` events as one CSV row, and a summary per class.
 
 use jmpp_args::output::{create_file, print_json, Format};
-use jmpp_core::classify::online::{replay, Replay, SegmentEvent};
+use jmpp_core::classify::online::online_settings;
+use jmpp_core::classify::scorer::ClassLibrary;
+use jmpp_core::filter::track_cleaning::{CleaningSettings, RepeatedPositions};
+use jmpp_core::filter::tracking::predictor_for;
+use jmpp_core::model::linear::LinearModel;
 use jmpp_core::model::observation::Track;
-use jmpp_io::sink::{EventSink, SegmentCsv};
+use jmpp_core::profile::acceleration::EstimationNoise;
+use jmpp_engine::{Engine, EngineSettings, EventBody};
+use jmpp_io::sink::{EventSink, SegmentCsv, SegmentEvent};
 use jmpp_io::source::TrackReplay;
+use std::collections::HashSet;
 use std::path::Path;
+
+/// How to replay.
+pub struct Replay<'a> {
+    /// Step 1's model.
+    pub model: &'a LinearModel,
+    /// The estimation noise of the accelerations.
+    pub noise: EstimationNoise,
+    /// The classes.
+    pub library: &'a ClassLibrary,
+    /// Segment duration T (s).
+    pub segment_duration: f64,
+    /// The data's typical step (s): the projected-normal law's interval.
+    pub dt: f64,
+}
 
 /// Run the replay and report: the events as CSV (`out`), and a summary (per track its last
 /// event; per class how many tracks end in it) as a table or JSON with every event.
@@ -18,21 +40,66 @@ pub fn run(
     format: Format,
 ) -> anyhow::Result<()> {
     let (library, segment_duration) = (how.library, how.segment_duration);
-    let arrivals = TrackReplay::new(tracks).map(|a| (a.track, a.observation));
-    let events = replay(tracks, files, arrivals, how);
+    let settings = EngineSettings {
+        // The tracks are cleaned already: nothing to drop, keep, or split again.
+        cleaning: CleaningSettings {
+            max_gap: f64::INFINITY,
+            repeated: RepeatedPositions::Keep,
+        },
+        idle_timeout: f64::MAX,
+        max_tracks: tracks.len().max(1),
+        profiling: Some(online_settings(how.noise, segment_duration, how.dt)),
+        library: Some(library.clone()),
+        ..EngineSettings::new(*how.model)
+    };
+    let mut engine =
+        Engine::new(predictor_for(how.model), settings).map_err(|e| anyhow::anyhow!(e))?;
+    let mut emitted = Vec::new();
+    let mut events: Vec<SegmentEvent> = Vec::new();
+    let mut collect = |emitted: &mut Vec<jmpp_engine::Event>| {
+        let mut profile = None;
+        for e in emitted.drain(..) {
+            match e.body {
+                EventBody::Profile(p) => profile = Some(p),
+                EventBody::Class(c) => {
+                    let p = profile.take().expect("a class event follows its profile");
+                    events.push(SegmentEvent {
+                        t: e.t,
+                        file: c.name.source.to_string(),
+                        track_id: c.name.track.to_string(),
+                        segment: c.segment,
+                        profile: p.profile,
+                        class: c.class,
+                        posterior: c.posterior,
+                        posterior_profile: c.posterior_profile,
+                    });
+                }
+                _ => {}
+            }
+        }
+    };
+    for a in TrackReplay::new(tracks) {
+        engine.push(
+            &files[a.track],
+            &tracks[a.track].id,
+            &a.observation,
+            &mut emitted,
+        );
+        collect(&mut emitted);
+    }
+    engine.finish(&mut emitted);
+    collect(&mut emitted);
     let mut csv = SegmentCsv::new(create_file(out)?, &library.names)?;
     for e in &events {
         csv.send(e)?;
     }
     csv.into_inner()?.finish()?;
-    // Per track, the class of its last event with a profile.
-    let mut last: Vec<Option<&SegmentEvent>> = vec![None; tracks.len()];
-    for e in events.iter().filter(|e| e.class.is_some()) {
-        last[e.track] = Some(e);
-    }
+    // Per track, the class of its last event with a class.
+    let mut seen = HashSet::new();
     let mut counts = vec![0usize; library.len()];
-    for e in last.iter().flatten() {
-        if let Some(c) = &e.class {
+    for e in events.iter().rev().filter(|e| e.class.is_some()) {
+        if seen.insert((&e.file, &e.track_id)) {
+            let c = e.class.as_ref().expect("filtered");
             counts[library
                 .names
                 .iter()
@@ -40,7 +107,7 @@ pub fn run(
                 .expect("a library class")] += 1;
         }
     }
-    let unclassified = last.iter().filter(|e| e.is_none()).count();
+    let unclassified = tracks.len() - seen.len();
     match format {
         Format::Json => print_json(&serde_json::json!({
             "segment_duration": segment_duration,

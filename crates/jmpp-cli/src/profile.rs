@@ -5,7 +5,7 @@ use crate::input::InputArgs;
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
-use jmpp_core::classify::online::Replay;
+use crate::online_profile::Replay;
 use jmpp_core::classify::recorded::{calibration_scenario_for, classify_tracks, Classified};
 use jmpp_core::classify::registry::Method;
 use jmpp_core::classify::scorer::{argmax, ClassLibrary};

@@ -25,7 +25,7 @@ fn main() {
         segment_duration: 60.0,
         noise,
         fit: FitOptions::default(),
-        grid_laws: Some(SampleDensity::channel_laws(scenario.dt)),
+        grid_laws: SampleDensity::channel_laws(scenario.dt).map(Some),
     };
     let mut profiler = OnlineProfiler::new(predictor_for(&model), settings);
     // Each class's heading prior on the grid.

@@ -3,8 +3,33 @@
 //! for one event kind each ([`SegmentCsv`] for the online classifier's segment events).
 
 use crate::csv_text::report_field;
-use jmpp_core::classify::online::SegmentEvent;
+use jmpp_core::model::mobility::MotionProfile;
 use std::io::{self, Write};
+
+/// One closed segment of one track with its classes: the engine's `profile` and `class`
+/// events of that segment together, as `jmpp profile --online` reports them.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SegmentEvent {
+    /// Time of the row that closed the segment (s).
+    pub t: f64,
+    /// The input file.
+    pub file: String,
+    /// The track.
+    pub track_id: String,
+    /// The segment's index within its track (1-based).
+    pub segment: usize,
+    /// The running profile after eq. (9), once every channel has had a fit.
+    pub profile: Option<MotionProfile>,
+    /// The most probable class under `posterior` (`None` before the heading channel has a
+    /// segment of at least 10 samples).
+    pub class: Option<String>,
+    /// The class-marginal posterior of the heading changes so far, per class of the library
+    /// (empty when `class` is `None`).
+    pub posterior: Vec<f64>,
+    /// `P(c | Θ̂^(s))` by eqs. (7)–(8) on the running profile's heading channel (empty without
+    /// a profile).
+    pub posterior_profile: Vec<f64>,
+}
 
 /// Where events go.
 pub trait EventSink<E: ?Sized> {

@@ -411,7 +411,11 @@ pub fn compute(
         segment_duration: segment_length as f64 * s.dt,
         noise: calibrate(&s, model, false, seed),
         fit: FitOptions::default(),
-        grid_laws: (refit == RefitArg::Marginal).then_some(laws),
+        grid_laws: if refit == RefitArg::Marginal {
+            laws.map(Some)
+        } else {
+            [None; 3]
+        },
     };
     let mut profiler = OnlineProfiler::new(predictor_for(model), settings);
     let mut recognizer = Recognizer::new(RecognitionSettings {
@@ -446,7 +450,7 @@ pub fn compute(
                     &series.vertical[a..b],
                 ],
                 [&noise[0][a..b], &noise[1][a..b], &noise[2][a..b]],
-                laws,
+                laws.map(Some),
             );
         }
         let truth_pops = |c: usize| {

@@ -48,7 +48,7 @@ pub fn shifted_features(p: &MotionProfile) -> [f64; 2] {
 }
 
 /// How the number of clusters is chosen.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Criterion {
     /// Lowest BIC of a full-covariance Gaussian mixture (no free scale).
     Bic,
@@ -463,7 +463,7 @@ pub fn match_identities(new: &[Vec<f64>], old: &[Vec<f64>]) -> Vec<Option<usize>
 }
 
 /// A class the recognizer currently knows.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RecognizedClass {
     /// Stable id.
     pub id: usize,
@@ -476,7 +476,7 @@ pub struct RecognizedClass {
 }
 
 /// A change of the class set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ClassEvent {
     /// A class appeared at this round.
     Born {
@@ -495,7 +495,7 @@ pub enum ClassEvent {
 }
 
 /// Settings of the recognizer.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RecognitionSettings {
     /// The criterion for the number of clusters.
     pub criterion: Criterion,
@@ -515,7 +515,7 @@ pub struct RecognitionSettings {
 }
 
 /// The online class recognizer.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Recognizer {
     settings: RecognitionSettings,
     /// The current classes.

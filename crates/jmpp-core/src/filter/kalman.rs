@@ -27,7 +27,7 @@ use crate::model::observation::{Measurement, ObservedAxes};
 use nalgebra::Matrix3;
 
 /// A Gaussian state estimate: mean and covariance on `[x y z vx vy vz]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Gaussian {
     /// Mean.
     pub mean: StateVector,
@@ -157,7 +157,7 @@ impl Filter for DenseKalman {
 
 /// Per-track state of [`AxisKalman`]: the mean on `[x y z vx vy vz]` and, per axis, the
 /// symmetric 2×2 covariance `[pp, pv, vv]` of (position, velocity). 120 bytes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AxisState {
     /// Mean `[x y z vx vy vz]`.
     pub mean: [f64; 6],

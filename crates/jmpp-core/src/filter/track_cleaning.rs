@@ -17,7 +17,7 @@
 use crate::model::observation::Observation;
 
 /// What to do with a row that repeats the previous fix's position.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum RepeatedPositions {
     /// Treat it as a missing observation (default).
     #[default]
@@ -27,7 +27,7 @@ pub enum RepeatedPositions {
 }
 
 /// Settings of the cleaning.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CleaningSettings {
     /// Longest time between consecutive rows of one piece (s).
     pub max_gap: f64,
@@ -45,7 +45,7 @@ impl Default for CleaningSettings {
 }
 
 /// Counts of what the cleaning did.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct CleaningReport {
     /// Rows in.
     pub rows: usize,
@@ -76,38 +76,59 @@ impl CleaningReport {
     }
 }
 
-/// Clean one track's rows (in non-decreasing time order) into pieces.
-pub fn clean_track(
-    rows: &[Observation],
-    settings: &CleaningSettings,
-) -> (Vec<Vec<Observation>>, CleaningReport) {
-    let mut report = CleaningReport {
-        rows: rows.len(),
-        ..Default::default()
-    };
-    let mut pieces: Vec<Vec<Observation>> = Vec::new();
-    let mut current: Vec<Observation> = Vec::new();
-    let mut last_fix: Option<crate::model::observation::Measurement> = None;
-    let mut last_raw: Option<Observation> = None;
-    for row in rows {
-        if let Some(prev) = &last_raw {
+/// What [`RowCleaner::push`] made of a row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CleanedRow {
+    /// Dropped: the previous row again.
+    ExactDuplicate,
+    /// Dropped: the previous row's time with another position.
+    DuplicateTime,
+    /// Kept (its repeated position possibly made missing); `new_piece`: it starts a new piece
+    /// after a gap longer than [`CleaningSettings::max_gap`].
+    Row {
+        /// The row to filter.
+        row: Observation,
+        /// Whether it starts a new piece.
+        new_piece: bool,
+    },
+}
+
+/// The cleaning of one track, one row at a time: the push form that [`clean_track`] and a
+/// streaming engine share. Rows must come in non-decreasing time order.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RowCleaner {
+    last_fix: Option<crate::model::observation::Measurement>,
+    last_raw: Option<Observation>,
+}
+
+impl RowCleaner {
+    /// Clean one row, counting what was done in `report`.
+    pub fn push(
+        &mut self,
+        row: &Observation,
+        settings: &CleaningSettings,
+        report: &mut CleaningReport,
+    ) -> CleanedRow {
+        report.rows += 1;
+        let mut new_piece = false;
+        if let Some(prev) = &self.last_raw {
             if prev == row {
                 report.exact_duplicates += 1;
-                continue;
+                return CleanedRow::ExactDuplicate;
             }
             if row.t == prev.t {
                 report.duplicate_times += 1;
-                continue;
+                return CleanedRow::DuplicateTime;
             }
             if row.t - prev.t > settings.max_gap {
                 report.gap_splits += 1;
-                pieces.push(std::mem::take(&mut current));
-                last_fix = None;
+                new_piece = true;
+                self.last_fix = None;
             }
         }
-        last_raw = Some(*row);
+        self.last_raw = Some(*row);
         let mut row = *row;
-        if let (Some(z), Some(prev)) = (&row.measurement, &last_fix) {
+        if let (Some(z), Some(prev)) = (&row.measurement, &self.last_fix) {
             if z == prev {
                 report.repeated_positions += 1;
                 if settings.repeated == RepeatedPositions::Missing {
@@ -116,9 +137,28 @@ pub fn clean_track(
             }
         }
         if row.measurement.is_some() {
-            last_fix = row.measurement;
+            self.last_fix = row.measurement;
         }
-        current.push(row);
+        CleanedRow::Row { row, new_piece }
+    }
+}
+
+/// Clean one track's rows (in non-decreasing time order) into pieces ([`RowCleaner`]).
+pub fn clean_track(
+    rows: &[Observation],
+    settings: &CleaningSettings,
+) -> (Vec<Vec<Observation>>, CleaningReport) {
+    let mut report = CleaningReport::default();
+    let mut pieces: Vec<Vec<Observation>> = Vec::new();
+    let mut current: Vec<Observation> = Vec::new();
+    let mut cleaner = RowCleaner::default();
+    for row in rows {
+        if let CleanedRow::Row { row, new_piece } = cleaner.push(row, settings, &mut report) {
+            if new_piece {
+                pieces.push(std::mem::take(&mut current));
+            }
+            current.push(row);
+        }
     }
     if !current.is_empty() {
         pieces.push(current);

@@ -20,7 +20,7 @@ use crate::model::observation::Observation;
 /// gets a time update to it when it is later and a measurement update when it is measured.
 /// Every later row: a time update over the interval, then a measurement update when measured.
 /// Time must not decrease (the readers reject rows that go back).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrackFilter<S> {
     state: Option<S>,
     last_t: f64,

@@ -138,7 +138,7 @@ impl ProcessNoise {
 
 /// Measurement noise `R` (the paper's `Q`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", content = "variance", rename_all = "snake_case")]
 pub enum MeasurementNoise {
     /// `σ²·I₃` (the paper: `I₃`).
     Isotropic(f64),

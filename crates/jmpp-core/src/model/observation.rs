@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 
 /// Which position axes a measurement observes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ObservedAxes {
     /// x, y and z.
     All,
@@ -14,7 +14,7 @@ pub enum ObservedAxes {
 }
 
 /// A position measurement `z(k) = H x(k) + ζ(k)` in the local East-North-Up frame (m).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Measurement {
     /// Measured position; `position.z` is ignored when `axes` is [`ObservedAxes::Horizontal`].
     pub position: Vector3<f64>,
@@ -50,7 +50,7 @@ impl Measurement {
 }
 
 /// One row of a track: a time and, when the sensor delivered one, a measurement.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Observation {
     /// Time (s).
     pub t: f64,

@@ -27,7 +27,7 @@ use crate::model::mobility::ChannelProfile;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the EM fit.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FitOptions {
     /// Fewest samples to fit at all.
     pub min_samples: usize,

@@ -36,7 +36,7 @@ use crate::profile::posterior::{accumulate_grids, GridLikelihood, SampleDensity}
 use std::collections::HashMap;
 
 /// Settings of the online profiler.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OnlineSettings {
     /// Segment duration T (s).
     pub segment_duration: f64,
@@ -44,9 +44,9 @@ pub struct OnlineSettings {
     pub noise: EstimationNoise,
     /// EM settings.
     pub fit: FitOptions,
-    /// When set, the sample law of each channel (speed, heading, vertical) for the running
-    /// grid likelihoods ([`OnlineProfiler::grids`]); `None` keeps point profiles only.
-    pub grid_laws: Option<[SampleDensity; 3]>,
+    /// Per channel (speed, heading, vertical), the sample law of its running grid likelihood
+    /// ([`OnlineProfiler::grids`]); a channel without one keeps its point profile only.
+    pub grid_laws: [Option<SampleDensity>; 3],
 }
 
 /// What the profiler reports when a track's segment closes.
@@ -62,10 +62,16 @@ pub struct ProfileUpdate<K> {
     pub profile: Option<MotionProfile>,
 }
 
-#[derive(Clone, Debug)]
-struct TrackState<S> {
-    filter: TrackFilter<S>,
-    segment_start: f64,
+/// One track's segment-wise profile, fed the track's filter estimates one at a time: the
+/// per-track part of [`OnlineProfiler`], which a streaming engine keeps beside its own filter
+/// state. Memory: the current segment's estimates (`(usize, Gaussian)` and a time, 352 bytes a
+/// row) plus, with [`OnlineSettings::grid_laws`], one grid of [`GRID_POINTS`] values per
+/// channel kept (27.8 KB each).
+///
+/// [`GRID_POINTS`]: crate::profile::posterior::GRID_POINTS
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrackProfile {
+    segment_start: Option<f64>,
     /// Row times and estimates of the current segment.
     times: Vec<f64>,
     states: Vec<(usize, Gaussian)>,
@@ -78,7 +84,112 @@ struct TrackState<S> {
     grids: [Option<GridLikelihood>; 3],
 }
 
-/// The online profiler over any [`Filter`].
+/// A closed segment, as [`TrackProfile::push`] reports it.
+#[derive(Clone, Debug)]
+pub struct SegmentUpdate {
+    /// Index of the segment that closed (1-based).
+    pub segment: usize,
+    /// The segment's own fits `θ̂^(s)` per channel (speed, heading, vertical).
+    pub segment_fits: [Option<ChannelFit>; 3],
+    /// The running profile `Θ̂^(s)` after eq. (9), once every channel has had a fit.
+    pub profile: Option<MotionProfile>,
+}
+
+impl TrackProfile {
+    /// A track with no estimate yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The running profile, once every channel has been fitted at least once.
+    pub fn profile(&self) -> Option<MotionProfile> {
+        let channel = |c: usize| -> Option<ChannelProfile> {
+            let (sum, n) = self.sums[c];
+            (n > 0).then(|| ChannelProfile {
+                rate: sum[0] / n as f64,
+                mean: sum[1] / n as f64,
+                variance: sum[2] / n as f64,
+            })
+        };
+        Some(MotionProfile {
+            speed: channel(0)?,
+            heading: channel(1)?,
+            vertical: channel(2)?,
+        })
+    }
+
+    /// The running grid likelihood of channel `c` (0 speed, 1 heading, 2 vertical), once it
+    /// has had a segment of at least 10 samples (with [`OnlineSettings::grid_laws`]).
+    pub fn grid(&self, c: usize) -> Option<&GridLikelihood> {
+        self.grids[c].as_ref()
+    }
+
+    /// Segments closed so far.
+    pub fn segments(&self) -> usize {
+        self.segments
+    }
+
+    /// Feed the track's filter estimate `g` at time `t` (each estimate of the track's
+    /// [`TrackFilter`], in order). Returns the update when it closed a segment.
+    pub fn push(&mut self, settings: &OnlineSettings, t: f64, g: Gaussian) -> Option<SegmentUpdate> {
+        let segment_start = *self.segment_start.get_or_insert(t);
+        self.times.push(t);
+        self.filtered += 1;
+        if self.filtered > START_UP_STATES {
+            self.states.push((self.times.len() - 1, g));
+        }
+        if t - segment_start < settings.segment_duration {
+            return None;
+        }
+        // Close the segment: Step 2 on it alone, then eq. (9).
+        let series = extract(&self.states, &self.times);
+        let evidence = object_evidence(series, &settings.noise, &settings.fit);
+        self.segments += 1;
+        for (c, fit) in evidence.fits.iter().enumerate() {
+            if let Some(f) = fit {
+                let (sum, n) = &mut self.sums[c];
+                sum[0] += f.profile.rate;
+                sum[1] += f.profile.mean;
+                sum[2] += f.profile.variance;
+                *n += 1;
+            }
+        }
+        if settings.grid_laws.iter().any(Option::is_some) {
+            let [n0, n1, n2] = &evidence.noise;
+            accumulate_grids(
+                &mut self.grids,
+                [
+                    &evidence.series.speed,
+                    &evidence.series.heading,
+                    &evidence.series.vertical,
+                ],
+                [n0, n1, n2],
+                settings.grid_laws,
+            );
+        }
+        // The boundary estimate starts the next segment.
+        self.times.clear();
+        self.states.clear();
+        self.times.push(t);
+        if self.filtered > START_UP_STATES {
+            self.states.push((0, g));
+        }
+        self.segment_start = Some(t);
+        Some(SegmentUpdate {
+            segment: self.segments,
+            segment_fits: evidence.fits,
+            profile: self.profile(),
+        })
+    }
+}
+
+#[derive(Clone, Debug)]
+struct TrackState<S> {
+    filter: TrackFilter<S>,
+    profile: TrackProfile,
+}
+
+/// The online profiler over any [`Filter`]: per track a [`TrackFilter`] and a [`TrackProfile`].
 pub struct OnlineProfiler<K, F: Filter> {
     filter: F,
     settings: OnlineSettings,
@@ -102,28 +213,28 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
 
     /// The running profile of a track, once every channel has been fitted at least once.
     pub fn profile(&self, track: &K) -> Option<MotionProfile> {
-        self.tracks.get(track).and_then(running_profile)
+        self.tracks.get(track).and_then(|s| s.profile.profile())
     }
 
     /// All running profiles that exist.
     pub fn profiles(&self) -> impl Iterator<Item = (&K, MotionProfile)> {
         self.tracks
             .iter()
-            .filter_map(|(k, s)| running_profile(s).map(|p| (k, p)))
+            .filter_map(|(k, s)| s.profile.profile().map(|p| (k, p)))
     }
 
     /// The running grid likelihoods of a track per channel (speed, heading, vertical), once
     /// every channel has had a segment of at least 10 samples; `None` without
     /// [`OnlineSettings::grid_laws`].
     pub fn grids(&self, track: &K) -> Option<[&GridLikelihood; 3]> {
-        let g = &self.tracks.get(track)?.grids;
-        Some([g[0].as_ref()?, g[1].as_ref()?, g[2].as_ref()?])
+        let p = &self.tracks.get(track)?.profile;
+        Some([p.grid(0)?, p.grid(1)?, p.grid(2)?])
     }
 
     /// The running grid likelihood of a track's heading channel alone (with
     /// [`OnlineSettings::grid_laws`], once it has had a segment of at least 10 samples).
     pub fn heading_grid(&self, track: &K) -> Option<&GridLikelihood> {
-        self.tracks.get(track)?.grids[1].as_ref()
+        self.tracks.get(track)?.profile.grid(1)
     }
 
     /// Feed one observation of `track`. Returns the update when it closed a segment.
@@ -134,84 +245,17 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
             .entry(track.clone())
             .or_insert_with(|| TrackState {
                 filter: TrackFilter::new(),
-                segment_start: row.t,
-                times: Vec::new(),
-                states: Vec::new(),
-                segments: 0,
-                filtered: 0,
-                sums: [([0.0; 3], 0); 3],
-                grids: [None, None, None],
+                profile: TrackProfile::new(),
             });
-        let was_started = entry.filter.is_started();
         let g = self.filter.gaussian(entry.filter.push(&self.filter, row)?);
-        if !was_started {
-            entry.segment_start = row.t;
-        }
-        entry.times.push(row.t);
-        entry.filtered += 1;
-        if entry.filtered > START_UP_STATES {
-            entry.states.push((entry.times.len() - 1, g));
-        }
-        if row.t - entry.segment_start < self.settings.segment_duration {
-            return None;
-        }
-        // Close the segment: Step 2 on it alone, then eq. (9).
-        let series = extract(&entry.states, &entry.times);
-        let evidence = object_evidence(series, &self.settings.noise, &self.settings.fit);
-        entry.segments += 1;
-        for (c, fit) in evidence.fits.iter().enumerate() {
-            if let Some(f) = fit {
-                let (sum, n) = &mut entry.sums[c];
-                sum[0] += f.profile.rate;
-                sum[1] += f.profile.mean;
-                sum[2] += f.profile.variance;
-                *n += 1;
-            }
-        }
-        if let Some(laws) = self.settings.grid_laws {
-            let [n0, n1, n2] = &evidence.noise;
-            accumulate_grids(
-                &mut entry.grids,
-                [
-                    &evidence.series.speed,
-                    &evidence.series.heading,
-                    &evidence.series.vertical,
-                ],
-                [n0, n1, n2],
-                laws,
-            );
-        }
-        // The boundary estimate starts the next segment.
-        entry.times.clear();
-        entry.states.clear();
-        entry.times.push(row.t);
-        if entry.filtered > START_UP_STATES {
-            entry.states.push((0, g));
-        }
-        entry.segment_start = row.t;
+        let u = entry.profile.push(&self.settings, row.t, g)?;
         Some(ProfileUpdate {
             track: track.clone(),
-            segment: entry.segments,
-            segment_fits: evidence.fits,
-            profile: running_profile(entry),
+            segment: u.segment,
+            segment_fits: u.segment_fits,
+            profile: u.profile,
         })
     }
-}
-
-fn running_profile<S>(s: &TrackState<S>) -> Option<MotionProfile> {
-    let channel = |c: usize| -> Option<ChannelProfile> {
-        let (sum, n) = s.sums[c];
-        (n > 0).then(|| ChannelProfile {
-            rate: sum[0] / n as f64,
-            mean: sum[1] / n as f64,
-            variance: sum[2] / n as f64,
-        })
-    };
-    Some(MotionProfile {
-        speed: channel(0)?,
-        heading: channel(1)?,
-        vertical: channel(2)?,
-    })
 }
 
 #[cfg(test)]
@@ -240,7 +284,7 @@ mod tests {
             segment_duration: 80.0,
             noise,
             fit: FitOptions::default(),
-            grid_laws: Some([SampleDensity::Gaussian; 3]),
+            grid_laws: [Some(SampleDensity::Gaussian); 3],
         };
         let filter = AxisKalman::new(model).unwrap();
         // Track after track.

@@ -28,7 +28,7 @@ const LN_VARIANCE_GRID: (f64, f64, usize) = (-9.0, 0.2, 61);
 
 /// How one sample is distributed about the pulse, given its total variance `v` (the noise's,
 /// plus the slab's `σ²` when a pulse happened).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum SampleDensity {
     /// `N(0, v)`: the paper's eq. (2) with Gaussian estimation noise.
     Gaussian,
@@ -231,10 +231,11 @@ pub fn accumulate_grids(
     running: &mut [Option<GridLikelihood>; 3],
     samples: [&[f64]; 3],
     noise: [&[f64]; 3],
-    laws: [SampleDensity; 3],
+    laws: [Option<SampleDensity>; 3],
 ) {
     for (c, r) in running.iter_mut().enumerate() {
-        if let Some(g) = grid_likelihood(samples[c], noise[c], laws[c]) {
+        let Some(law) = laws[c] else { continue };
+        if let Some(g) = grid_likelihood(samples[c], noise[c], law) {
             match r {
                 Some(r) => r.add(&g),
                 None => *r = Some(g),
@@ -265,7 +266,7 @@ fn ln_variance_at(j: usize) -> f64 {
 /// One channel's log-likelihood of `(logit λ, ln σ²)` on the grid (μ = 0), up to a constant
 /// that depends on the samples only: what [`posterior_mean_profile_with`] averages over, and
 /// what [`GridLikelihood::ln_marginal`] integrates against a class prior.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GridLikelihood {
     /// `ln L` at grid point `j · 57 + i` (row `j` of `ln σ²`, column `i` of `logit λ`).
     ln: Vec<f64>,

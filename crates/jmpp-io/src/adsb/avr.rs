@@ -4,7 +4,7 @@
 //! `not_position`). An untimed line is stamped on receipt on a live stream; in a file it is a
 //! `bad_frame`, since its time is unknown.
 
-use super::mode_s::ModeSDecoder;
+use super::mode_s::DecodeToTracks;
 use super::{decode_hex, AdsbOptions, FrameClock};
 use crate::error::{InputError, Problem};
 use crate::geodetic_rows::GeodeticTrack;
@@ -46,7 +46,7 @@ pub(crate) fn read_avr(
     options: &AdsbOptions,
     live: bool,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
-    let mut decoder = ModeSDecoder::new(options.reference);
+    let mut decoder = DecodeToTracks::new(options.reference);
     let mut clock = FrameClock::new(options.start_time, live);
     let mut frame = Vec::with_capacity(14);
     for (i, line) in reader.lines().enumerate() {
@@ -57,14 +57,14 @@ pub(crate) fn read_avr(
         if text.is_empty() {
             continue;
         }
-        decoder.report.rows += 1;
+        decoder.decoder.report.rows += 1;
         let bad = |message: String| {
             InputError::new(path, Some(line_no), None, Problem::BadFrame, message)
         };
         let ticks = match parse_line(text, &mut frame) {
             Ok(t) => t,
             Err(message) => {
-                bad_rows.reject(&mut decoder.report, bad(message))?;
+                bad_rows.reject(&mut decoder.decoder.report, bad(message))?;
                 continue;
             }
         };
@@ -73,11 +73,11 @@ pub(crate) fn read_avr(
                 "'{text}' has no timestamp: a file needs the '@' form (receiver timestamps); \
                  untimed lines are only read from a live stream"
             );
-            bad_rows.reject(&mut decoder.report, bad(message))?;
+            bad_rows.reject(&mut decoder.decoder.report, bad(message))?;
             continue;
         };
         if frame.len() == 2 {
-            decoder.report.count(Problem::NotPosition);
+            decoder.decoder.report.count(Problem::NotPosition);
             continue;
         }
         decoder.frame(t, &frame);

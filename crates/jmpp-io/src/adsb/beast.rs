@@ -5,7 +5,7 @@
 //! `not_position`; a frame cut short by a lone `0x1a`, or an unknown type, is a `bad_frame`
 //! and reading resynchronises at that escape.
 
-use super::mode_s::ModeSDecoder;
+use super::mode_s::DecodeToTracks;
 use super::{AdsbOptions, FrameClock};
 use crate::error::{InputError, Problem};
 use crate::geodetic_rows::GeodeticTrack;
@@ -86,7 +86,7 @@ pub(crate) fn read_beast(
         inner: reader,
         offset: 0,
     };
-    let mut decoder = ModeSDecoder::new(options.reference);
+    let mut decoder = DecodeToTracks::new(options.reference);
     let mut clock = FrameClock::new(options.start_time, live);
     let mut payload = Vec::with_capacity(21);
     // The byte after a frame that ended early at a lone escape: the next frame's type.
@@ -100,9 +100,9 @@ pub(crate) fn read_beast(
                 };
                 if b != ESCAPE {
                     // Bytes outside a frame: one bad frame, up to the next escape.
-                    decoder.report.rows += 1;
+                    decoder.decoder.report.rows += 1;
                     let error = bad(bytes.offset, &format!("0x{b:02x} outside a Beast frame"));
-                    bad_rows.reject(&mut decoder.report, error)?;
+                    bad_rows.reject(&mut decoder.decoder.report, error)?;
                     while !matches!(bytes.next().map_err(io)?, Some(ESCAPE) | None) {}
                 }
                 match bytes.next().map_err(io)? {
@@ -111,13 +111,13 @@ pub(crate) fn read_beast(
                 }
             }
         };
-        decoder.report.rows += 1;
+        decoder.decoder.report.rows += 1;
         let Some(len) = payload_len(kind) else {
             let error = bad(
                 bytes.offset,
                 &format!("unknown Beast frame type 0x{kind:02x}"),
             );
-            bad_rows.reject(&mut decoder.report, error)?;
+            bad_rows.reject(&mut decoder.decoder.report, error)?;
             continue;
         };
         payload.clear();
@@ -136,13 +136,13 @@ pub(crate) fn read_beast(
         }
         if payload.len() < len {
             bad_rows.reject(
-                &mut decoder.report,
+                &mut decoder.decoder.report,
                 bad(bytes.offset, "Beast frame cut short"),
             )?;
             continue;
         }
         if kind == b'1' || kind == b'4' {
-            decoder.report.count(Problem::NotPosition);
+            decoder.decoder.report.count(Problem::NotPosition);
             continue;
         }
         let ticks = payload[..6]

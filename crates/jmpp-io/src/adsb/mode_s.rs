@@ -7,9 +7,8 @@
 //! (`airborne_position_with_reference`, valid within 180 NM). Identification messages give
 //! the callsign.
 
-use super::{AircraftFix, AircraftTracks, AltitudeSource, FOOT};
+use super::{AircraftFix, AltitudeSource, FOOT};
 use crate::error::Problem;
-use crate::geodetic_rows::GeodeticTrack;
 use crate::read_report::ReadReport;
 use rs1090::decode::bds::bds05::Source;
 use rs1090::decode::cpr::{
@@ -18,12 +17,21 @@ use rs1090::decode::cpr::{
 use rs1090::decode::{adsb::ME, Message, DF, ICAO};
 use std::collections::BTreeMap;
 
-/// Decodes frames in time order into tracks, counting each.
+/// What one frame gave.
+pub(crate) enum Decoded {
+    /// A position (not yet counted as used: the caller decides).
+    Fix(AircraftFix),
+    /// An identification: the aircraft's callsign.
+    Callsign(u32, String),
+    /// Nothing (counted in the report).
+    Nothing,
+}
+
+/// Decodes frames in time order, counting each frame that gives no position.
 pub(crate) struct ModeSDecoder {
     aircraft: BTreeMap<ICAO, AircraftState>,
     receiver: Option<Position>,
     reference: Option<Position>,
-    tracks: AircraftTracks,
     pub(crate) report: ReadReport,
 }
 
@@ -38,23 +46,22 @@ impl ModeSDecoder {
             aircraft: BTreeMap::new(),
             receiver,
             reference: receiver,
-            tracks: AircraftTracks::default(),
             report: ReadReport::default(),
         }
     }
 
     /// One frame (7 or 14 bytes) received at Unix time `t`.
-    pub(crate) fn frame(&mut self, t: f64, bytes: &[u8]) {
+    pub(crate) fn frame(&mut self, t: f64, bytes: &[u8]) -> Decoded {
         let Ok(mut message) = Message::try_from(bytes) else {
             self.report.count(Problem::Undecodable);
-            return;
+            return Decoded::Nothing;
         };
         let (me, icao) = match &mut message.df {
             DF::ExtendedSquitterADSB(adsb) => (&mut adsb.message, adsb.icao24),
             DF::ExtendedSquitterTisB { cf, .. } => (&mut cf.me, cf.aa),
             _ => {
                 self.report.count(Problem::NotPosition);
-                return;
+                return Decoded::Nothing;
             }
         };
         let is_position = matches!(me, ME::BDS05 { .. } | ME::BDS06 { .. });
@@ -83,22 +90,19 @@ impl ModeSDecoder {
                 .zip(inner.longitude)
                 .map(|(lat, lon)| (lat, lon, None)),
             ME::BDS08 { inner, .. } => {
-                self.tracks.callsign(icao.0, &inner.callsign);
-                None
+                self.report.count(Problem::NotPosition);
+                return Decoded::Callsign(icao.0, inner.callsign.clone());
             }
             _ => None,
         };
         match fix {
-            Some((lat, lon, altitude)) => self.tracks.add(
-                AircraftFix {
-                    icao24: icao.0,
-                    t,
-                    lat,
-                    lon,
-                    altitude,
-                },
-                &mut self.report,
-            ),
+            Some((lat, lon, altitude)) => Decoded::Fix(AircraftFix {
+                icao24: icao.0,
+                t,
+                lat,
+                lon,
+                altitude,
+            }),
             None => {
                 let problem = if is_position {
                     Problem::PositionUnresolved
@@ -106,13 +110,38 @@ impl ModeSDecoder {
                     Problem::NotPosition
                 };
                 self.report.count(problem);
+                Decoded::Nothing
             }
+        }
+    }
+}
+
+/// Frames into tracks: a decoder and the tracks it builds (the batch readers' use).
+pub(crate) struct DecodeToTracks {
+    pub(crate) decoder: ModeSDecoder,
+    tracks: super::AircraftTracks,
+}
+
+impl DecodeToTracks {
+    pub(crate) fn new(reference: Option<(f64, f64)>) -> Self {
+        DecodeToTracks {
+            decoder: ModeSDecoder::new(reference),
+            tracks: super::AircraftTracks::default(),
+        }
+    }
+
+    /// One frame received at `t`.
+    pub(crate) fn frame(&mut self, t: f64, bytes: &[u8]) {
+        match self.decoder.frame(t, bytes) {
+            Decoded::Fix(fix) => self.tracks.add(fix, &mut self.decoder.report),
+            Decoded::Callsign(icao, c) => self.tracks.callsign(icao, &c),
+            Decoded::Nothing => {}
         }
     }
 
     /// The tracks and the counts.
-    pub(crate) fn finish(self) -> (Vec<GeodeticTrack>, ReadReport) {
-        (self.tracks.finish(), self.report)
+    pub(crate) fn finish(self) -> (Vec<crate::geodetic_rows::GeodeticTrack>, ReadReport) {
+        (self.tracks.finish(), self.decoder.report)
     }
 }
 
@@ -130,7 +159,7 @@ mod tests {
     /// lat 52.25720°, lon 3.91937°, altitude 38,000 ft.
     #[test]
     fn published_airborne_pair_decodes_to_its_position() {
-        let mut d = ModeSDecoder::new(None);
+        let mut d = DecodeToTracks::new(None);
         d.frame(1_457_996_400.0, &hex("8D40621D58C386435CC412692AD6"));
         d.frame(1_457_996_402.0, &hex("8D40621D58C382D690C8AC2863A7"));
         let (tracks, report) = d.finish();
@@ -147,7 +176,7 @@ mod tests {
     /// (52.258°, 3.918°) gives the same position.
     #[test]
     fn published_frame_decodes_locally_against_a_reference() {
-        let mut d = ModeSDecoder::new(Some((52.258, 3.918)));
+        let mut d = DecodeToTracks::new(Some((52.258, 3.918)));
         d.frame(0.0, &hex("8D40621D58C382D690C8AC2863A7"));
         let (tracks, report) = d.finish();
         assert_eq!(report.used, 1);
@@ -164,7 +193,7 @@ mod tests {
     /// broken parity is counted as undecodable.
     #[test]
     fn second_published_pair_identification_and_parity() {
-        let mut d = ModeSDecoder::new(None);
+        let mut d = DecodeToTracks::new(None);
         d.frame(0.0, &hex("8D40058B58C901375147EFD09357"));
         d.frame(1.0, &hex("8D40058B58C904A87F402D3B8C59"));
         d.frame(2.0, &hex("8D4840D6202CC371C32CE0576098"));

@@ -1,0 +1,626 @@
+//! The engine: observations pushed one at a time ([`Engine::push`]), events out.
+//!
+//! Per observation, in order: rows with a non-finite time or coordinate are counted and not
+//! used; the track is found by (source, id), or started (evicting the track silent longest
+//! when [`EngineSettings::max_tracks`] are live); a row older than the track's last filtered
+//! row is late (counted); the row waits in the reorder window until the newest event time seen
+//! is [`EngineSettings::max_delay`] later, and is then released in time order (ties in
+//! arrival order); the track's [`RowCleaner`] drops duplicates, marks repeated positions
+//! missing and splits at gaps, exactly as `jmpp track` cleans a file; the track's
+//! [`TrackFilter`] (Step 1, the code `jmpp track` runs) gives the state; predictions, the
+//! segment-wise profile (eq. 9) and the class posterior follow. As the watermark (newest event
+//! time − window) passes, silent tracks end, discovery rounds run and stats are emitted, at
+//! multiples of their intervals. Nothing here reads a clock: a replay gives the same events.
+//!
+//! **State, by track.** Everything but the class library and the discovery recognizer is a
+//! track's own: a host that shards tracks by id over workers can run one engine per worker;
+//! `docs/design.md` says how their class libraries would merge.
+
+use crate::event::{
+    ClassBy, ClassChange, ClassEvent, EndReason, Estimate, Event, EventBody, Prediction,
+    PredictionEvent, ProfileEvent, StateEvent, Stats, TrackEnd, TrackName, SCHEMA_VERSION,
+};
+use crate::settings::EngineSettings;
+use jmpp_core::classify::online::LibraryPosterior;
+use jmpp_core::discover::recognition::{ClassEvent as RecognizerEvent, Recognizer};
+use jmpp_core::filter::kalman::{Filter, Gaussian};
+use jmpp_core::filter::track_cleaning::{CleanedRow, CleaningReport, RowCleaner};
+use jmpp_core::filter::tracking::{predict_ahead, TrackFilter};
+use jmpp_core::model::observation::Observation;
+use jmpp_core::profile::online::TrackProfile;
+use serde::{Deserialize, Serialize};
+use std::cmp::{Ordering, Reverse};
+use std::collections::{BinaryHeap, HashMap};
+use std::sync::Arc;
+
+/// One live track.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct LiveTrack<S> {
+    /// The id as the source gave it.
+    id: Arc<str>,
+    /// The current piece's name.
+    name: TrackName,
+    piece: usize,
+    filter: TrackFilter<S>,
+    cleaner: RowCleaner,
+    /// Time of the last released row.
+    released_t: Option<f64>,
+    /// Newest time pushed.
+    last_arrival: f64,
+    /// Rows waiting in the reorder window.
+    pending: u64,
+    /// Rows filtered and states made in this piece.
+    rows: u64,
+    states: u64,
+    profile: Option<TrackProfile>,
+    /// The discovered class id.
+    discovered: Option<usize>,
+    /// Bumped when the slot is reused, so a released row of an evicted track is not applied
+    /// to its successor.
+    generation: u64,
+}
+
+/// A row in the reorder window.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct Pending {
+    t: f64,
+    arrival: u64,
+    slot: usize,
+    generation: u64,
+    row: Observation,
+}
+
+impl Eq for Pending {}
+impl PartialOrd for Pending {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Pending {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.t
+            .total_cmp(&other.t)
+            .then(self.arrival.cmp(&other.arrival))
+    }
+}
+
+/// Everything the engine holds: what a checkpoint saves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EngineState<S> {
+    settings: EngineSettings,
+    slots: Vec<Option<LiveTrack<S>>>,
+    free: Vec<usize>,
+    generations: Vec<u64>,
+    pending: Vec<Pending>,
+    newest: Option<f64>,
+    arrivals: u64,
+    next_seq: u64,
+    next_sweep: Option<f64>,
+    next_stats: Option<f64>,
+    next_round: Option<f64>,
+    rounds: usize,
+    cleaning: CleaningReport,
+    stats: Stats,
+    recognizer: Option<Recognizer>,
+    recognizer_events: usize,
+}
+
+impl<S> EngineState<S> {
+    /// The settings the state was made under.
+    pub fn settings(&self) -> &EngineSettings {
+        &self.settings
+    }
+
+    /// The sequence number the next event will get.
+    pub fn next_seq(&self) -> u64 {
+        self.next_seq
+    }
+}
+
+/// The streaming engine over a Step 1 [`Filter`].
+pub struct Engine<F: Filter> {
+    filter: F,
+    state: EngineState<F::State>,
+    pending: BinaryHeap<Reverse<Pending>>,
+    index: HashMap<Arc<str>, HashMap<Arc<str>, usize>>,
+    library: Option<LibraryPosterior>,
+    /// Scratch for predictions.
+    predicted: Vec<Gaussian>,
+}
+
+/// The next multiple of `every` after `t`.
+fn next_multiple(t: f64, every: f64) -> f64 {
+    ((t / every).floor() + 1.0) * every
+}
+
+impl<F: Filter> Engine<F>
+where
+    F::State: Serialize + for<'de> Deserialize<'de>,
+{
+    /// An engine running `filter` (made from `settings.model`) under `settings`.
+    pub fn new(filter: F, settings: EngineSettings) -> Result<Self, String> {
+        settings.validate()?;
+        let recognizer = settings
+            .discovery
+            .map(|d| Recognizer::new(d.recognition));
+        let state = EngineState {
+            settings,
+            slots: Vec::new(),
+            free: Vec::new(),
+            generations: Vec::new(),
+            pending: Vec::new(),
+            newest: None,
+            arrivals: 0,
+            next_seq: 0,
+            next_sweep: None,
+            next_stats: None,
+            next_round: None,
+            rounds: 0,
+            cleaning: CleaningReport::default(),
+            stats: Stats::default(),
+            recognizer,
+            recognizer_events: 0,
+        };
+        Ok(Self::from_state(filter, state))
+    }
+
+    /// An engine that continues from a saved state (a checkpoint).
+    pub fn from_state(filter: F, mut state: EngineState<F::State>) -> Self {
+        let pending = std::mem::take(&mut state.pending)
+            .into_iter()
+            .map(Reverse)
+            .collect();
+        let mut index: HashMap<Arc<str>, HashMap<Arc<str>, usize>> = HashMap::new();
+        for (slot, t) in state.slots.iter().enumerate() {
+            if let Some(t) = t {
+                index
+                    .entry(t.name.source.clone())
+                    .or_default()
+                    .insert(t.id.clone(), slot);
+            }
+        }
+        let library = state.settings.library.clone().map(LibraryPosterior::new);
+        Engine {
+            filter,
+            state,
+            pending,
+            index,
+            library,
+            predicted: Vec::new(),
+        }
+    }
+
+    /// The whole state, for a checkpoint.
+    pub fn state(&self) -> EngineState<F::State> {
+        let mut state = self.state.clone();
+        let mut pending: Vec<Pending> = self.pending.iter().map(|r| r.0).collect();
+        pending.sort();
+        state.pending = pending;
+        state
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &EngineSettings {
+        &self.state.settings
+    }
+
+    /// The counters now.
+    pub fn stats(&self) -> Stats {
+        let mut s = self.state.stats.clone();
+        let c = &self.state.cleaning;
+        s.exact_duplicates = c.exact_duplicates as u64;
+        s.duplicate_times = c.duplicate_times as u64;
+        s.repeated_positions = c.repeated_positions as u64;
+        s.gap_splits = c.gap_splits as u64;
+        s.live_tracks = (self.state.slots.len() - self.state.free.len()) as u64;
+        s.pending_rows = self.pending.len() as u64;
+        s
+    }
+
+    /// Count `n` bad inputs of `kind` that a source found (reported in `stats` events).
+    pub fn count_bad(&mut self, kind: &str, n: u64) {
+        if n > 0 {
+            *self.state.stats.bad_input.entry(kind.to_string()).or_default() += n;
+        }
+    }
+
+    /// The discovery recognizer, with discovery on.
+    pub fn recognizer(&self) -> Option<&Recognizer> {
+        self.state.recognizer.as_ref()
+    }
+
+    fn emit(&mut self, t: f64, body: EventBody, out: &mut Vec<Event>) {
+        out.push(Event {
+            v: SCHEMA_VERSION,
+            seq: self.state.next_seq,
+            t,
+            body,
+        });
+        self.state.next_seq += 1;
+    }
+
+    /// Push one observation of track `track` from `source`; the events it caused are appended
+    /// to `out`.
+    pub fn push(&mut self, source: &str, track: &str, row: &Observation, out: &mut Vec<Event>) {
+        self.state.stats.observations += 1;
+        let finite = row.t.is_finite()
+            && row
+                .measurement
+                .as_ref()
+                .is_none_or(|m| m.position.iter().all(|v| v.is_finite()));
+        if !finite {
+            self.state.stats.non_finite += 1;
+            return;
+        }
+        let slot = self.slot_of(source, track, row.t, out);
+        let t = self.state.slots[slot].as_mut().expect("a live slot");
+        t.last_arrival = t.last_arrival.max(row.t);
+        if t.released_t.is_some_and(|r| row.t < r) {
+            self.state.stats.late += 1;
+            return;
+        }
+        let newest = self.state.newest.map_or(row.t, |n| n.max(row.t));
+        self.state.newest = Some(newest);
+        if self.state.settings.max_delay == 0.0 {
+            self.release(slot, row, out);
+        } else {
+            t.pending += 1;
+            let generation = t.generation;
+            self.pending.push(Reverse(Pending {
+                t: row.t,
+                arrival: self.state.arrivals,
+                slot,
+                generation,
+                row: *row,
+            }));
+            self.state.arrivals += 1;
+            self.release_until(newest - self.state.settings.max_delay, out);
+        }
+        self.advance(newest - self.state.settings.max_delay, out);
+    }
+
+    /// The input has ended: release every waiting row, run a last discovery round, end every
+    /// track and emit the final stats.
+    pub fn finish(&mut self, out: &mut Vec<Event>) {
+        self.release_until(f64::INFINITY, out);
+        let t = self.state.newest.unwrap_or(0.0);
+        if self.state.recognizer.is_some() {
+            self.discovery_round(t, out);
+        }
+        for slot in 0..self.state.slots.len() {
+            if self.state.slots[slot].is_some() {
+                self.end(slot, t, EndReason::EndOfInput, out);
+            }
+        }
+        let stats = self.stats();
+        self.emit(t, EventBody::Stats(stats), out);
+    }
+
+    /// The slot of (source, track), started when new.
+    fn slot_of(&mut self, source: &str, track: &str, t: f64, out: &mut Vec<Event>) -> usize {
+        if let Some(&slot) = self.index.get(source).and_then(|m| m.get(track)) {
+            return slot;
+        }
+        let live = self.state.slots.len() - self.state.free.len();
+        if live >= self.state.settings.max_tracks {
+            // Evict the track silent longest (ties: the lowest slot).
+            let oldest = self
+                .state
+                .slots
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| s.as_ref().map(|s| (s.last_arrival, i)))
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+                .map(|(_, i)| i)
+                .expect("a live track");
+            let at = self.state.newest.unwrap_or(t);
+            self.state.stats.tracks_evicted += 1;
+            self.end(oldest, at, EndReason::Evicted, out);
+        }
+        let source: Arc<str> = match self.index.get_key_value(source) {
+            Some((k, _)) => k.clone(),
+            None => Arc::from(source),
+        };
+        let id: Arc<str> = Arc::from(track);
+        let slot = match self.state.free.pop() {
+            Some(s) => s,
+            None => {
+                self.state.slots.push(None);
+                self.state.generations.push(0);
+                self.state.slots.len() - 1
+            }
+        };
+        self.state.generations[slot] += 1;
+        let profiling = self.state.settings.profiling.is_some();
+        self.state.slots[slot] = Some(LiveTrack {
+            id: id.clone(),
+            name: TrackName {
+                source: source.clone(),
+                track: id.clone(),
+            },
+            piece: 0,
+            filter: TrackFilter::new(),
+            cleaner: RowCleaner::default(),
+            released_t: None,
+            last_arrival: t,
+            pending: 0,
+            rows: 0,
+            states: 0,
+            profile: profiling.then(TrackProfile::new),
+            discovered: None,
+            generation: self.state.generations[slot],
+        });
+        self.index.entry(source).or_default().insert(id, slot);
+        self.state.stats.tracks_started += 1;
+        slot
+    }
+
+    /// Release every waiting row at or before `watermark`, in time order.
+    fn release_until(&mut self, watermark: f64, out: &mut Vec<Event>) {
+        while self.pending.peek().is_some_and(|p| p.0.t <= watermark) {
+            let Reverse(p) = self.pending.pop().expect("peeked");
+            let live = self.state.slots[p.slot]
+                .as_mut()
+                .filter(|t| t.generation == p.generation);
+            match live {
+                Some(t) => {
+                    t.pending -= 1;
+                    self.release(p.slot, &p.row, out);
+                }
+                // Its track was evicted; `end` counted the row.
+                None => {}
+            }
+        }
+    }
+
+    /// One row of a track through cleaning, Step 1, predictions, profile and class.
+    fn release(&mut self, slot: usize, row: &Observation, out: &mut Vec<Event>) {
+        let settings = &self.state.settings;
+        let t = self.state.slots[slot].as_mut().expect("a live slot");
+        if t.released_t.is_some_and(|r| row.t < r) {
+            // Released after a later row of its track (only when it arrived in the window
+            // after that row was released): late.
+            self.state.stats.late += 1;
+            return;
+        }
+        t.released_t = Some(row.t);
+        let (row, new_piece) = match t
+            .cleaner
+            .push(row, &settings.cleaning, &mut self.state.cleaning)
+        {
+            CleanedRow::Row { row, new_piece } => (row, new_piece),
+            CleanedRow::ExactDuplicate | CleanedRow::DuplicateTime => return,
+        };
+        if new_piece {
+            let end = TrackEnd {
+                name: t.name.clone(),
+                reason: EndReason::Gap,
+                rows: t.rows,
+                states: t.states,
+            };
+            t.piece += 1;
+            t.name.track = Arc::from(format!("{}#{}", t.id, t.piece));
+            t.filter = TrackFilter::new();
+            t.rows = 0;
+            t.states = 0;
+            if t.profile.is_some() {
+                t.profile = Some(TrackProfile::new());
+            }
+            self.emit(row.t, EventBody::TrackEnd(end), out);
+        }
+        let settings = &self.state.settings;
+        let t = self.state.slots[slot].as_mut().expect("a live slot");
+        t.rows += 1;
+        self.state.stats.rows_filtered += 1;
+        let Some(state) = t.filter.push(&self.filter, &row) else {
+            return;
+        };
+        t.states += 1;
+        self.state.stats.states += 1;
+        let g = self.filter.gaussian(state);
+        let name = t.name.clone();
+        let prediction = settings.prediction.map(|p| {
+            predict_ahead(&self.filter, state, p.step, p.steps, &mut self.predicted);
+            self.predicted
+                .iter()
+                .enumerate()
+                .map(|(k, g)| Prediction {
+                    horizon: k + 1,
+                    t: row.t + (k + 1) as f64 * p.step,
+                    estimate: Estimate::from(g),
+                })
+                .collect::<Vec<_>>()
+        });
+        let closed = match (&mut t.profile, &settings.profiling) {
+            (Some(profile), Some(how)) => profile.push(how, row.t, g).map(|u| (u, profile)),
+            _ => None,
+        };
+        let classified = closed.as_ref().map(|(u, profile)| {
+            let class = self.library.as_ref().map(|l| {
+                let c = l.classify(profile);
+                let name = c.class.map(|k| l.library().names[k].clone());
+                (c, name)
+            });
+            (u.segment, u.profile, class)
+        });
+        self.emit(
+            row.t,
+            EventBody::State(StateEvent {
+                name: name.clone(),
+                observed: row.measurement.is_some(),
+                estimate: Estimate::from(&g),
+            }),
+            out,
+        );
+        if let Some(predictions) = prediction {
+            self.emit(
+                row.t,
+                EventBody::Prediction(PredictionEvent {
+                    name: name.clone(),
+                    predictions,
+                }),
+                out,
+            );
+        }
+        if let Some((segment, profile, class)) = classified {
+            self.state.stats.segments += 1;
+            self.emit(
+                row.t,
+                EventBody::Profile(ProfileEvent {
+                    name: name.clone(),
+                    segment,
+                    profile,
+                }),
+                out,
+            );
+            if let Some((c, class)) = class {
+                let body = EventBody::Class(ClassEvent {
+                    name,
+                    by: ClassBy::Library,
+                    segment,
+                    class,
+                    posterior: c.posterior,
+                    posterior_profile: c.posterior_profile,
+                });
+                self.emit(row.t, body, out);
+            }
+        }
+    }
+
+    /// The watermark moved to `watermark`: sweep silent tracks, run discovery, emit stats.
+    fn advance(&mut self, watermark: f64, out: &mut Vec<Event>) {
+        let timeout = self.state.settings.idle_timeout;
+        let sweep_every = timeout / 4.0;
+        let next = *self
+            .state
+            .next_sweep
+            .get_or_insert_with(|| next_multiple(watermark, sweep_every));
+        if watermark >= next {
+            for slot in 0..self.state.slots.len() {
+                let idle = self.state.slots[slot]
+                    .as_ref()
+                    .is_some_and(|t| t.pending == 0 && watermark - t.last_arrival > timeout);
+                if idle {
+                    self.state.stats.tracks_idle += 1;
+                    self.end(slot, watermark, EndReason::Idle, out);
+                }
+            }
+            self.state.next_sweep = Some(next_multiple(watermark, sweep_every));
+        }
+        if let Some(every) = self.state.settings.discovery.map(|d| d.every) {
+            let next = *self
+                .state
+                .next_round
+                .get_or_insert_with(|| next_multiple(watermark, every));
+            if watermark >= next {
+                self.discovery_round(watermark, out);
+                self.state.next_round = Some(next_multiple(watermark, every));
+            }
+        }
+        if let Some(every) = self.state.settings.stats_every {
+            let next = *self
+                .state
+                .next_stats
+                .get_or_insert_with(|| next_multiple(watermark, every));
+            if watermark >= next {
+                let stats = self.stats();
+                self.emit(watermark, EventBody::Stats(stats), out);
+                self.state.next_stats = Some(next_multiple(watermark, every));
+            }
+        }
+    }
+
+    /// One round of the recognizer over every live track with a running profile.
+    fn discovery_round(&mut self, t: f64, out: &mut Vec<Event>) {
+        let Some(recognizer) = self.state.recognizer.as_mut() else {
+            return;
+        };
+        let members: Vec<(usize, jmpp_core::model::mobility::MotionProfile)> = self
+            .state
+            .slots
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| {
+                s.as_ref()
+                    .and_then(|s| s.profile.as_ref())
+                    .and_then(TrackProfile::profile)
+                    .map(|p| (i, p))
+            })
+            .collect();
+        if members.is_empty() {
+            return;
+        }
+        let profiles: Vec<_> = members.iter().map(|(_, p)| *p).collect();
+        let ids = recognizer.recluster(&profiles);
+        self.state.rounds += 1;
+        let round = self.state.rounds;
+        let changes: Vec<EventBody> = recognizer.events[self.state.recognizer_events..]
+            .iter()
+            .map(|e| match *e {
+                RecognizerEvent::Born { id, .. } => EventBody::ClassBirth(ClassChange {
+                    class: format!("d{id}"),
+                    round,
+                    members: recognizer
+                        .classes
+                        .iter()
+                        .find(|c| c.id == id)
+                        .map_or(0, |c| c.members),
+                }),
+                RecognizerEvent::Died { id, .. } => EventBody::ClassDeath(ClassChange {
+                    class: format!("d{id}"),
+                    round,
+                    members: 0,
+                }),
+            })
+            .collect();
+        self.state.recognizer_events = recognizer.events.len();
+        for body in changes {
+            self.emit(t, body, out);
+        }
+        for ((slot, _), id) in members.into_iter().zip(ids) {
+            let track = self.state.slots[slot].as_mut().expect("a live slot");
+            if track.discovered == Some(id) {
+                continue;
+            }
+            track.discovered = Some(id);
+            let body = EventBody::Class(ClassEvent {
+                name: track.name.clone(),
+                by: ClassBy::Discovery,
+                segment: round,
+                class: Some(format!("d{id}")),
+                posterior: Vec::new(),
+                posterior_profile: Vec::new(),
+            });
+            self.emit(t, body, out);
+        }
+    }
+
+    /// End the track in `slot` and free it.
+    fn end(&mut self, slot: usize, t: f64, reason: EndReason, out: &mut Vec<Event>) {
+        let track = self.state.slots[slot].take().expect("a live slot");
+        self.state.stats.rows_evicted += track.pending;
+        if let Some(m) = self.index.get_mut(&track.name.source) {
+            m.remove(&track.id);
+            if m.is_empty() {
+                self.index.remove(&track.name.source);
+            }
+        }
+        self.state.free.push(slot);
+        self.emit(
+            t,
+            EventBody::TrackEnd(TrackEnd {
+                name: track.name,
+                reason,
+                rows: track.rows,
+                states: track.states,
+            }),
+            out,
+        );
+    }
+}
+
+/// The memory a live track takes in the engine beyond its heap allocations (the id, the
+/// profile's segment buffer and grid): the figure `docs/design.md` states.
+pub fn live_track_bytes<S>() -> usize {
+    std::mem::size_of::<Option<LiveTrack<S>>>()
+}

@@ -1,0 +1,126 @@
+//! What the engine is asked to do, validated once ([`EngineSettings::validate`]).
+
+use jmpp_core::classify::scorer::ClassLibrary;
+use jmpp_core::discover::recognition::RecognitionSettings;
+use jmpp_core::filter::track_cleaning::CleaningSettings;
+use jmpp_core::model::linear::LinearModel;
+use jmpp_core::profile::online::OnlineSettings;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the streaming engine. Times are event times (s), taken from the observations.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EngineSettings {
+    /// Step 1's model (the same as `jmpp track`'s).
+    pub model: LinearModel,
+    /// Duplicates, repeated positions and gaps, as `jmpp track` cleans them.
+    pub cleaning: CleaningSettings,
+    /// Predictions from every state; `None`: none.
+    pub prediction: Option<PredictionSettings>,
+    /// Reorder window (s): an observation is held until the newest event time seen is this
+    /// much later, so that rows arriving out of order within it are filtered in time order;
+    /// 0 releases each at once. A row older than its track's last released row is late:
+    /// counted, not used.
+    pub max_delay: f64,
+    /// A track that has heard nothing for this long (s of event time) ends and is freed.
+    pub idle_timeout: f64,
+    /// The most live tracks; a new track beyond it evicts the one idle longest (counted).
+    pub max_tracks: usize,
+    /// A `stats` event every this many seconds of event time (and always at the end).
+    pub stats_every: Option<f64>,
+    /// Segment-wise profiling (eq. 9); `None`: states and predictions only.
+    pub profiling: Option<OnlineSettings>,
+    /// A class library to classify each track's running profile under (needs `profiling`).
+    pub library: Option<ClassLibrary>,
+    /// Online discovery of classes (needs `profiling`).
+    pub discovery: Option<DiscoverySettings>,
+}
+
+/// k-step predictions `x̂(k+h | k)`, `h = 1..=steps`, each a further time update of `step`
+/// seconds ([`jmpp_core::filter::tracking::predict_ahead`], as `jmpp track --horizon`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PredictionSettings {
+    /// Seconds per step.
+    pub step: f64,
+    /// Number of steps.
+    pub steps: usize,
+}
+
+/// Online discovery: a round of the class recognizer (the paper's Step 4) over every live
+/// track's running profile, every `every` seconds of event time.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DiscoverySettings {
+    /// The recognizer.
+    pub recognition: RecognitionSettings,
+    /// Seconds of event time between rounds.
+    pub every: f64,
+}
+
+impl EngineSettings {
+    /// States only: the model, default cleaning, no predictions, no reordering, tracks end
+    /// after 300 s of silence, at most 100,000 live tracks.
+    pub fn new(model: LinearModel) -> Self {
+        EngineSettings {
+            model,
+            cleaning: CleaningSettings::default(),
+            prediction: None,
+            max_delay: 0.0,
+            idle_timeout: 300.0,
+            max_tracks: 100_000,
+            stats_every: None,
+            profiling: None,
+            library: None,
+            discovery: None,
+        }
+    }
+
+    /// Check every setting; the message names the setting.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} must be a positive number of seconds, got {v}"))
+            }
+        };
+        if let Some(p) = &self.prediction {
+            positive("the prediction step", p.step)?;
+            if p.steps == 0 || p.steps > 10_000 {
+                return Err(format!(
+                    "the prediction horizon must be 1 to 10000 steps, got {}",
+                    p.steps
+                ));
+            }
+        }
+        if !(self.max_delay.is_finite() && self.max_delay >= 0.0) {
+            return Err(format!(
+                "the reorder window must be 0 or more seconds, got {}",
+                self.max_delay
+            ));
+        }
+        positive("the idle timeout", self.idle_timeout)?;
+        if self.max_tracks == 0 {
+            return Err("the most live tracks must be at least 1".into());
+        }
+        if let Some(s) = self.stats_every {
+            positive("the stats interval", s)?;
+        }
+        if let Some(p) = &self.profiling {
+            positive("the segment duration", p.segment_duration)?;
+        }
+        if self.profiling.is_none() && (self.library.is_some() || self.discovery.is_some()) {
+            return Err("classifying and discovering need profiling settings".into());
+        }
+        if let Some(l) = &self.library {
+            if l.names.len() != l.priors.len() || l.names.is_empty() {
+                return Err("the class library needs one name per class and a class".into());
+            }
+            if self.profiling.is_some_and(|p| p.grid_laws[1].is_none()) {
+                return Err("classifying needs the heading channel's grid likelihood".into());
+            }
+        }
+        if let Some(d) = &self.discovery {
+            positive("the discovery interval", d.every)?;
+        }
+        Ok(())
+    }
+}
