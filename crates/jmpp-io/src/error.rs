@@ -39,6 +39,10 @@ pub enum Problem {
     /// parity within 30 s and no usable reference, or refused by the decoder's plausibility
     /// checks (speed above 1200 km/h). Counted, never fatal.
     PositionUnresolved,
+    /// A line longer than the readers' bound (64 KiB): skipped up to its end.
+    LineTooLong,
+    /// A text line that is not UTF-8.
+    NotUtf8,
 }
 
 impl Problem {
@@ -59,6 +63,8 @@ impl Problem {
             Problem::Undecodable => "undecodable",
             Problem::NotPosition => "not_position",
             Problem::PositionUnresolved => "position_unresolved",
+            Problem::LineTooLong => "line_too_long",
+            Problem::NotUtf8 => "not_utf8",
         }
     }
 }

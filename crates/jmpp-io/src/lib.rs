@@ -10,6 +10,8 @@
 //! * [`tracks`]: recorded tracks from geodetic CSV, local CSV and ADS-B, in one ENU frame;
 //! * [`adsb`]: SBS-1 text, and Beast and AVR Mode S frames (feature `adsb`, with rs1090);
 //! * [`source`]: observation sources, one observation at a time in arrival order;
+//! * [`stream`]: byte streams (sockets, standard input) decoded into fixes incrementally,
+//!   bounded, every bad line or frame counted;
 //! * [`sink`]: event sinks (JSON Lines, CSV);
 //! * [`csv_text`]: RFC 4180 quoting of text fields, and neutralised spreadsheet formulas;
 //! * [`read_report`]: what readers do with bad rows, and what they count;
@@ -28,6 +30,7 @@ pub mod scenario;
 pub mod sink;
 pub mod source;
 pub mod states;
+pub mod stream;
 pub mod tracks;
 mod utc_time;
 

@@ -13,7 +13,7 @@ use std::io::BufRead;
 use std::path::Path;
 
 /// A parsed line: receiver ticks (if stamped) and the frame bytes.
-fn parse_line(text: &str, frame: &mut Vec<u8>) -> Result<Option<u64>, String> {
+pub(crate) fn parse_line(text: &str, frame: &mut Vec<u8>) -> Result<Option<u64>, String> {
     let body = text
         .strip_suffix(';')
         .ok_or_else(|| format!("'{text}' does not end with ';'"))?;

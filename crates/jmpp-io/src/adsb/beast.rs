@@ -13,17 +13,7 @@ use crate::read_report::{BadRows, ReadReport};
 use std::io::{BufRead, ErrorKind};
 use std::path::Path;
 
-const ESCAPE: u8 = 0x1a;
-
-/// Payload length (timestamp, signal, frame) of a frame type.
-fn payload_len(kind: u8) -> Option<usize> {
-    match kind {
-        b'1' => Some(6 + 1 + 2),
-        b'2' => Some(6 + 1 + 7),
-        b'3' | b'4' => Some(6 + 1 + 14),
-        _ => None,
-    }
-}
+use super::{payload_len, BEAST_ESCAPE as ESCAPE};
 
 /// Byte source that un-escapes and keeps the frame offset for errors.
 struct Bytes<R> {

@@ -41,6 +41,20 @@ use crate::read_report::{BadRows, ReadReport};
 use std::collections::HashMap;
 use std::path::Path;
 
+/// The Beast framing byte.
+pub(crate) const BEAST_ESCAPE: u8 = 0x1a;
+
+/// Payload length (timestamp, signal, frame) of a Beast frame type: `'1'` Mode A/C, `'2'`
+/// Mode S short, `'3'` Mode S long, `'4'` status.
+pub(crate) fn payload_len(kind: u8) -> Option<usize> {
+    match kind {
+        b'1' => Some(6 + 1 + 2),
+        b'2' => Some(6 + 1 + 7),
+        b'3' | b'4' => Some(6 + 1 + 14),
+        _ => None,
+    }
+}
+
 /// Feet to metres.
 pub(crate) const FOOT: f64 = 0.3048;
 

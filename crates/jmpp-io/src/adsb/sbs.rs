@@ -18,13 +18,13 @@ use std::io::BufRead;
 use std::path::Path;
 
 /// What one line is.
-enum Line {
+pub(crate) enum Line {
     Position(AircraftFix),
     Callsign(u32, String),
     Other,
 }
 
-fn parse_line(text: &str) -> Result<Line, (Option<&'static str>, String)> {
+pub(crate) fn parse_line(text: &str) -> Result<Line, (Option<&'static str>, String)> {
     let f: Vec<&str> = text.split(',').map(str::trim).collect();
     if f[0] != "MSG" {
         return Ok(Line::Other);
