@@ -5,6 +5,7 @@
 
 mod discover;
 mod input;
+mod live;
 mod online_profile;
 mod profile;
 mod simulate;
@@ -30,6 +31,9 @@ enum Command {
     Track(track::TrackArgs),
     /// Motion profile Θ̂, class posterior and class of every track of observation files.
     Profile(profile::ProfileArgs),
+    /// Stream sources through the online engine: states, predictions, profiles, classes and
+    /// discovered classes as events, as observations arrive.
+    Live(live::LiveArgs),
     /// Reproduce a figure or table of the paper.
     Reproduce(jmpp_paper::ReproduceArgs),
     /// Measure filter throughput.
@@ -56,6 +60,7 @@ fn main() {
         Command::Simulate(a) => simulate::run(a),
         Command::Track(a) => track::run(a),
         Command::Profile(a) => profile::run(a),
+        Command::Live(a) => live::run(a),
         Command::Reproduce(a) => jmpp_paper::run(a),
         Command::Bench(a) => jmpp_paper::bench::run(a),
     };

@@ -2,10 +2,10 @@
 //! posterior and the most probable class under a class library.
 
 use crate::input::InputArgs;
+use crate::online_profile::Replay;
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
-use crate::online_profile::Replay;
 use jmpp_core::classify::recorded::{calibration_scenario_for, classify_tracks, Classified};
 use jmpp_core::classify::registry::Method;
 use jmpp_core::classify::scorer::{argmax, ClassLibrary};

@@ -140,9 +140,7 @@ where
     /// An engine running `filter` (made from `settings.model`) under `settings`.
     pub fn new(filter: F, settings: EngineSettings) -> Result<Self, String> {
         settings.validate()?;
-        let recognizer = settings
-            .discovery
-            .map(|d| Recognizer::new(d.recognition));
+        let recognizer = settings.discovery.map(|d| Recognizer::new(d.recognition));
         let state = EngineState {
             settings,
             slots: Vec::new(),
@@ -220,8 +218,23 @@ where
     /// Count `n` bad inputs of `kind` that a source found (reported in `stats` events).
     pub fn count_bad(&mut self, kind: &str, n: u64) {
         if n > 0 {
-            *self.state.stats.bad_input.entry(kind.to_string()).or_default() += n;
+            *self
+                .state
+                .stats
+                .bad_input
+                .entry(kind.to_string())
+                .or_default() += n;
         }
+    }
+
+    /// Count a feed's `kind` of event (e.g. `disconnected`), reported in `stats` events.
+    pub fn count_feed(&mut self, kind: &str) {
+        *self.state.stats.feeds.entry(kind.to_string()).or_default() += 1;
+    }
+
+    /// The newest event time pushed (`None` before the first observation).
+    pub fn newest(&self) -> Option<f64> {
+        self.state.newest
     }
 
     /// The discovery recognizer, with discovery on.
@@ -362,13 +375,10 @@ where
             let live = self.state.slots[p.slot]
                 .as_mut()
                 .filter(|t| t.generation == p.generation);
-            match live {
-                Some(t) => {
-                    t.pending -= 1;
-                    self.release(p.slot, &p.row, out);
-                }
-                // Its track was evicted; `end` counted the row.
-                None => {}
+            // No live track of its generation: the row was its evicted track's, counted by `end`.
+            if let Some(t) = live {
+                t.pending -= 1;
+                self.release(p.slot, &p.row, out);
             }
         }
     }
@@ -384,13 +394,14 @@ where
             return;
         }
         t.released_t = Some(row.t);
-        let (row, new_piece) = match t
-            .cleaner
-            .push(row, &settings.cleaning, &mut self.state.cleaning)
-        {
-            CleanedRow::Row { row, new_piece } => (row, new_piece),
-            CleanedRow::ExactDuplicate | CleanedRow::DuplicateTime => return,
-        };
+        let (row, new_piece) =
+            match t
+                .cleaner
+                .push(row, &settings.cleaning, &mut self.state.cleaning)
+            {
+                CleanedRow::Row { row, new_piece } => (row, new_piece),
+                CleanedRow::ExactDuplicate | CleanedRow::DuplicateTime => return,
+            };
         if new_piece {
             let end = TrackEnd {
                 name: t.name.clone(),

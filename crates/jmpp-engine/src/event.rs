@@ -82,15 +82,10 @@ pub struct Estimate {
 
 impl From<&Gaussian> for Estimate {
     fn from(g: &Gaussian) -> Self {
-        let mut mean = [0.0; 6];
-        let mut cov = [[0.0; 6]; 6];
-        for i in 0..6 {
-            mean[i] = g.mean[i];
-            for j in 0..6 {
-                cov[i][j] = g.cov[(i, j)];
-            }
+        Estimate {
+            mean: std::array::from_fn(|i| g.mean[i]),
+            cov: std::array::from_fn(|i| std::array::from_fn(|j| g.cov[(i, j)])),
         }
-        Estimate { mean, cov }
     }
 }
 
@@ -233,4 +228,7 @@ pub struct Stats {
     pub segments: u64,
     /// Bad input by kind, as the sources counted it ([`crate::Engine::count_bad`]).
     pub bad_input: BTreeMap<String, u64>,
+    /// What the feeds reported by kind (`connected`, `disconnected`), as the host counted it
+    /// ([`crate::Engine::count_feed`]).
+    pub feeds: BTreeMap<String, u64>,
 }

@@ -79,7 +79,9 @@ impl EngineSettings {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} must be a positive number of seconds, got {v}"))
+                Err(format!(
+                    "{name} must be a positive number of seconds, got {v}"
+                ))
             }
         };
         if let Some(p) = &self.prediction {

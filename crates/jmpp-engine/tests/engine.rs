@@ -180,7 +180,10 @@ fn duplicates_idle_tracks_and_the_track_bound_are_counted() {
         .collect();
     assert_eq!(
         ends,
-        [("a".into(), EndReason::Evicted), ("b".into(), EndReason::Idle)]
+        [
+            ("a".into(), EndReason::Evicted),
+            ("b".into(), EndReason::Idle)
+        ]
     );
     // Sequence numbers are consecutive.
     for (k, e) in out.iter().enumerate() {

@@ -13,15 +13,19 @@
 //! * [`stream`]: byte streams (sockets, standard input) decoded into fixes incrementally,
 //!   bounded, every bad line or frame counted;
 //! * [`sink`]: event sinks (JSON Lines, CSV);
+//! * [`feeds`]: live feeds (standard input, TCP with reconnect), each on a thread;
+//! * [`checkpoint`]: checkpoint files, written atomically, versioned;
 //! * [`csv_text`]: RFC 4180 quoting of text fields, and neutralised spreadsheet formulas;
 //! * [`read_report`]: what readers do with bad rows, and what they count;
 //! * [`error`]: errors naming file, line and field.
 #![warn(missing_docs)]
 
 pub mod adsb;
+pub mod checkpoint;
 mod csv_records;
 pub mod csv_text;
 pub mod error;
+pub mod feeds;
 mod geodetic_rows;
 pub mod library;
 pub mod observations;

@@ -314,7 +314,10 @@ impl StreamDecoder {
             Err(e) => {
                 self.report.rows += 1;
                 let at = e.valid_up_to();
-                self.bad(Problem::NotUtf8, format!("byte {} of the line is not UTF-8", at + 1));
+                self.bad(
+                    Problem::NotUtf8,
+                    format!("byte {} of the line is not UTF-8", at + 1),
+                );
             }
         }
         self.line = line;
@@ -586,7 +589,10 @@ fn number(field: Option<&str>, name: &str) -> Result<Option<f64>, RowError> {
         Some(f) => match f.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(Some(v)),
             Ok(_) => Err((Problem::NotFinite, format!("{name} '{f}' is not finite"))),
-            Err(_) => Err((Problem::NotNumeric, format!("{name} '{}' is not a number", quote(f)))),
+            Err(_) => Err((
+                Problem::NotNumeric,
+                format!("{name} '{}' is not a number", quote(f)),
+            )),
         },
     }
 }
@@ -641,8 +647,8 @@ fn csv_row(text: &str, c: &CsvColumns) -> Result<StreamFix, RowError> {
 }
 
 fn json_row(text: &str) -> Result<StreamFix, RowError> {
-    let v: serde_json::Value = serde_json::from_str(text)
-        .map_err(|e| (Problem::BadFrame, format!("not JSON: {e}")))?;
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| (Problem::BadFrame, format!("not JSON: {e}")))?;
     let field = |n: &str| v.get(n).filter(|x| !x.is_null());
     let track = match field("track_id") {
         Some(serde_json::Value::String(s)) => s.clone(),
@@ -666,11 +672,7 @@ fn json_row(text: &str) -> Result<StreamFix, RowError> {
     } else {
         position(false, num("x")?, num("y")?, num("z")?)?
     };
-    Ok(StreamFix {
-        track,
-        t,
-        position,
-    })
+    Ok(StreamFix { track, t, position })
 }
 
 fn adsb_fix(fix: &crate::adsb::AircraftFix) -> StreamFix {
@@ -776,7 +778,11 @@ mod tests {
         use crate::adsb::beast::encode_frame;
         use crate::adsb::frame_from_hex;
         let t0: u64 = 0x1a_0000_0000;
-        let mut data = encode_frame(t0, 0x1a, &frame_from_hex("8D40621D58C386435CC412692AD6").unwrap());
+        let mut data = encode_frame(
+            t0,
+            0x1a,
+            &frame_from_hex("8D40621D58C386435CC412692AD6").unwrap(),
+        );
         data.extend([0x55, 0x66]);
         data.extend(encode_frame(
             t0 + 24_000_000,
@@ -787,7 +793,11 @@ mod tests {
         for chunk in [1, 2, 3, 64] {
             let (fixes, report) = decode_in_chunks(&data, chunk);
             assert_eq!(fixes.len(), 1);
-            assert_eq!(report.skipped.get(&Problem::BadFrame), Some(&2), "{report:?}");
+            assert_eq!(
+                report.skipped.get(&Problem::BadFrame),
+                Some(&2),
+                "{report:?}"
+            );
             assert_eq!(report.rows, report.used + report.skipped_total());
         }
     }

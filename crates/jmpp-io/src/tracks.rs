@@ -117,6 +117,20 @@ impl Read for ListenFor {
     }
 }
 
+/// A geodetic position as a measurement in `frame`: full with a height, horizontal-only
+/// without (the height then does not enter the filter).
+pub fn geodetic_measurement(frame: &EnuFrame, lat: f64, lon: f64, alt: Option<f64>) -> Measurement {
+    let e = frame.to_enu(&Geodetic {
+        lat,
+        lon,
+        alt: alt.unwrap_or(0.0),
+    });
+    match alt {
+        Some(_) => Measurement::full(e[0], e[1], e[2]),
+        None => Measurement::horizontal(e[0], e[1]),
+    }
+}
+
 /// What one file gave.
 enum FileTracks {
     Local(Vec<Track>),
@@ -214,17 +228,9 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
                 .iter()
                 .map(|r| Observation {
                     t: r.t,
-                    measurement: r.position.map(|(lat, lon, alt)| {
-                        let e = frame.to_enu(&Geodetic {
-                            lat,
-                            lon,
-                            alt: alt.unwrap_or(0.0),
-                        });
-                        match alt {
-                            Some(_) => Measurement::full(e[0], e[1], e[2]),
-                            None => Measurement::horizontal(e[0], e[1]),
-                        }
-                    }),
+                    measurement: r
+                        .position
+                        .map(|(lat, lon, alt)| geodetic_measurement(&frame, lat, lon, alt)),
                 })
                 .collect();
             set.tracks.push(Track {

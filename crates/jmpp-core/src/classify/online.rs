@@ -24,11 +24,7 @@ use crate::profile::posterior::{PriorOnGrid, SampleDensity};
 /// `segment_duration` seconds, the heading channel's running grid likelihood under the
 /// projected-normal law of interval `dt` (the data's typical step), the other channels as
 /// point profiles.
-pub fn online_settings(
-    noise: EstimationNoise,
-    segment_duration: f64,
-    dt: f64,
-) -> OnlineSettings {
+pub fn online_settings(noise: EstimationNoise, segment_duration: f64, dt: f64) -> OnlineSettings {
     let [_, heading, _] = SampleDensity::channel_laws(dt);
     OnlineSettings {
         segment_duration,

@@ -45,6 +45,17 @@ pub fn calibration_scenario_for(
     let mut steps: Vec<f64> = tracks.iter().map(|t| median_interval(&t.rows)).collect();
     let dt = median_high(&mut steps).ok_or(RecordedError::NoTracks)?;
     let planar = tracks.iter().all(|t| t.is_horizontal_only());
+    calibration_scenario_at(model, library, dt, planar)
+}
+
+/// The calibration scenario of [`calibration_scenario_for`] for data not yet seen: sampled
+/// every `dt` seconds, planar or not as given (what a live stream's settings say).
+pub fn calibration_scenario_at(
+    model: &LinearModel,
+    library: &ClassLibrary,
+    dt: f64,
+    planar: bool,
+) -> Result<Scenario, RecordedError> {
     let mut scenario = scenario_for_model(model)?;
     scenario.dt = dt;
     scenario.dimensions = if planar {

@@ -131,7 +131,12 @@ impl TrackProfile {
 
     /// Feed the track's filter estimate `g` at time `t` (each estimate of the track's
     /// [`TrackFilter`], in order). Returns the update when it closed a segment.
-    pub fn push(&mut self, settings: &OnlineSettings, t: f64, g: Gaussian) -> Option<SegmentUpdate> {
+    pub fn push(
+        &mut self,
+        settings: &OnlineSettings,
+        t: f64,
+        g: Gaussian,
+    ) -> Option<SegmentUpdate> {
         let segment_start = *self.segment_start.get_or_insert(t);
         self.times.push(t);
         self.filtered += 1;

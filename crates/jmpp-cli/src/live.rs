@@ -1,0 +1,820 @@
+//! `jmpp live`: sources into the streaming engine (`jmpp-engine`), its events out as they
+//! happen: JSON lines, and CSV files per event kind.
+//!
+//! Files (any format `jmpp track` reads) are read, then replayed in arrival order (by time,
+//! tracks interleaved) as fast as possible or at `--speed`; standard input (`-`) and TCP feeds
+//! (`tcp://HOST:PORT`) are read on threads as they arrive. Checkpoints (`--checkpoint`) hold
+//! the engine's whole state and how far a file replay got; `--resume` continues from one.
+
+use anyhow::Context;
+use clap::Args;
+use jmpp_args::model::ModelArgs;
+use jmpp_core::classify::online::online_settings;
+use jmpp_core::classify::recorded::{calibration_scenario_at, calibration_scenario_for};
+use jmpp_core::classify::scorer::ClassLibrary;
+use jmpp_core::discover::recognition::{Criterion, RecognitionSettings};
+use jmpp_core::filter::kalman::{Filter, KalmanFilter};
+use jmpp_core::filter::track_cleaning::{CleaningSettings, RepeatedPositions};
+use jmpp_core::model::geodesy::{EnuFrame, Geodetic};
+use jmpp_core::model::linear::InputTreatment;
+use jmpp_core::model::observation::{Measurement, Observation, Track};
+use jmpp_core::sim::calibration::calibrate;
+use jmpp_core::sim::simulation::Scenario;
+use jmpp_engine::event::{ClassEvent, EventBody};
+use jmpp_engine::{
+    DiscoverySettings, Engine, EngineSettings, EngineState, Event, PredictionSettings,
+};
+use jmpp_io::adsb::AdsbOptions;
+use jmpp_io::csv_text::report_field;
+use jmpp_io::feeds::{spawn_stdin, spawn_tcp, FeedMessage, FeedOptions};
+use jmpp_io::read_report::BadRows;
+use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
+use jmpp_io::stream::FixPosition;
+use jmpp_io::tracks::{geodetic_measurement, read_tracks, ReadOptions};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// The checkpoint format's version.
+const CHECKPOINT_VERSION: u32 = 1;
+
+/// Arguments of `jmpp live`.
+#[derive(Args, Debug)]
+pub struct LiveArgs {
+    /// Sources: observation files of any format `jmpp track` reads (replayed in time order),
+    /// `-` for standard input (CSV, JSON lines, SBS-1, AVR or Beast, told apart by their first
+    /// bytes), or `tcp://HOST:PORT` (a dump1090/readsb feed: Beast 30005, AVR 30002, SBS-1
+    /// 30003; reconnected when lost). Files cannot be mixed with live feeds.
+    #[arg(required = true)]
+    pub sources: Vec<String>,
+    /// Also predict this many steps ahead of every state.
+    #[arg(long, default_value_t = 0)]
+    pub horizon: usize,
+    /// Prediction step (s).
+    #[arg(long, default_value_t = 1.0)]
+    pub step: f64,
+    /// Classify each track as its segments close, under this class library: `paper` (Table
+    /// 1) or a library JSON written by `jmpp profile --print-classes`.
+    #[arg(long)]
+    pub classes: Option<String>,
+    /// Discover classes online from the tracks' running profiles (births and deaths).
+    #[arg(long)]
+    pub discover: bool,
+    /// Profile segment duration (s), with --classes or --discover.
+    #[arg(long, default_value_t = 60.0)]
+    pub segment: f64,
+    /// Seconds of event time between discovery rounds.
+    #[arg(long, default_value_t = 60.0)]
+    pub discover_every: f64,
+    /// Live feeds: the data's typical sample interval (s), for the estimation-noise
+    /// calibration of --classes and --discover (files: measured from the files).
+    #[arg(long, default_value_t = 1.0)]
+    pub interval: f64,
+    /// Reorder window (s): observations are held this long (in event time) and released in
+    /// time order; later ones are counted as late.
+    #[arg(long, default_value_t = 0.0)]
+    pub max_delay: f64,
+    /// A track silent for this long (s of event time) ends and is freed.
+    #[arg(long, default_value_t = 600.0)]
+    pub idle_timeout: f64,
+    /// The most live tracks; beyond it the track silent longest is evicted (counted).
+    #[arg(long, default_value_t = 100_000)]
+    pub max_tracks: usize,
+    /// A `stats` event every this many seconds of event time (always one at the end).
+    #[arg(long)]
+    pub stats_every: Option<f64>,
+    /// Where the events go, one JSON document a line (`-`: standard output).
+    #[arg(long, short, default_value = "-")]
+    pub out: PathBuf,
+    /// Also write CSV files per event kind into this directory: states.csv and
+    /// predictions.csv (the layouts of `jmpp track`), classes.csv, track_ends.csv.
+    #[arg(long)]
+    pub csv_dir: Option<PathBuf>,
+    /// Write the engine's whole state to this file (atomically) every --checkpoint-every
+    /// seconds of event time, and on SIGINT/SIGTERM.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// Seconds of event time between checkpoints.
+    #[arg(long, default_value_t = 60.0)]
+    pub checkpoint_every: f64,
+    /// Continue from a checkpoint: its settings are used (model, classes, windows), and a file
+    /// replay goes on after the last observation it had taken.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
+    /// Files: replay at this many times real time (default: as fast as possible).
+    #[arg(long)]
+    pub speed: Option<f64>,
+    /// Live feeds: stop after this many seconds of wall-clock time (default: when every
+    /// feed has ended, or on SIGINT/SIGTERM).
+    #[arg(long)]
+    pub listen: Option<f64>,
+    /// TCP feeds: end a feed when its connection is lost instead of reconnecting.
+    #[arg(long)]
+    pub no_reconnect: bool,
+    /// ENU origin `LAT,LON[,ALT]` (default: files, their centroid; feeds, the first position).
+    #[arg(long, value_parser = crate::input::parse_origin)]
+    pub origin: Option<Geodetic>,
+    /// ADS-B: receiver position `LAT,LON` for local CPR decoding.
+    #[arg(long, value_parser = crate::input::parse_origin)]
+    pub reference: Option<Geodetic>,
+    /// ADS-B: time of the first Beast/AVR frame (Unix seconds or `YYYY-MM-DDTHH:MM:SSZ`).
+    #[arg(long, value_parser = jmpp_io::parse_start_time)]
+    pub start_time: Option<f64>,
+    /// Split a track where consecutive rows are more than this many seconds apart.
+    #[arg(long, default_value_t = 600.0)]
+    pub max_gap: f64,
+    /// Keep rows that repeat the previous fix's position as fixes.
+    #[arg(long)]
+    pub keep_repeated: bool,
+    /// Files: skip bad rows (counted and reported) instead of stopping at the first. Feeds
+    /// always skip and count them.
+    #[arg(long)]
+    pub skip_bad: bool,
+    /// Seed of the estimation-noise calibration and of discovery.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// What a checkpoint holds.
+#[derive(Serialize, Deserialize)]
+struct Checkpoint<S> {
+    /// The sources, as given.
+    sources: Vec<String>,
+    /// Observations a file replay had taken.
+    replayed: u64,
+    /// The ENU origin in use.
+    origin: Option<[f64; 3]>,
+    engine: EngineState<S>,
+}
+
+/// Where events go.
+struct Sinks {
+    json: std::io::BufWriter<Box<dyn Write>>,
+    states: Option<std::io::BufWriter<std::fs::File>>,
+    predictions: Option<std::io::BufWriter<std::fs::File>>,
+    classes: Option<std::io::BufWriter<std::fs::File>>,
+    ends: Option<std::io::BufWriter<std::fs::File>>,
+    /// Class names of the library, for classes.csv.
+    names: Vec<String>,
+    events: u64,
+}
+
+fn create(
+    dir: &Path,
+    name: &str,
+    header: &str,
+) -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+    let path = dir.join(name);
+    let file =
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    writeln!(w, "{header}")?;
+    Ok(w)
+}
+
+impl Sinks {
+    fn new(args: &LiveArgs, names: Vec<String>, resumed: bool) -> anyhow::Result<Self> {
+        let json: Box<dyn Write> = if args.out.as_os_str() == "-" {
+            Box::new(std::io::stdout())
+        } else {
+            let file = if resumed {
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .create(true)
+                    .open(&args.out)
+            } else {
+                std::fs::File::create(&args.out)
+            };
+            Box::new(file.with_context(|| format!("opening {}", args.out.display()))?)
+        };
+        let mut sinks = Sinks {
+            json: std::io::BufWriter::new(json),
+            states: None,
+            predictions: None,
+            classes: None,
+            ends: None,
+            names,
+            events: 0,
+        };
+        if let Some(dir) = &args.csv_dir {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            sinks.states = Some(create(dir, "states.csv", STATES_HEADER)?);
+            if args.horizon > 0 {
+                sinks.predictions = Some(create(dir, "predictions.csv", PREDICTIONS_HEADER)?);
+            }
+            let mut header = "t,source,track_id,by,segment,class".to_string();
+            for n in &sinks.names {
+                header += &format!(",{}", report_field(&format!("p[{n}]")));
+            }
+            sinks.classes = Some(create(dir, "classes.csv", &header)?);
+            sinks.ends = Some(create(
+                dir,
+                "track_ends.csv",
+                "t,source,track_id,reason,rows,states",
+            )?);
+        }
+        Ok(sinks)
+    }
+
+    fn send(&mut self, e: &Event) -> anyhow::Result<()> {
+        self.events += 1;
+        serde_json::to_writer(&mut self.json, e)?;
+        self.json.write_all(b"\n")?;
+        match &e.body {
+            EventBody::State(s) => {
+                if let Some(w) = &mut self.states {
+                    write_state_row(w, &s.name.track, e.t, s.observed, &gaussian(&s.estimate))?;
+                }
+            }
+            EventBody::Prediction(p) => {
+                if let Some(w) = &mut self.predictions {
+                    for k in &p.predictions {
+                        write_prediction_row(
+                            w,
+                            &p.name.track,
+                            e.t,
+                            k.horizon,
+                            k.t,
+                            &gaussian(&k.estimate),
+                        )?;
+                    }
+                }
+            }
+            EventBody::Class(c) => {
+                if let Some(w) = &mut self.classes {
+                    write_class_row(w, e.t, c)?;
+                }
+            }
+            EventBody::TrackEnd(end) => {
+                if let Some(w) = &mut self.ends {
+                    writeln!(
+                        w,
+                        "{},{},{},{},{},{}",
+                        e.t,
+                        report_field(&end.name.source),
+                        report_field(&end.name.track),
+                        serde_json::to_value(end.reason)?.as_str().unwrap_or(""),
+                        end.rows,
+                        end.states
+                    )?;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> anyhow::Result<()> {
+        self.json.flush()?;
+        for w in [
+            &mut self.states,
+            &mut self.predictions,
+            &mut self.classes,
+            &mut self.ends,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            w.flush()?;
+        }
+        Ok(())
+    }
+}
+
+fn write_class_row(w: &mut impl Write, t: f64, c: &ClassEvent) -> std::io::Result<()> {
+    write!(
+        w,
+        "{t},{},{},{},{},{}",
+        report_field(&c.name.source),
+        report_field(&c.name.track),
+        match c.by {
+            jmpp_engine::event::ClassBy::Library => "library",
+            jmpp_engine::event::ClassBy::Discovery => "discovery",
+        },
+        c.segment,
+        report_field(c.class.as_deref().unwrap_or(""))
+    )?;
+    for p in &c.posterior {
+        write!(w, ",{p:?}")?;
+    }
+    writeln!(w)
+}
+
+fn gaussian(e: &jmpp_engine::event::Estimate) -> jmpp_core::filter::kalman::Gaussian {
+    let mut g = jmpp_core::filter::kalman::Gaussian {
+        mean: Default::default(),
+        cov: Default::default(),
+    };
+    for i in 0..6 {
+        g.mean[i] = e.mean[i];
+        for j in 0..6 {
+            g.cov[(i, j)] = e.cov[i][j];
+        }
+    }
+    g
+}
+
+/// The inputs: files read whole, or live feeds.
+enum Inputs {
+    Files {
+        tracks: Vec<Track>,
+        track_file: Vec<usize>,
+        files: Vec<String>,
+        origin: Option<Geodetic>,
+    },
+    Feeds,
+}
+
+fn is_feed(s: &str) -> bool {
+    s == "-" || s.starts_with("tcp://")
+}
+
+pub fn run(args: LiveArgs) -> anyhow::Result<()> {
+    let feeds = args.sources.iter().filter(|s| is_feed(s)).count();
+    anyhow::ensure!(
+        feeds == 0 || feeds == args.sources.len(),
+        "files cannot be mixed with live feeds (- or tcp://) in one run"
+    );
+    anyhow::ensure!(
+        args.sources.iter().filter(|s| *s == "-").count() <= 1,
+        "standard input (-) can be given once"
+    );
+    for (name, v) in [
+        ("--checkpoint-every", args.checkpoint_every),
+        ("--segment", args.segment),
+    ] {
+        anyhow::ensure!(
+            v.is_finite() && v > 0.0,
+            "{name} must be a positive number of seconds, got {v}"
+        );
+    }
+    if let Some(s) = args.speed {
+        anyhow::ensure!(
+            s.is_finite() && s > 0.0,
+            "--speed must be positive, got {s}"
+        );
+    }
+    if let Some(s) = args.listen {
+        anyhow::ensure!(
+            s.is_finite() && (0.0..=1e9).contains(&s),
+            "--listen must be 0 to 1e9 seconds, got {s}"
+        );
+    }
+    anyhow::ensure!(
+        args.interval.is_finite() && args.interval > 0.0,
+        "--interval must be a positive number of seconds, got {}",
+        args.interval
+    );
+    let file_inputs: Vec<PathBuf> = if feeds == 0 {
+        args.sources.iter().map(PathBuf::from).collect()
+    } else {
+        Vec::new()
+    };
+    let mut outputs = Vec::new();
+    if args.out.as_os_str() != "-" {
+        outputs.push(("--out", args.out.as_path()));
+    }
+    if let Some(c) = &args.checkpoint {
+        outputs.push(("--checkpoint", c.as_path()));
+    }
+    jmpp_args::output::check_outputs(&file_inputs, &outputs)?;
+
+    let inputs = if feeds == 0 {
+        let set = read_tracks(
+            &file_inputs,
+            &ReadOptions {
+                bad_rows: BadRows::skip_if(args.skip_bad),
+                origin: args.origin,
+                adsb: AdsbOptions {
+                    reference: args.reference.map(|g| (g.lat, g.lon)),
+                    start_time: args.start_time,
+                },
+                listen: None,
+            },
+        )?;
+        for (path, r) in &set.files {
+            if args.skip_bad || r.skipped_total() > 0 {
+                eprintln!("{}: {}", path.display(), r.summary());
+            }
+        }
+        Inputs::Files {
+            files: set
+                .files
+                .iter()
+                .map(|(p, _)| p.display().to_string())
+                .collect(),
+            tracks: set.tracks,
+            track_file: set.track_file,
+            origin: set.origin,
+        }
+    } else {
+        Inputs::Feeds
+    };
+    // The settings: from the checkpoint when resuming, else from the arguments.
+    let settings = match &args.resume {
+        Some(path) => read_settings(path)?,
+        None => settings_from(&args, &inputs)?,
+    };
+    match KalmanFilter::for_model(settings.model) {
+        KalmanFilter::Axis(f) => run_with(f, settings, &args, inputs),
+        KalmanFilter::Dense(f) => run_with(f, settings, &args, inputs),
+    }
+}
+
+/// The engine settings a checkpoint was made under (the filter's state type does not matter
+/// for reading them).
+fn read_settings(path: &Path) -> anyhow::Result<EngineSettings> {
+    #[derive(Deserialize)]
+    struct Head {
+        engine: SettingsOnly,
+    }
+    #[derive(Deserialize)]
+    struct SettingsOnly {
+        settings: EngineSettings,
+    }
+    let head: Head = jmpp_io::checkpoint::read_checkpoint(path, CHECKPOINT_VERSION)
+        .map_err(|e| anyhow::anyhow!(e))?;
+    Ok(head.engine.settings)
+}
+
+fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSettings> {
+    let model = args.model.model()?;
+    anyhow::ensure!(
+        !matches!(model.input, InputTreatment::Estimated { .. }),
+        "jmpp live filters with the folded input; --unknown-input estimated is for jmpp track"
+    );
+    anyhow::ensure!(
+        args.max_gap > 0.0,
+        "--max-gap must be positive, got {}",
+        args.max_gap
+    );
+    let library: Option<ClassLibrary> = match args.classes.as_deref() {
+        None => None,
+        Some("paper") => Some(ClassLibrary::from_scenario(&Scenario::paper())),
+        Some(path) => {
+            let (library, record) = jmpp_io::library::read_library_file(Path::new(path))?;
+            anyhow::ensure!(
+                record.is_none(),
+                "{path}: its classes were learned by `jmpp profile --discover` from rate-invariant \
+                 profiles, which the online profiler does not compute; use `paper` or a library \
+                 written with --print-classes"
+            );
+            Some(library)
+        }
+    };
+    let template = library
+        .clone()
+        .unwrap_or_else(|| ClassLibrary::from_scenario(&Scenario::paper()));
+    let profiling = if library.is_some() || args.discover {
+        let scenario = match inputs {
+            Inputs::Files { tracks, .. } if !tracks.is_empty() => {
+                calibration_scenario_for(tracks, &model, &template)?
+            }
+            _ => calibration_scenario_at(&model, &template, args.interval, false)?,
+        };
+        let noise = calibrate(&scenario, &model, false, args.seed);
+        Some(online_settings(noise, args.segment, scenario.dt))
+    } else {
+        None
+    };
+    Ok(EngineSettings {
+        model,
+        cleaning: CleaningSettings {
+            max_gap: args.max_gap,
+            repeated: if args.keep_repeated {
+                RepeatedPositions::Keep
+            } else {
+                RepeatedPositions::Missing
+            },
+        },
+        prediction: (args.horizon > 0).then_some(PredictionSettings {
+            step: args.step,
+            steps: args.horizon,
+        }),
+        max_delay: args.max_delay,
+        idle_timeout: args.idle_timeout,
+        max_tracks: args.max_tracks,
+        stats_every: args.stats_every,
+        profiling,
+        library,
+        discovery: args.discover.then_some(DiscoverySettings {
+            recognition: RecognitionSettings {
+                criterion: Criterion::BicWithBackground,
+                delta: 3,
+                initial_classes: 1,
+                gamma: template.gamma,
+                seed: args.seed,
+                evidence: 10.0,
+            },
+            every: args.discover_every,
+        }),
+    })
+}
+
+/// Stop when asked (SIGINT, SIGTERM).
+fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, stop.clone())?;
+    }
+    Ok(stop)
+}
+
+/// The next multiple of `every` after `t`.
+fn next_multiple(t: f64, every: f64) -> f64 {
+    ((t / every).floor() + 1.0) * every
+}
+
+struct Run<'a, F: Filter> {
+    engine: Engine<F>,
+    sinks: Sinks,
+    args: &'a LiveArgs,
+    events: Vec<Event>,
+    next_checkpoint: Option<f64>,
+    origin: Option<Geodetic>,
+    replayed: u64,
+}
+
+impl<F: Filter> Run<'_, F>
+where
+    F::State: Serialize + for<'de> Deserialize<'de>,
+{
+    fn push(&mut self, source: &str, track: &str, row: &Observation) -> anyhow::Result<()> {
+        self.engine.push(source, track, row, &mut self.events);
+        self.drain()?;
+        if let (Some(path), Some(t)) = (&self.args.checkpoint, self.engine.newest()) {
+            let every = self.args.checkpoint_every;
+            let next = *self
+                .next_checkpoint
+                .get_or_insert_with(|| next_multiple(t, every));
+            if t >= next {
+                let path = path.clone();
+                self.checkpoint(&path)?;
+                self.next_checkpoint = Some(next_multiple(t, every));
+            }
+        }
+        Ok(())
+    }
+
+    fn drain(&mut self) -> anyhow::Result<()> {
+        for e in self.events.drain(..) {
+            self.sinks.send(&e)?;
+        }
+        Ok(())
+    }
+
+    fn checkpoint(&mut self, path: &Path) -> anyhow::Result<()> {
+        // What the checkpoint continues after is written out first.
+        self.sinks.flush()?;
+        let c = Checkpoint {
+            sources: self.args.sources.clone(),
+            replayed: self.replayed,
+            origin: self.origin.map(|o| [o.lat, o.lon, o.alt]),
+            engine: self.engine.state(),
+        };
+        jmpp_io::checkpoint::write_checkpoint(path, CHECKPOINT_VERSION, &c)
+            .map_err(|e| anyhow::anyhow!(e))
+    }
+
+    /// End: with a checkpoint and a stop signal, save and leave the tracks live; else end
+    /// every track and emit the final stats.
+    fn end(&mut self, stopped: bool) -> anyhow::Result<()> {
+        match (&self.args.checkpoint, stopped) {
+            (Some(path), true) => {
+                let path = path.clone();
+                self.checkpoint(&path)?;
+                eprintln!("stopped; state saved to {}", path.display());
+            }
+            _ => {
+                self.engine.finish(&mut self.events);
+                self.drain()?;
+                if let Some(path) = &self.args.checkpoint {
+                    let path = path.clone();
+                    self.checkpoint(&path)?;
+                }
+            }
+        }
+        self.sinks.flush()?;
+        let s = self.engine.stats();
+        eprintln!(
+            "{} observations: {} states of {} tracks; late {}, duplicates {}, non-finite {}, \
+             evicted tracks {}; {} events",
+            s.observations,
+            s.states,
+            s.tracks_started,
+            s.late,
+            s.exact_duplicates + s.duplicate_times,
+            s.non_finite,
+            s.tracks_evicted,
+            self.sinks.events
+        );
+        if !s.bad_input.is_empty() {
+            let parts: Vec<String> = s
+                .bad_input
+                .iter()
+                .map(|(k, v)| format!("{v} {k}"))
+                .collect();
+            eprintln!("skipped input: {}", parts.join(", "));
+        }
+        Ok(())
+    }
+}
+
+fn run_with<F: Filter>(
+    filter: F,
+    settings: EngineSettings,
+    args: &LiveArgs,
+    inputs: Inputs,
+) -> anyhow::Result<()>
+where
+    F::State: Serialize + for<'de> Deserialize<'de>,
+{
+    let stop = stop_flag()?;
+    let (engine, replayed, origin) = match &args.resume {
+        Some(path) => {
+            let c: Checkpoint<F::State> =
+                jmpp_io::checkpoint::read_checkpoint(path, CHECKPOINT_VERSION)
+                    .map_err(|e| anyhow::anyhow!(e))?;
+            anyhow::ensure!(
+                c.sources == args.sources,
+                "{}: made from the sources {:?}, not {:?}",
+                path.display(),
+                c.sources,
+                args.sources
+            );
+            let origin = c.origin.map(|[lat, lon, alt]| Geodetic { lat, lon, alt });
+            (Engine::from_state(filter, c.engine), c.replayed, origin)
+        }
+        None => (
+            Engine::new(filter, settings.clone()).map_err(|e| anyhow::anyhow!(e))?,
+            0,
+            args.origin,
+        ),
+    };
+    let names = settings
+        .library
+        .as_ref()
+        .map(|l| l.names.clone())
+        .unwrap_or_default();
+    let mut run = Run {
+        engine,
+        sinks: Sinks::new(args, names, args.resume.is_some())?,
+        args,
+        events: Vec::new(),
+        next_checkpoint: None,
+        origin,
+        replayed,
+    };
+    match inputs {
+        Inputs::Files {
+            tracks,
+            track_file,
+            files,
+            origin,
+        } => {
+            if run.origin.is_none() {
+                run.origin = origin;
+            }
+            let start = Instant::now();
+            let mut first_t = None;
+            let skip = run.replayed as usize;
+            for a in jmpp_io::source::TrackReplay::new(&tracks).skip(skip) {
+                if stop.load(Ordering::Relaxed) {
+                    return run.end(true);
+                }
+                if let Some(speed) = args.speed {
+                    let t0 = *first_t.get_or_insert(a.observation.t);
+                    let due =
+                        start + Duration::from_secs_f64(((a.observation.t - t0) / speed).max(0.0));
+                    if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                        std::thread::sleep(wait);
+                    }
+                }
+                run.replayed += 1;
+                let source = &files[track_file[a.track]];
+                run.push(source, &tracks[a.track].id, &a.observation)?;
+            }
+            run.end(false)
+        }
+        Inputs::Feeds => feeds(run, args, stop),
+    }
+}
+
+fn feeds<F: Filter>(
+    mut run: Run<'_, F>,
+    args: &LiveArgs,
+    stop: Arc<AtomicBool>,
+) -> anyhow::Result<()>
+where
+    F::State: Serialize + for<'de> Deserialize<'de>,
+{
+    let options = FeedOptions {
+        adsb: AdsbOptions {
+            reference: args.reference.map(|g| (g.lat, g.lon)),
+            start_time: args.start_time,
+        },
+        reconnect: !args.no_reconnect,
+        ..FeedOptions::default()
+    };
+    let (tx, rx) = std::sync::mpsc::sync_channel(256);
+    let feed_stop = Arc::new(AtomicBool::new(false));
+    let mut threads = Vec::new();
+    for (i, s) in args.sources.iter().enumerate() {
+        threads.push(match s.strip_prefix("tcp://") {
+            Some(address) => spawn_tcp(
+                i,
+                address.to_string(),
+                options,
+                tx.clone(),
+                feed_stop.clone(),
+            ),
+            None => spawn_stdin(i, options, tx.clone(), feed_stop.clone()),
+        });
+    }
+    drop(tx);
+    let deadline = args
+        .listen
+        .map(|s| Instant::now() + Duration::from_secs_f64(s));
+    let mut frame = run.origin.map(EnuFrame::new);
+    let mut lost_at: Vec<Option<Instant>> = vec![None; args.sources.len()];
+    let mut ended = 0;
+    let mut stopped = false;
+    while ended < args.sources.len() {
+        if stop.load(Ordering::Relaxed) {
+            stopped = true;
+            break;
+        }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            break;
+        }
+        let message = match rx.recv_timeout(Duration::from_millis(50)) {
+            Ok(m) => m,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break,
+        };
+        match message {
+            FeedMessage::Fixes {
+                feed,
+                fixes,
+                skipped,
+            } => {
+                for (p, n) in skipped {
+                    run.engine.count_bad(p.name(), n);
+                }
+                let source = &args.sources[feed];
+                for f in fixes {
+                    let measurement = match f.position {
+                        FixPosition::Missing => None,
+                        FixPosition::Local { x, y, z } => Some(match z {
+                            Some(z) => Measurement::full(x, y, z),
+                            None => Measurement::horizontal(x, y),
+                        }),
+                        FixPosition::Geodetic { lat, lon, alt } => {
+                            let frame = frame.get_or_insert_with(|| {
+                                let o = Geodetic { lat, lon, alt: 0.0 };
+                                run.origin = Some(o);
+                                eprintln!("ENU origin {lat:.6}, {lon:.6} (the first position)");
+                                EnuFrame::new(o)
+                            });
+                            Some(geodetic_measurement(frame, lat, lon, alt))
+                        }
+                    };
+                    run.push(
+                        source,
+                        &f.track,
+                        &Observation {
+                            t: f.t,
+                            measurement,
+                        },
+                    )?;
+                }
+                run.sinks.flush()?;
+            }
+            FeedMessage::Connected { feed } => {
+                run.engine.count_feed("connected");
+                match lost_at[feed].take() {
+                    Some(at) => eprintln!(
+                        "{}: reconnected after {:.2} s",
+                        args.sources[feed],
+                        at.elapsed().as_secs_f64()
+                    ),
+                    None => eprintln!("{}: connected", args.sources[feed]),
+                }
+            }
+            FeedMessage::Disconnected { feed, reason } => {
+                run.engine.count_feed("disconnected");
+                lost_at[feed].get_or_insert_with(Instant::now);
+                eprintln!("{}: {reason}", args.sources[feed]);
+            }
+            FeedMessage::Ended { .. } => ended += 1,
+        }
+    }
+    feed_stop.store(true, Ordering::Relaxed);
+    drop(rx);
+    run.end(stopped)
+}

@@ -1,0 +1,386 @@
+//! `jmpp live`: the same answers as the batch commands, checkpoints that survive SIGKILL, and
+//! feeds that are messy.
+
+mod common;
+
+use common::jmpp;
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn simulate(dir: &Path, seed: &str, steps: &str) {
+    let out = jmpp(&["simulate", "--seed", seed, "--steps", steps], dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn run_ok(args: &[&str], dir: &Path) -> Vec<u8> {
+    let out = jmpp(args, dir);
+    assert!(
+        out.status.success(),
+        "jmpp {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+/// Rows of a CSV keyed by the given columns, every other column as a number.
+fn numeric_rows(path: &Path, key: &[&str]) -> HashMap<Vec<String>, Vec<(String, f64)>> {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let mut out = HashMap::new();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let k: Vec<String> = key
+            .iter()
+            .map(|c| rec[header.iter().position(|h| h == c).unwrap()].to_string())
+            .collect();
+        let v = header
+            .iter()
+            .zip(rec.iter())
+            .filter(|(h, _)| !key.contains(&h.as_str()))
+            .filter_map(|(h, x)| x.parse::<f64>().ok().map(|x| (h.clone(), x)))
+            .collect();
+        assert!(out.insert(k, v).is_none(), "one row per key");
+    }
+    out
+}
+
+fn assert_close(
+    a: &HashMap<Vec<String>, Vec<(String, f64)>>,
+    b: &HashMap<Vec<String>, Vec<(String, f64)>>,
+    columns: &[&str],
+) {
+    assert_eq!(a.len(), b.len());
+    assert!(!a.is_empty());
+    for (k, row) in a {
+        let other: HashMap<&str, f64> = b[k].iter().map(|(h, x)| (h.as_str(), *x)).collect();
+        for (h, x) in row.iter().filter(|(h, _)| columns.contains(&h.as_str())) {
+            let y = other[h.as_str()];
+            assert!(
+                (x - y).abs() <= 1e-9 * x.abs().max(1e-300),
+                "{k:?} {h}: {x} against {y}"
+            );
+        }
+    }
+}
+
+/// A file replayed through `jmpp live` gives the states and predictions of `jmpp track`, and
+/// the class posteriors of `jmpp profile --online`, to 1e-9 relative.
+#[test]
+fn a_replay_gives_the_batch_states_and_online_classes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    simulate(d, "5", "240");
+    run_ok(
+        &["track", "observations.csv", "--horizon", "2", "--step", "1"],
+        d,
+    );
+    run_ok(
+        &[
+            "live",
+            "observations.csv",
+            "--horizon",
+            "2",
+            "--csv-dir",
+            "live",
+            "--classes",
+            "paper",
+            "--segment",
+            "80",
+            "-o",
+            "events.jsonl",
+        ],
+        d,
+    );
+    let cols = [
+        "x", "y", "z", "vx", "vy", "vz", "var_x", "var_y", "var_z", "var_vx", "var_vy", "var_vz",
+    ];
+    assert_close(
+        &numeric_rows(&d.join("states.csv"), &["track_id", "t"]),
+        &numeric_rows(&d.join("live/states.csv"), &["track_id", "t"]),
+        &cols,
+    );
+    assert_close(
+        &numeric_rows(&d.join("predictions.csv"), &["track_id", "t", "horizon"]),
+        &numeric_rows(
+            &d.join("live/predictions.csv"),
+            &["track_id", "t", "horizon"],
+        ),
+        &cols,
+    );
+    run_ok(
+        &[
+            "profile",
+            "observations.csv",
+            "--online",
+            "80",
+            "--out",
+            "segments.csv",
+        ],
+        d,
+    );
+    let batch = numeric_rows(&d.join("segments.csv"), &["track_id", "segment", "class"]);
+    let live = numeric_rows(
+        &d.join("live/classes.csv"),
+        &["track_id", "segment", "class"],
+    );
+    assert_close(&batch, &live, &["p[class 1]", "p[class 2]", "p[class 3]"]);
+    // Every event line carries the schema version and consecutive sequence numbers.
+    let events = std::fs::read_to_string(d.join("events.jsonl")).unwrap();
+    for (k, line) in events.lines().enumerate() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(v["v"], 1);
+        assert_eq!(v["seq"], k as u64);
+    }
+}
+
+/// Wait (bounded) until `path` exists.
+fn wait_for(path: &Path) {
+    let until = Instant::now() + Duration::from_secs(120);
+    while !path.exists() {
+        assert!(Instant::now() < until, "{} never appeared", path.display());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn live_args(extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "live",
+        "observations.csv",
+        "--classes",
+        "paper",
+        "--segment",
+        "80",
+        "--horizon",
+        "2",
+        "--max-delay",
+        "1",
+        "--stats-every",
+        "50",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+/// Interrupted (SIGKILL half-way, or SIGTERM), then resumed from the last checkpoint: the
+/// events after the checkpoint equal, byte for byte, those of an uninterrupted run.
+#[test]
+fn a_replay_killed_half_way_resumes_to_the_uninterrupted_events() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    simulate(d, "3", "300");
+    let whole = run_ok(
+        &live_args(&[])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+        d,
+    );
+    let whole: Vec<&[u8]> = whole
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.is_empty())
+        .collect();
+    for signal in ["KILL", "TERM"] {
+        let checkpoint = d.join(format!("state-{signal}.ckpt"));
+        let name = checkpoint
+            .file_name()
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_string();
+        // 300 s of data at 30 times real time: 10 s, killed after the first checkpoint.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_jmpp"))
+            .args(live_args(&[
+                "--checkpoint",
+                &name,
+                "--checkpoint-every",
+                "60",
+                "--speed",
+                "30",
+                "-o",
+                "part.jsonl",
+            ]))
+            .current_dir(d)
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        wait_for(&checkpoint);
+        let status = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let exit = child.wait().unwrap();
+        if signal == "TERM" {
+            assert!(exit.success(), "SIGTERM ends cleanly: {exit:?}");
+        } else {
+            assert!(!exit.success());
+        }
+        let part = std::fs::read(d.join("part.jsonl")).unwrap();
+        let part_lines = part
+            .split(|&b| b == b'\n')
+            .filter(|l| !l.is_empty())
+            .count();
+        assert!(part_lines < whole.len(), "interrupted before the end");
+        let rest = run_ok(
+            &live_args(&["--resume", &name])
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>(),
+            d,
+        );
+        let rest: Vec<&[u8]> = rest
+            .split(|&b| b == b'\n')
+            .filter(|l| !l.is_empty())
+            .collect();
+        let first: serde_json::Value = serde_json::from_slice(rest[0]).unwrap();
+        let k = first["seq"].as_u64().unwrap() as usize;
+        assert!(k > 0 && k < whole.len());
+        assert_eq!(&whole[k..], &rest[..], "{signal}: resumed events differ");
+    }
+}
+
+/// SBS-1 position lines of one aircraft, one a second from `t0` (seconds after 10:00:00).
+fn sbs_lines(icao: &str, t0: usize, n: usize) -> String {
+    (t0..t0 + n)
+        .map(|k| {
+            format!(
+                "MSG,3,1,1,{icao},1,2019/05/24,10:{:02}:{:02}.000,2019/05/24,10:{:02}:{:02}.000,,{},,,{:.5},{:.5},,,0,0,0,0\n",
+                k / 60,
+                k % 60,
+                k / 60,
+                k % 60,
+                30000 + 10 * k,
+                51.0 + 0.001 * k as f64,
+                -0.1 + 0.0015 * k as f64
+            )
+        })
+        .collect()
+}
+
+/// A TCP feed that floods random bytes, truncated Beast frames, an endless line and invalid
+/// UTF-8, drops, and comes back: nothing crashes, every bad row is counted by kind, the feed
+/// is reconnected and the gap reported, and the good positions are tracked.
+#[test]
+fn a_messy_feed_is_counted_reconnected_and_tracked() {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let address = listener.local_addr().unwrap();
+    let server = std::thread::spawn(move || {
+        // Connection 1: Beast with junk and a frame cut short between good frames.
+        let (mut s, _) = listener.accept().unwrap();
+        let hex = |h: &str| jmpp_io::adsb::frame_from_hex(h).unwrap();
+        let t0 = 1u64 << 40;
+        let mut data =
+            jmpp_io::adsb::beast::encode_frame(t0, 0x30, &hex("8D40621D58C386435CC412692AD6"));
+        let mut x: u64 = 12345;
+        for _ in 0..200_000 {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            data.push((x >> 56) as u8);
+        }
+        data.extend(
+            &jmpp_io::adsb::beast::encode_frame(t0 + 1, 0x30, &hex("8D40621D58C386435CC412692AD6"))
+                [..9],
+        );
+        data.extend(jmpp_io::adsb::beast::encode_frame(
+            t0 + 24_000_000,
+            0x30,
+            &hex("8D40621D58C382D690C8AC2863A7"),
+        ));
+        s.write_all(&data).unwrap();
+        drop(s);
+        // Connection 2, after the reconnect: SBS-1 with an endless line and invalid UTF-8.
+        let (mut s, _) = listener.accept().unwrap();
+        let mut text = sbs_lines("4CA2D6", 0, 30).into_bytes();
+        text.extend(std::iter::repeat_n(b'M', 300_000));
+        text.extend(b"\nMSG,3,\xff\xfe\n");
+        text.extend(sbs_lines("4CA2D6", 30, 30).into_bytes());
+        s.write_all(&text).unwrap();
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let source = format!("tcp://{address}");
+    let out = jmpp(
+        &[
+            "live",
+            &source,
+            "--listen",
+            "6",
+            "--start-time",
+            "1457996400",
+            "--csv-dir",
+            "out",
+        ],
+        dir.path(),
+    );
+    server.join().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("reconnected after"), "{stderr}");
+    let events: Vec<serde_json::Value> = out
+        .stdout
+        .split(|&b| b == b'\n')
+        .filter(|l| !l.is_empty())
+        .map(|l| serde_json::from_slice(l).unwrap())
+        .collect();
+    let stats = events.last().unwrap();
+    assert_eq!(stats["kind"], "stats");
+    let bad = &stats["bad_input"];
+    assert!(bad["bad_frame"].as_u64().unwrap() >= 2, "{bad}");
+    assert_eq!(bad["line_too_long"], 1, "{bad}");
+    assert_eq!(bad["not_utf8"], 1, "{bad}");
+    assert!(stats["feeds"]["connected"].as_u64().unwrap() >= 2);
+    let states = |icao: &str| {
+        events
+            .iter()
+            .filter(|e| e["kind"] == "state" && e["track"] == icao)
+            .count()
+    };
+    assert_eq!(states("40621d"), 1);
+    assert_eq!(states("4ca2d6"), 60);
+}
+
+/// JSON lines on standard input, one observation a line, are tracked as they come.
+#[test]
+fn json_lines_on_standard_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_jmpp"))
+        .args(["live", "-", "--horizon", "1"])
+        .current_dir(dir.path())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        let mut stdin = child.stdin.take().unwrap();
+        for k in 0..10 {
+            writeln!(
+                stdin,
+                "{{\"track_id\":\"a\",\"t\":{k},\"x\":{},\"y\":0,\"z\":100}}",
+                5 * k
+            )
+            .unwrap();
+        }
+        writeln!(stdin, "not json").unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text.matches("\"kind\":\"state\"").count(), 10);
+    assert_eq!(text.matches("\"kind\":\"prediction\"").count(), 10);
+    assert!(text.contains("\"bad_frame\":1"), "{text}");
+}
