@@ -44,10 +44,12 @@ const CHECKPOINT_VERSION: u32 = 1;
 /// Arguments of `jmpp live`.
 #[derive(Args, Debug)]
 pub struct LiveArgs {
-    /// Sources: observation files of any format `jmpp track` reads (replayed in time order),
-    /// `-` for standard input (CSV, JSON lines, SBS-1, AVR or Beast, told apart by their first
-    /// bytes), or `tcp://HOST:PORT` (a dump1090/readsb feed: Beast 30005, AVR 30002, SBS-1
-    /// 30003; reconnected when lost). Files cannot be mixed with live feeds.
+    /// Sources: observation files of any format `jmpp track` reads, MAVLink `.tlog` included
+    /// (replayed in time order); `-` for standard input (CSV, JSON lines, SBS-1, AVR or Beast,
+    /// told apart by their first bytes); `tcp://HOST:PORT` (a dump1090/readsb feed: Beast
+    /// 30005, AVR 30002, SBS-1 30003; reconnected when lost); a MAVLink link `udpin:HOST:PORT`,
+    /// `udpout:HOST:PORT` or `tcpout:HOST:PORT` (the vehicle's GLOBAL_POSITION_INT and the
+    /// ADSB_VEHICLE traffic it hears). Files cannot be mixed with live feeds.
     #[arg(required = true)]
     pub sources: Vec<String>,
     /// Also predict this many steps ahead of every state.
@@ -331,7 +333,10 @@ enum Inputs {
 }
 
 fn is_feed(s: &str) -> bool {
-    s == "-" || s.starts_with("tcp://")
+    s == "-"
+        || ["tcp://", "udpin:", "udpout:", "tcpout:"]
+            .iter()
+            .any(|p| s.starts_with(p))
 }
 
 pub fn run(args: LiveArgs) -> anyhow::Result<()> {
@@ -516,6 +521,31 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
     })
 }
 
+#[cfg(feature = "mavlink")]
+fn mavlink_feed(
+    feed: usize,
+    address: &str,
+    tx: std::sync::mpsc::SyncSender<FeedMessage>,
+    stop: Arc<AtomicBool>,
+) -> anyhow::Result<std::thread::JoinHandle<()>> {
+    Ok(jmpp_io::feeds::spawn_mavlink(
+        feed,
+        address.to_string(),
+        tx,
+        stop,
+    ))
+}
+
+#[cfg(not(feature = "mavlink"))]
+fn mavlink_feed(
+    _feed: usize,
+    address: &str,
+    _tx: std::sync::mpsc::SyncSender<FeedMessage>,
+    _stop: Arc<AtomicBool>,
+) -> anyhow::Result<std::thread::JoinHandle<()>> {
+    anyhow::bail!("{address}: MAVLink links need the `mavlink` feature")
+}
+
 /// Stop when asked (SIGINT, SIGTERM).
 fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));
@@ -613,9 +643,9 @@ where
             s.tracks_evicted,
             self.sinks.events
         );
-        if !s.bad_input.is_empty() {
+        if !s.skipped_input.is_empty() {
             let parts: Vec<String> = s
-                .bad_input
+                .skipped_input
                 .iter()
                 .map(|(k, v)| format!("{v} {k}"))
                 .collect();
@@ -725,15 +755,18 @@ where
     let feed_stop = Arc::new(AtomicBool::new(false));
     let mut threads = Vec::new();
     for (i, s) in args.sources.iter().enumerate() {
-        threads.push(match s.strip_prefix("tcp://") {
-            Some(address) => spawn_tcp(
+        threads.push(if let Some(address) = s.strip_prefix("tcp://") {
+            spawn_tcp(
                 i,
                 address.to_string(),
                 options,
                 tx.clone(),
                 feed_stop.clone(),
-            ),
-            None => spawn_stdin(i, options, tx.clone(), feed_stop.clone()),
+            )
+        } else if s == "-" {
+            spawn_stdin(i, options, tx.clone(), feed_stop.clone())
+        } else {
+            mavlink_feed(i, s, tx.clone(), feed_stop.clone())?
         });
     }
     drop(tx);
@@ -764,7 +797,7 @@ where
                 skipped,
             } => {
                 for (p, n) in skipped {
-                    run.engine.count_bad(p.name(), n);
+                    run.engine.count_skipped(p.name(), n);
                 }
                 let source = &args.sources[feed];
                 for f in fixes {

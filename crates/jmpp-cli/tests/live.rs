@@ -334,7 +334,7 @@ fn a_messy_feed_is_counted_reconnected_and_tracked() {
         .collect();
     let stats = events.last().unwrap();
     assert_eq!(stats["kind"], "stats");
-    let bad = &stats["bad_input"];
+    let bad = &stats["skipped_input"];
     assert!(bad["bad_frame"].as_u64().unwrap() >= 2, "{bad}");
     assert_eq!(bad["line_too_long"], 1, "{bad}");
     assert_eq!(bad["not_utf8"], 1, "{bad}");
@@ -383,4 +383,132 @@ fn json_lines_on_standard_input() {
     assert_eq!(text.matches("\"kind\":\"state\"").count(), 10);
     assert_eq!(text.matches("\"kind\":\"prediction\"").count(), 10);
     assert!(text.contains("\"bad_frame\":1"), "{text}");
+}
+
+/// The telemetry log `tests/data/mavlink/flight.tlog`, as this code writes it: vehicle 1
+/// circling (GLOBAL_POSITION_INT at 4 Hz for 60 s), an aircraft it hears (ADSB_VEHICLE at
+/// 1 Hz) and heartbeats.
+fn flight_tlog() -> Vec<u8> {
+    use jmpp_io::mavlink::{adsb_vehicle, global_position, write_tlog_record};
+    let header = mavlink::MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 0,
+    };
+    let t0 = 1_700_000_000.0;
+    let mut log = Vec::new();
+    for k in 0..240u32 {
+        let t = t0 + f64::from(k) * 0.25;
+        let a = f64::from(k) * 0.25 * 0.1;
+        let (lat, lon) = (47.397 + 0.0009 * a.sin(), 8.545 + 0.0013 * a.cos());
+        write_tlog_record(
+            &mut log,
+            t,
+            header,
+            &global_position(k * 250, lat, lon, 520.0 + 0.1 * f64::from(k)),
+        )
+        .unwrap();
+        if k % 4 == 0 {
+            let s = f64::from(k / 4);
+            write_tlog_record(
+                &mut log,
+                t + 0.1,
+                header,
+                &adsb_vehicle(0x4b1805, 47.30 + 0.002 * s, 8.40, 3000.0),
+            )
+            .unwrap();
+            write_tlog_record(
+                &mut log,
+                t + 0.2,
+                header,
+                &mavlink::dialects::common::MavMessage::HEARTBEAT(
+                    mavlink::dialects::common::HEARTBEAT_DATA::DEFAULT,
+                ),
+            )
+            .unwrap();
+        }
+    }
+    log
+}
+
+/// The committed log is what the code writes (`UPDATE_FIXTURES=1` rewrites it); `jmpp track`
+/// and `jmpp live` read it: the vehicle and the traffic it heard, heartbeats counted.
+#[test]
+fn a_mavlink_telemetry_log_is_tracked() {
+    let path = common::data("mavlink/flight.tlog");
+    let log = flight_tlog();
+    if std::env::var_os("UPDATE_FIXTURES").is_some() {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, &log).unwrap();
+    }
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        log,
+        "regenerate with UPDATE_FIXTURES=1"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let p = path.to_str().unwrap();
+    let v = common::stdout_json(&jmpp(&["track", p, "--format", "json"], dir.path()));
+    assert_eq!(v["tracks"], 2);
+    assert_eq!(v["rows"], 360);
+    assert_eq!(v["rows_used"], 300);
+    assert_eq!(v["rows_skipped"]["not_position"], 60);
+    let events = run_ok(&["live", p], dir.path());
+    let text = String::from_utf8(events).unwrap();
+    assert_eq!(
+        text.matches("\"track\":\"mav1\",\"observed\":true").count(),
+        240
+    );
+    assert_eq!(
+        text.matches("\"track\":\"4b1805\",\"observed\":true")
+            .count(),
+        60
+    );
+}
+
+/// A MAVLink link on loopback UDP (`udpin:`): the vehicle's positions are tracked as they
+/// arrive.
+#[test]
+fn a_mavlink_udp_link_is_tracked() {
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let dir = tempfile::tempdir().unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_jmpp"))
+        .args(["live", &format!("udpin:127.0.0.1:{port}"), "--listen", "4"])
+        .current_dir(dir.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let sender = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let header = mavlink::MavHeader {
+        system_id: 3,
+        component_id: 1,
+        sequence: 0,
+    };
+    // Sent for 3 s, 20 a second: the first ones may arrive before jmpp listens.
+    for k in 0..60u32 {
+        let mut frame = Vec::new();
+        let msg = jmpp_io::mavlink::global_position(k * 50, 47.0 + 1e-5 * f64::from(k), 8.0, 400.0);
+        mavlink::write_versioned_msg(&mut frame, mavlink::MavlinkVersion::V2, header, &msg)
+            .unwrap();
+        let _ = sender.send_to(&frame, ("127.0.0.1", port));
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let states = text.matches("\"track\":\"mav3\",\"observed\":true").count();
+    assert!(
+        states >= 10,
+        "{states} states: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

@@ -215,13 +215,13 @@ where
         s
     }
 
-    /// Count `n` bad inputs of `kind` that a source found (reported in `stats` events).
-    pub fn count_bad(&mut self, kind: &str, n: u64) {
+    /// Count `n` inputs of `kind` that a source skipped (reported in `stats` events).
+    pub fn count_skipped(&mut self, kind: &str, n: u64) {
         if n > 0 {
             *self
                 .state
                 .stats
-                .bad_input
+                .skipped_input
                 .entry(kind.to_string())
                 .or_default() += n;
         }

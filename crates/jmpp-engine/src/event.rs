@@ -226,8 +226,9 @@ pub struct Stats {
     pub pending_rows: u64,
     /// Segments closed.
     pub segments: u64,
-    /// Bad input by kind, as the sources counted it ([`crate::Engine::count_bad`]).
-    pub bad_input: BTreeMap<String, u64>,
+    /// Input the sources skipped, by kind ([`crate::Engine::count_skipped`]): bad rows and
+    /// frames, and (ADS-B, MAVLink) frames that carry no position.
+    pub skipped_input: BTreeMap<String, u64>,
     /// What the feeds reported by kind (`connected`, `disconnected`), as the host counted it
     /// ([`crate::Engine::count_feed`]).
     pub feeds: BTreeMap<String, u64>,

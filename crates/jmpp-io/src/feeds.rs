@@ -76,12 +76,19 @@ impl Default for FeedOptions {
     }
 }
 
-/// The skipped counts of `now` beyond `before`, and `before` brought up to `now`.
+/// The skipped counts of `decoder` beyond `before`, and `before` brought up to them.
 fn skipped_since(
     decoder: &StreamDecoder,
     before: &mut BTreeMap<Problem, usize>,
 ) -> Vec<(Problem, u64)> {
-    let now = decoder.report().skipped;
+    skipped_beyond(decoder.report().skipped, before)
+}
+
+/// The counts of `now` beyond `before`, and `before` brought up to `now`.
+fn skipped_beyond(
+    now: BTreeMap<Problem, usize>,
+    before: &mut BTreeMap<Problem, usize>,
+) -> Vec<(Problem, u64)> {
     let mut out = Vec::new();
     for (p, &n) in &now {
         let old = before.get(p).copied().unwrap_or(0);
@@ -242,6 +249,97 @@ pub fn spawn_tcp(
                 break;
             }
             backoff = (backoff * 2).min(options.max_backoff);
+        }
+        let _ = tx.send(FeedMessage::Ended { feed });
+    })
+}
+
+/// Wall-clock Unix seconds: the receipt time of messages that carry none.
+#[cfg(feature = "mavlink")]
+fn now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+/// Read a MAVLink link (`udpin:HOST:PORT`, `udpout:HOST:PORT`, `tcpout:HOST:PORT`, as the
+/// `mavlink` crate connects) as feed `feed`: positions of the vehicle (`GLOBAL_POSITION_INT`,
+/// or `LOCAL_POSITION_NED` without one) and of the traffic it hears (`ADSB_VEHICLE`), stamped
+/// on receipt ([`crate::mavlink`]). On an outgoing link a heartbeat is sent first, as a ground
+/// station does, so that the other end learns where to send.
+#[cfg(feature = "mavlink")]
+pub fn spawn_mavlink(
+    feed: usize,
+    address: String,
+    tx: SyncSender<FeedMessage>,
+    stop: Arc<AtomicBool>,
+) -> JoinHandle<()> {
+    use ::mavlink::dialects::common::{MavMessage, HEARTBEAT_DATA};
+    use ::mavlink::MavConnection;
+    std::thread::spawn(move || {
+        let connection = match ::mavlink::connect::<MavMessage>(&address) {
+            Ok(c) => c,
+            Err(e) => {
+                let reason = format!("cannot connect: {e}");
+                let _ = tx.send(FeedMessage::Disconnected { feed, reason });
+                let _ = tx.send(FeedMessage::Ended { feed });
+                return;
+            }
+        };
+        if tx.send(FeedMessage::Connected { feed }).is_err() {
+            return;
+        }
+        if !address.starts_with("udpin:") {
+            let header = ::mavlink::MavHeader {
+                system_id: 255,
+                component_id: 190,
+                sequence: 0,
+            };
+            let _ = connection.send(&header, &MavMessage::HEARTBEAT(HEARTBEAT_DATA::DEFAULT));
+        }
+        let mut decoder = crate::mavlink::MavlinkDecoder::new();
+        let mut seen = BTreeMap::new();
+        while !stop.load(Ordering::Relaxed) {
+            let message = match connection.recv() {
+                Ok(m) => m,
+                Err(::mavlink::error::MessageReadError::Io(e))
+                    if e.kind() != std::io::ErrorKind::UnexpectedEof =>
+                {
+                    let reason = e.to_string();
+                    let _ = tx.send(FeedMessage::Disconnected { feed, reason });
+                    break;
+                }
+                Err(::mavlink::error::MessageReadError::Io(_)) => break,
+                Err(_) => {
+                    let skipped = vec![(Problem::Undecodable, 1)];
+                    let message = FeedMessage::Fixes {
+                        feed,
+                        fixes: Vec::new(),
+                        skipped,
+                    };
+                    if tx.send(message).is_err() {
+                        return;
+                    }
+                    continue;
+                }
+            };
+            let fixes: Vec<_> = decoder
+                .message(now(), &message.0, &message.1)
+                .into_iter()
+                .collect();
+            let skipped = skipped_beyond(decoder.report.skipped.clone(), &mut seen);
+            if (!fixes.is_empty() || !skipped.is_empty())
+                && tx
+                    .send(FeedMessage::Fixes {
+                        feed,
+                        fixes,
+                        skipped,
+                    })
+                    .is_err()
+            {
+                return;
+            }
         }
         let _ = tx.send(FeedMessage::Ended { feed });
     })

@@ -13,6 +13,7 @@
 //! * [`stream`]: byte streams (sockets, standard input) decoded into fixes incrementally,
 //!   bounded, every bad line or frame counted;
 //! * [`sink`]: event sinks (JSON Lines, CSV);
+//! * `mavlink`: MAVLink telemetry logs and links (feature `mavlink`);
 //! * [`feeds`]: live feeds (standard input, TCP with reconnect), each on a thread;
 //! * [`checkpoint`]: checkpoint files, written atomically, versioned;
 //! * [`csv_text`]: RFC 4180 quoting of text fields, and neutralised spreadsheet formulas;
@@ -28,6 +29,8 @@ pub mod error;
 pub mod feeds;
 mod geodetic_rows;
 pub mod library;
+#[cfg(feature = "mavlink")]
+pub mod mavlink;
 pub mod observations;
 pub mod read_report;
 pub mod scenario;

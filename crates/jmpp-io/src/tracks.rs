@@ -117,6 +117,31 @@ impl Read for ListenFor {
     }
 }
 
+#[cfg(feature = "mavlink")]
+use crate::mavlink::read_tlog;
+
+/// Without the `mavlink` feature, a telemetry log is refused with the reason.
+#[cfg(not(feature = "mavlink"))]
+fn read_tlog(
+    _reader: impl Read,
+    path: &Path,
+    _bad_rows: BadRows,
+) -> Result<(Vec<Track>, Vec<GeodeticTrack>, ReadReport), InputError> {
+    Err(InputError::new(
+        path,
+        None,
+        None,
+        Problem::BadFrame,
+        "MAVLink telemetry logs need the `mavlink` feature".to_string(),
+    ))
+}
+
+/// Whether a file is a MAVLink telemetry log (`.tlog`, as QGroundControl and MAVProxy write).
+fn is_tlog(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("tlog"))
+}
+
 /// A geodetic position as a measurement in `frame`: full with a height, horizontal-only
 /// without (the height then does not enter the filter).
 pub fn geodetic_measurement(frame: &EnuFrame, lat: f64, lon: f64, alt: Option<f64>) -> Measurement {
@@ -131,10 +156,29 @@ pub fn geodetic_measurement(frame: &EnuFrame, lat: f64, lon: f64, alt: Option<f6
     }
 }
 
-/// What one file gave.
-enum FileTracks {
-    Local(Vec<Track>),
-    Geodetic(Vec<GeodeticTrack>),
+/// What one file gave: local tracks, and geodetic ones to convert once the origin is known.
+#[derive(Default)]
+struct FileTracks {
+    local: Vec<Track>,
+    geodetic: Vec<GeodeticTrack>,
+    /// The file holds geodetic positions (even if none were usable).
+    is_geodetic: bool,
+}
+
+impl FileTracks {
+    fn local(local: Vec<Track>) -> Self {
+        FileTracks {
+            local,
+            ..Default::default()
+        }
+    }
+    fn geodetic(geodetic: Vec<GeodeticTrack>) -> Self {
+        FileTracks {
+            geodetic,
+            is_geodetic: true,
+            ..Default::default()
+        }
+    }
 }
 
 /// Read every file into one set of tracks in a common frame.
@@ -148,6 +192,16 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
             Some(address) => BufReader::new(connect(path, address, options.listen)?),
             None => BufReader::new(open_input(path)?),
         };
+        if live.is_none() && is_tlog(path) {
+            let (local, geodetic, report) = read_tlog(reader, path, options.bad_rows)?;
+            set.files.push((path.clone(), report));
+            per_file.push(FileTracks {
+                is_geodetic: !geodetic.is_empty(),
+                local,
+                geodetic,
+            });
+            continue;
+        }
         let head = reader
             .fill_buf()
             .map_err(|e| InputError::new(path, None, None, Problem::Io, e.to_string()))?;
@@ -161,7 +215,7 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
                 live.is_some(),
             )?;
             set.files.push((path.clone(), report));
-            per_file.push(FileTracks::Geodetic(raw));
+            per_file.push(FileTracks::geodetic(raw));
             continue;
         }
         let mut first = String::new();
@@ -177,19 +231,17 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
         if header.iter().any(|h| h == "lat") || header.iter().any(|h| h == "lon") {
             let (raw, report) = read_geodetic(chained, path, options.bad_rows)?;
             set.files.push((path.clone(), report));
-            per_file.push(FileTracks::Geodetic(raw));
+            per_file.push(FileTracks::geodetic(raw));
         } else {
             let (tracks, report) = read_observations_from(chained, path, options.bad_rows)?;
             set.files.push((path.clone(), report));
-            per_file.push(FileTracks::Local(tracks));
+            per_file.push(FileTracks::local(tracks));
         }
     }
     let geodetic: Vec<&Vec<GeodeticTrack>> = per_file
         .iter()
-        .filter_map(|f| match f {
-            FileTracks::Geodetic(raw) => Some(raw),
-            FileTracks::Local(_) => None,
-        })
+        .filter(|f| f.is_geodetic)
+        .map(|f| &f.geodetic)
         .collect();
     let origin = options.origin.unwrap_or_else(|| {
         let (mut lat, mut lon, mut n) = (0.0, 0.0, 0usize);
@@ -214,15 +266,10 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
         set.origin = Some(origin);
     }
     for (fi, file) in per_file.into_iter().enumerate() {
-        let tracks = match file {
-            FileTracks::Local(local) => {
-                set.track_file.extend(std::iter::repeat_n(fi, local.len()));
-                set.tracks.extend(local);
-                continue;
-            }
-            FileTracks::Geodetic(raw) => raw,
-        };
-        for t in tracks {
+        set.track_file
+            .extend(std::iter::repeat_n(fi, file.local.len()));
+        set.tracks.extend(file.local);
+        for t in file.geodetic {
             let rows = t
                 .rows
                 .iter()
