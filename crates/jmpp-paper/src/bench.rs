@@ -24,6 +24,10 @@ pub enum BenchTarget {
     Filter(FilterBenchArgs),
     /// Write the CV-3D workload as an observations CSV (for the side-by-side with peers).
     Workload(WorkloadArgs),
+    /// A Beast recording through `jmpp live`'s path against `jmpp track`'s, one core.
+    Ingest(crate::bench_live::IngestArgs),
+    /// Latency from a loopback TCP feed to `jmpp live`'s state events, at a fixed rate.
+    Latency(crate::bench_live::LatencyArgs),
 }
 
 /// Arguments of `jmpp bench workload`.
@@ -113,6 +117,8 @@ fn time_best<F: Filter>(
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     match args.target {
         BenchTarget::Filter(a) => run_filter(a),
+        BenchTarget::Ingest(a) => crate::bench_live::run_ingest(a),
+        BenchTarget::Latency(a) => crate::bench_live::run_latency(a),
         BenchTarget::Workload(a) => {
             anyhow::ensure!(
                 a.tracks > 0 && a.steps > 0,

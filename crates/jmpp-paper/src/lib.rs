@@ -11,6 +11,7 @@
 //! figure cannot change what jmpp writes on a user's data.
 
 pub mod bench;
+pub mod bench_live;
 pub mod classes;
 pub mod demo;
 pub mod fig10;

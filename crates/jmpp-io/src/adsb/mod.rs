@@ -32,6 +32,8 @@ pub mod avr;
 #[cfg(feature = "adsb")]
 pub mod beast;
 #[cfg(feature = "adsb")]
+pub mod encode;
+#[cfg(feature = "adsb")]
 pub mod mode_s;
 pub mod sbs;
 

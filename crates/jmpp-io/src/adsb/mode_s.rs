@@ -52,6 +52,9 @@ impl ModeSDecoder {
 
     /// One frame (7 or 14 bytes) received at Unix time `t`.
     pub(crate) fn frame(&mut self, t: f64, bytes: &[u8]) -> Decoded {
+        if let Some((icao, mut me)) = airborne_position(bytes) {
+            return self.message(t, icao, &mut me);
+        }
         let Ok(mut message) = Message::try_from(bytes) else {
             self.report.count(Problem::Undecodable);
             return Decoded::Nothing;
@@ -64,6 +67,11 @@ impl ModeSDecoder {
                 return Decoded::Nothing;
             }
         };
+        self.message(t, icao, me)
+    }
+
+    /// An extended squitter's message field, decoded.
+    fn message(&mut self, t: f64, icao: ICAO, me: &mut ME) -> Decoded {
         let is_position = matches!(me, ME::BDS05 { .. } | ME::BDS06 { .. });
         if is_position {
             decode_position(me, t, &icao, &mut self.aircraft, &mut self.reference, &None);
@@ -116,6 +124,57 @@ impl ModeSDecoder {
     }
 }
 
+/// The most common frame, an ADS-B airborne position with barometric altitude in 25 ft steps
+/// (DF 17, type codes 9–18, Q bit set), parsed by hand into the `rs1090` message it decodes
+/// to: `rs1090`'s general decoder reads bit by bit and took 85% of the time of a Beast
+/// recording's ingest (`jmpp bench ingest`); this reads the fixed fields with shifts. The
+/// parity is checked with `rs1090`'s CRC; everything else (other type codes, Gillham
+/// altitudes, DF 18) goes through the general decoder, and CPR decoding is `rs1090`'s either
+/// way. A test checks that both give the same message.
+fn airborne_position(bytes: &[u8]) -> Option<(ICAO, ME)> {
+    use rs1090::decode::bds::bds05::{AirbornePosition, SurveillanceStatus};
+    use rs1090::decode::cpr::CPRFormat;
+    if bytes.len() != 14 || bytes[0] >> 3 != 17 {
+        return None;
+    }
+    let me = u64::from_be_bytes([
+        0, bytes[4], bytes[5], bytes[6], bytes[7], bytes[8], bytes[9], bytes[10],
+    ]);
+    let tc = (me >> 51) as u8;
+    let alt12 = ((me >> 36) & 0xfff) as u16;
+    if !(9..=18).contains(&tc) || alt12 & 0x10 == 0 {
+        return None;
+    }
+    if rs1090::decode::crc::modes_checksum(bytes, 112).ok()? != 0 {
+        return None;
+    }
+    let n = ((alt12 & 0x0fe0) >> 1) | (alt12 & 0x000f);
+    let inner = AirbornePosition {
+        nuc_p: 18 - tc,
+        ss: match (me >> 49) & 0b11 {
+            0 => SurveillanceStatus::NoCondition,
+            1 => SurveillanceStatus::PermanentAlert,
+            2 => SurveillanceStatus::TemporaryAlert,
+            _ => SurveillanceStatus::SPICondition,
+        },
+        saf_or_nicb: Some(((me >> 48) & 1) as u8),
+        alt: Some(i32::from(n) * 25 - 1000),
+        source: Source::Barometric,
+        time_sync: (me >> 35) & 1 == 1,
+        parity: if (me >> 34) & 1 == 1 {
+            CPRFormat::Odd
+        } else {
+            CPRFormat::Even
+        },
+        lat_cpr: ((me >> 17) & 0x1_ffff) as u32,
+        lon_cpr: (me & 0x1_ffff) as u32,
+        latitude: None,
+        longitude: None,
+    };
+    let icao = ICAO(u32::from_be_bytes([0, bytes[1], bytes[2], bytes[3]]));
+    Some((icao, ME::BDS05 { tc, inner }))
+}
+
 /// Frames into tracks: a decoder and the tracks it builds (the batch readers' use).
 pub(crate) struct DecodeToTracks {
     pub(crate) decoder: ModeSDecoder,
@@ -151,6 +210,48 @@ mod tests {
 
     fn hex(s: &str) -> Vec<u8> {
         crate::adsb::frame_from_hex(s).unwrap()
+    }
+
+    /// The hand-parsed airborne position is the message the general decoder gives, for
+    /// every type code, surveillance status, parity and altitude it handles.
+    #[test]
+    fn the_fast_airborne_position_equals_the_general_decoder() {
+        let mut checked = 0;
+        for (k, alt) in [-1000.0, 0.0, 12_325.0, 35_000.0, 50_150.0]
+            .into_iter()
+            .enumerate()
+        {
+            for odd in [false, true] {
+                let mut frame = crate::adsb::encode::airborne_position_frame(
+                    0xa0_0000 + k as u32,
+                    52.3 - k as f64,
+                    4.9 + k as f64,
+                    alt,
+                    odd,
+                );
+                for tc in 9..=18u8 {
+                    for ss in 0..4u8 {
+                        frame[4] = (tc << 3) | (ss << 1) | (frame[4] & 1);
+                        frame[11..].fill(0);
+                        let crc = rs1090::decode::crc::modes_checksum(&frame, 112).unwrap();
+                        frame[11..].copy_from_slice(&crc.to_be_bytes()[1..]);
+                        let (icao, fast) = airborne_position(&frame).expect("a fast frame");
+                        let general = Message::try_from(&frame[..]).unwrap();
+                        let DF::ExtendedSquitterADSB(adsb) = general.df else {
+                            panic!("DF 17")
+                        };
+                        assert_eq!(icao, adsb.icao24);
+                        assert_eq!(format!("{fast:?}"), format!("{:?}", adsb.message));
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 400);
+        // A broken parity is left to the general decoder (which counts it undecodable).
+        let mut frame = crate::adsb::encode::airborne_position_frame(1, 50.0, 5.0, 1000.0, false);
+        frame[13] ^= 1;
+        assert!(airborne_position(&frame).is_none());
     }
 
     /// The worked example of Sun, *The 1090 MHz Riddle* (2nd ed., ch. "Airborne position"):
