@@ -18,11 +18,12 @@ use jmpp_core::filter::track_cleaning::{CleaningSettings, RepeatedPositions};
 use jmpp_core::model::geodesy::{EnuFrame, Geodetic};
 use jmpp_core::model::linear::InputTreatment;
 use jmpp_core::model::observation::{Measurement, Observation, Track};
-use jmpp_core::sim::calibration::calibrate;
+use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
 use jmpp_core::sim::simulation::Scenario;
 use jmpp_engine::event::{ClassEvent, EventBody};
 use jmpp_engine::{
-    DiscoverySettings, Engine, EngineSettings, EngineState, Event, PredictionSettings,
+    CentreSettings, DiscoverySettings, Engine, EngineSettings, EngineState, Event,
+    PredictionSettings,
 };
 use jmpp_io::adsb::AdsbOptions;
 use jmpp_io::csv_text::report_field;
@@ -58,10 +59,24 @@ pub struct LiveArgs {
     /// Prediction step (s).
     #[arg(long, default_value_t = 1.0)]
     pub step: f64,
-    /// Classify each track as its segments close, under this class library: `paper` (Table
-    /// 1) or a library JSON written by `jmpp profile --print-classes`.
+    /// Classify each track under this class library: `paper` (Table 1) or a library JSON
+    /// written by `jmpp profile --print-classes` (each track's posterior as its segments
+    /// close); or one written by `jmpp profile --discover --save-classes` (each track's
+    /// nearest class centre by its rate-invariant profile, as `jmpp profile --classes` gives
+    /// it, once it has --min-samples samples, every --classify-every samples after, and at
+    /// its end).
     #[arg(long)]
     pub classes: Option<String>,
+    /// A discovered library: least acceleration samples (one per 10 s of track) for a class.
+    #[arg(long, default_value_t = 10)]
+    pub min_samples: usize,
+    /// A discovered library: acceleration samples between class events.
+    #[arg(long, default_value_t = 6)]
+    pub classify_every: usize,
+    /// Write the class library in use (with --discover, the classes discovered so far) to
+    /// this JSON file at every checkpoint and on exit; `--classes` reads it back.
+    #[arg(long)]
+    pub save_classes: Option<PathBuf>,
     /// Discover classes online from the tracks' running profiles (births and deaths).
     #[arg(long)]
     pub discover: bool,
@@ -163,6 +178,8 @@ struct Sinks {
     ends: Option<std::io::BufWriter<std::fs::File>>,
     /// Class names of the library, for classes.csv.
     names: Vec<String>,
+    /// Class names of a discovered library, for classes.csv.
+    centre_names: Vec<String>,
     events: u64,
 }
 
@@ -180,7 +197,12 @@ fn create(
 }
 
 impl Sinks {
-    fn new(args: &LiveArgs, names: Vec<String>, resumed: bool) -> anyhow::Result<Self> {
+    fn new(
+        args: &LiveArgs,
+        names: Vec<String>,
+        centre_names: Vec<String>,
+        resumed: bool,
+    ) -> anyhow::Result<Self> {
         let json: Box<dyn Write> = if args.out.as_os_str() == "-" {
             Box::new(std::io::stdout())
         } else {
@@ -201,6 +223,7 @@ impl Sinks {
             classes: None,
             ends: None,
             names,
+            centre_names,
             events: 0,
         };
         if let Some(dir) = &args.csv_dir {
@@ -212,6 +235,9 @@ impl Sinks {
             let mut header = "t,source,track_id,by,segment,class".to_string();
             for n in &sinks.names {
                 header += &format!(",{}", report_field(&format!("p[{n}]")));
+            }
+            for n in &sinks.centre_names {
+                header += &format!(",{}", report_field(&format!("d2[{n}]")));
             }
             sinks.classes = Some(create(dir, "classes.csv", &header)?);
             sinks.ends = Some(create(
@@ -297,12 +323,19 @@ fn write_class_row(w: &mut impl Write, t: f64, c: &ClassEvent) -> std::io::Resul
         match c.by {
             jmpp_engine::event::ClassBy::Library => "library",
             jmpp_engine::event::ClassBy::Discovery => "discovery",
+            jmpp_engine::event::ClassBy::Centres => "centres",
         },
         c.segment,
         report_field(c.class.as_deref().unwrap_or(""))
     )?;
     for p in &c.posterior {
         write!(w, ",{p:?}")?;
+    }
+    for d in &c.squared_distances {
+        match d {
+            Some(d) => write!(w, ",{d:?}")?,
+            None => write!(w, ",")?,
+        }
     }
     writeln!(w)
 }
@@ -387,6 +420,13 @@ pub fn run(args: LiveArgs) -> anyhow::Result<()> {
     if let Some(c) = &args.checkpoint {
         outputs.push(("--checkpoint", c.as_path()));
     }
+    if let Some(c) = &args.save_classes {
+        anyhow::ensure!(
+            args.classes.is_some() || args.discover,
+            "--save-classes needs --classes or --discover"
+        );
+        outputs.push(("--save-classes", c.as_path()));
+    }
     jmpp_args::output::check_outputs(&file_inputs, &outputs)?;
 
     let inputs = if feeds == 0 {
@@ -458,19 +498,27 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
         "--max-gap must be positive, got {}",
         args.max_gap
     );
-    let library: Option<ClassLibrary> = match args.classes.as_deref() {
-        None => None,
-        Some("paper") => Some(ClassLibrary::from_scenario(&Scenario::paper())),
-        Some(path) => {
-            let (library, record) = jmpp_io::library::read_library_file(Path::new(path))?;
-            anyhow::ensure!(
-                record.is_none(),
-                "{path}: its classes were learned by `jmpp profile --discover` from rate-invariant \
-                 profiles, which the online profiler does not compute; use `paper` or a library \
-                 written with --print-classes"
-            );
-            Some(library)
-        }
+    let (library, centres) = match args.classes.as_deref() {
+        None => (None, None),
+        Some("paper") => (Some(ClassLibrary::from_scenario(&Scenario::paper())), None),
+        Some(path) => match jmpp_io::library::read_library_file(Path::new(path))? {
+            (library, None) => (Some(library), None),
+            (library, Some(record)) => {
+                anyhow::ensure!(
+                    args.min_samples > 0 && args.classify_every > 0,
+                    "--min-samples and --classify-every must be at least 1"
+                );
+                let centres = CentreSettings {
+                    saved: record.saved_classes(),
+                    names: library.names.clone(),
+                    base: scenario_for_model(&model)?,
+                    seed: args.seed,
+                    min_samples: args.min_samples,
+                    every: args.classify_every,
+                };
+                (None, Some(centres))
+            }
+        },
     };
     let template = library
         .clone()
@@ -507,6 +555,7 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
         stats_every: args.stats_every,
         profiling,
         library,
+        centres,
         discovery: args.discover.then_some(DiscoverySettings {
             recognition: RecognitionSettings {
                 criterion: Criterion::BicWithBackground,
@@ -568,6 +617,8 @@ struct Run<'a, F: Filter> {
     next_checkpoint: Option<f64>,
     origin: Option<Geodetic>,
     replayed: u64,
+    /// The class library file's text when it does not change (no discovery).
+    fixed_classes: Option<String>,
 }
 
 impl<F: Filter> Run<'_, F>
@@ -608,7 +659,25 @@ where
             engine: self.engine.state(),
         };
         jmpp_io::checkpoint::write_checkpoint(path, CHECKPOINT_VERSION, &c)
-            .map_err(|e| anyhow::anyhow!(e))
+            .map_err(|e| anyhow::anyhow!(e))?;
+        self.save_classes()
+    }
+
+    /// `--save-classes`: the library in use, written whole or not at all.
+    fn save_classes(&self) -> anyhow::Result<()> {
+        let Some(path) = &self.args.save_classes else {
+            return Ok(());
+        };
+        let text = match self.engine.discovered_library() {
+            Some(library) => jmpp_io::library::library_to_json(&library, None),
+            None => match &self.fixed_classes {
+                Some(t) => t.clone(),
+                None => return Ok(()),
+            },
+        };
+        let mut file = jmpp_args::output::create_file(path)?;
+        writeln!(file, "{text}")?;
+        file.finish()
     }
 
     /// End: with a checkpoint and a stop signal, save and leave the tracks live; else end
@@ -623,9 +692,12 @@ where
             _ => {
                 self.engine.finish(&mut self.events);
                 self.drain()?;
-                if let Some(path) = &self.args.checkpoint {
-                    let path = path.clone();
-                    self.checkpoint(&path)?;
+                match &self.args.checkpoint {
+                    Some(path) => {
+                        let path = path.clone();
+                        self.checkpoint(&path)?;
+                    }
+                    None => self.save_classes()?,
                 }
             }
         }
@@ -653,6 +725,28 @@ where
         }
         Ok(())
     }
+}
+
+/// The text `--save-classes` writes when the classes do not change: the library given with
+/// `--classes` (a discovered one with its centres).
+fn fixed_classes(args: &LiveArgs, settings: &EngineSettings) -> anyhow::Result<Option<String>> {
+    if args.save_classes.is_none() || settings.discovery.is_some() {
+        return Ok(None);
+    }
+    Ok(match args.classes.as_deref() {
+        None => None,
+        Some("paper") => settings
+            .library
+            .as_ref()
+            .map(|l| jmpp_io::library::library_to_json(l, None)),
+        // As read (its numbers are not parsed and printed again).
+        Some(path) => Some(
+            std::fs::read_to_string(path)
+                .with_context(|| format!("reading {path}"))?
+                .trim_end()
+                .to_string(),
+        ),
+    })
 }
 
 fn run_with<F: Filter>(
@@ -691,14 +785,20 @@ where
         .as_ref()
         .map(|l| l.names.clone())
         .unwrap_or_default();
+    let centre_names = settings
+        .centres
+        .as_ref()
+        .map(|c| c.names.clone())
+        .unwrap_or_default();
     let mut run = Run {
         engine,
-        sinks: Sinks::new(args, names, args.resume.is_some())?,
+        sinks: Sinks::new(args, names, centre_names, args.resume.is_some())?,
         args,
         events: Vec::new(),
         next_checkpoint: None,
         origin,
         replayed,
+        fixed_classes: fixed_classes(args, &settings)?,
     };
     match inputs {
         Inputs::Files {

@@ -512,3 +512,136 @@ fn a_mavlink_udp_link_is_tracked() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// With a library that `jmpp profile --discover` saved, each track's last `centres` class
+/// event of a replay equals what `jmpp profile --classes LIB` gives for the whole track
+/// (class, samples and every squared distance, printed the same); `--save-classes` writes
+/// the library in use, and with `--discover` the classes found online, which `--classes`
+/// reads back.
+#[test]
+fn a_discovered_library_classifies_a_replay_as_the_batch_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    simulate(d, "5", "400");
+    run_ok(
+        &[
+            "profile",
+            "observations.csv",
+            "--discover",
+            "--save-classes",
+            "lib.json",
+        ],
+        d,
+    );
+    run_ok(
+        &[
+            "profile",
+            "observations.csv",
+            "--classes",
+            "lib.json",
+            "--out",
+            "batch.csv",
+        ],
+        d,
+    );
+    run_ok(
+        &[
+            "live",
+            "observations.csv",
+            "--classes",
+            "lib.json",
+            "--csv-dir",
+            "live",
+            "-o",
+            "events.jsonl",
+            "--save-classes",
+            "saved.json",
+        ],
+        d,
+    );
+    let mut last: HashMap<String, csv::StringRecord> = HashMap::new();
+    let mut r = csv::Reader::from_path(d.join("live/classes.csv")).unwrap();
+    let live_header = r.headers().unwrap().clone();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        assert_eq!(&rec[3], "centres");
+        last.insert(rec[2].to_string(), rec);
+    }
+    let mut r = csv::Reader::from_path(d.join("batch.csv")).unwrap();
+    let header = r.headers().unwrap().clone();
+    let mut classified = 0;
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let track = &rec[1];
+        if rec[4].is_empty() {
+            assert!(
+                !last.contains_key(track),
+                "track {track}: no class in batch"
+            );
+            continue;
+        }
+        classified += 1;
+        let live = &last[track];
+        assert_eq!(&live[5], &rec[4], "track {track}: class");
+        assert_eq!(&live[4], &rec[3], "track {track}: samples");
+        for (h, x) in header
+            .iter()
+            .zip(rec.iter())
+            .filter(|(h, _)| h.starts_with("d2["))
+        {
+            let k = live_header.iter().position(|l| l == h).unwrap();
+            assert_eq!(&live[k], x, "track {track}: {h}");
+        }
+    }
+    assert!(classified >= 100, "{classified} tracks classified");
+    assert_eq!(
+        std::fs::read_to_string(d.join("saved.json"))
+            .unwrap()
+            .trim_end(),
+        std::fs::read_to_string(d.join("lib.json"))
+            .unwrap()
+            .trim_end()
+    );
+    // Classes found online, saved, and read back as a library.
+    run_ok(
+        &[
+            "live",
+            "observations.csv",
+            "--discover",
+            "--segment",
+            "60",
+            "-o",
+            "discovered.jsonl",
+            "--save-classes",
+            "online.json",
+        ],
+        d,
+    );
+    let events = std::fs::read_to_string(d.join("discovered.jsonl")).unwrap();
+    let births = events
+        .lines()
+        .filter(|l| l.contains(r#""kind":"class_birth""#))
+        .count();
+    let library: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("online.json")).unwrap()).unwrap();
+    let names = library["names"].as_array().unwrap();
+    assert!(
+        births >= names.len() && !names.is_empty(),
+        "{births} births, {names:?}"
+    );
+    run_ok(
+        &[
+            "live",
+            "observations.csv",
+            "--classes",
+            "online.json",
+            "--segment",
+            "60",
+            "-o",
+            "reclassified.jsonl",
+        ],
+        d,
+    );
+    let reclassified = std::fs::read_to_string(d.join("reclassified.jsonl")).unwrap();
+    assert!(reclassified.contains(r#""by":"library""#));
+}

@@ -22,11 +22,13 @@ use crate::event::{
 };
 use crate::settings::EngineSettings;
 use jmpp_core::classify::online::LibraryPosterior;
+use jmpp_core::discover::batch::{rate_invariant_noise, CentreTrack};
 use jmpp_core::discover::recognition::{ClassEvent as RecognizerEvent, Recognizer};
 use jmpp_core::filter::kalman::{Filter, Gaussian};
 use jmpp_core::filter::track_cleaning::{CleanedRow, CleaningReport, RowCleaner};
 use jmpp_core::filter::tracking::{predict_ahead, TrackFilter};
 use jmpp_core::model::observation::Observation;
+use jmpp_core::profile::acceleration::EstimationNoise;
 use jmpp_core::profile::online::TrackProfile;
 use serde::{Deserialize, Serialize};
 use std::cmp::{Ordering, Reverse};
@@ -53,6 +55,10 @@ struct LiveTrack<S> {
     rows: u64,
     states: u64,
     profile: Option<TrackProfile>,
+    /// The rate-invariant samples, with a discovered library's centres.
+    centres: Option<CentreTrack>,
+    /// Samples at the last `centres` class event.
+    centre_reported: usize,
     /// The discovered class id.
     discovered: Option<usize>,
     /// Bumped when the slot is reused, so a released row of an evicted track is not applied
@@ -103,6 +109,9 @@ pub struct EngineState<S> {
     stats: Stats,
     recognizer: Option<Recognizer>,
     recognizer_events: usize,
+    /// Noise calibrations of rate-invariant profiles by (interval key, no altitude).
+    #[serde(default)]
+    calibrations: Vec<((u64, bool), EstimationNoise)>,
 }
 
 impl<S> EngineState<S> {
@@ -158,6 +167,7 @@ where
             stats: Stats::default(),
             recognizer,
             recognizer_events: 0,
+            calibrations: Vec::new(),
         };
         Ok(Self::from_state(filter, state))
     }
@@ -235,6 +245,18 @@ where
     /// The newest event time pushed (`None` before the first observation).
     pub fn newest(&self) -> Option<f64> {
         self.state.newest
+    }
+
+    /// The classes discovered so far as a class library (named `d<ID>`, each class's Ψ_c
+    /// refitted on its members), with discovery on.
+    pub fn discovered_library(&self) -> Option<jmpp_core::classify::scorer::ClassLibrary> {
+        let r = self.state.recognizer.as_ref()?;
+        let gamma = self.state.settings.discovery?.recognition.gamma;
+        Some(jmpp_core::classify::scorer::ClassLibrary {
+            names: r.classes.iter().map(|c| format!("d{}", c.id)).collect(),
+            priors: r.classes.iter().map(|c| c.prior).collect(),
+            gamma,
+        })
     }
 
     /// The discovery recognizer, with discovery on.
@@ -360,6 +382,8 @@ where
             rows: 0,
             states: 0,
             profile: profiling.then(TrackProfile::new),
+            centres: self.state.settings.centres.is_some().then(CentreTrack::new),
+            centre_reported: 0,
             discovered: None,
             generation: self.state.generations[slot],
         });
@@ -403,6 +427,10 @@ where
                 CleanedRow::ExactDuplicate | CleanedRow::DuplicateTime => return,
             };
         if new_piece {
+            if let Some(e) = self.centre_class(slot) {
+                self.emit(row.t, e, out);
+            }
+            let t = self.state.slots[slot].as_mut().expect("a live slot");
             let end = TrackEnd {
                 name: t.name.clone(),
                 reason: EndReason::Gap,
@@ -417,18 +445,33 @@ where
             if t.profile.is_some() {
                 t.profile = Some(TrackProfile::new());
             }
+            if t.centres.is_some() {
+                t.centres = Some(CentreTrack::new());
+                t.centre_reported = 0;
+            }
             self.emit(row.t, EventBody::TrackEnd(end), out);
         }
         let settings = &self.state.settings;
         let t = self.state.slots[slot].as_mut().expect("a live slot");
         t.rows += 1;
         self.state.stats.rows_filtered += 1;
+        if let Some(c) = &mut t.centres {
+            c.push_row(&row);
+        }
         let Some(state) = t.filter.push(&self.filter, &row) else {
             return;
         };
         t.states += 1;
         self.state.stats.states += 1;
         let g = self.filter.gaussian(state);
+        let centre_due = match (&mut t.centres, &settings.centres) {
+            (Some(c), Some(how)) => {
+                c.push_state(row.t, &g)
+                    && c.samples() >= how.min_samples
+                    && (c.samples() - how.min_samples) % how.every == 0
+            }
+            _ => false,
+        };
         let name = t.name.clone();
         let prediction = settings.prediction.map(|p| {
             predict_ahead(&self.filter, state, p.step, p.steps, &mut self.predicted);
@@ -492,10 +535,54 @@ where
                     class,
                     posterior: c.posterior,
                     posterior_profile: c.posterior_profile,
+                    squared_distances: Vec::new(),
                 });
                 self.emit(row.t, body, out);
             }
         }
+        if centre_due {
+            if let Some(e) = self.centre_class(slot) {
+                self.emit(row.t, e, out);
+            }
+        }
+    }
+
+    /// The class event of the track in `slot` by the discovered library's centres, once it
+    /// has enough samples and more than at its last such event.
+    fn centre_class(&mut self, slot: usize) -> Option<EventBody> {
+        let how = self.state.settings.centres.as_ref()?;
+        let track = self.state.slots[slot].as_mut()?;
+        let centres = track.centres.as_ref()?;
+        if centres.samples() < how.min_samples.max(1) || centres.samples() == track.centre_reported
+        {
+            return None;
+        }
+        track.centre_reported = centres.samples();
+        let key = centres.noise_key();
+        let noise = match self.state.calibrations.iter().find(|(k, _)| *k == key) {
+            Some((_, n)) => *n,
+            None => {
+                let n = rate_invariant_noise(
+                    &how.base,
+                    &self.state.settings.model,
+                    key.0,
+                    key.1,
+                    how.seed,
+                );
+                self.state.calibrations.push((key, n));
+                n
+            }
+        };
+        let c = centres.classify(&how.saved, &noise, how.min_samples)?;
+        Some(EventBody::Class(ClassEvent {
+            name: track.name.clone(),
+            by: ClassBy::Centres,
+            segment: c.samples,
+            class: c.class.map(|k| how.names[k].clone()),
+            posterior: Vec::new(),
+            posterior_profile: Vec::new(),
+            squared_distances: c.squared_distances,
+        }))
     }
 
     /// The watermark moved to `watermark`: sweep silent tracks, run discovery, emit stats.
@@ -601,6 +688,7 @@ where
                 class: Some(format!("d{id}")),
                 posterior: Vec::new(),
                 posterior_profile: Vec::new(),
+                squared_distances: Vec::new(),
             });
             self.emit(t, body, out);
         }
@@ -608,6 +696,9 @@ where
 
     /// End the track in `slot` and free it.
     fn end(&mut self, slot: usize, t: f64, reason: EndReason, out: &mut Vec<Event>) {
+        if let Some(e) = self.centre_class(slot) {
+            self.emit(t, e, out);
+        }
         let track = self.state.slots[slot].take().expect("a live slot");
         self.state.stats.rows_evicted += track.pending;
         if let Some(m) = self.index.get_mut(&track.name.source) {

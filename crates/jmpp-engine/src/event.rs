@@ -129,9 +129,11 @@ pub struct ClassEvent {
     /// The track.
     #[serde(flatten)]
     pub name: TrackName,
-    /// `library` (a segment closed) or `discovery` (a round changed the track's class).
+    /// `library` (a segment closed), `discovery` (a round changed the track's class) or
+    /// `centres` (a discovered library's nearest centre).
     pub by: ClassBy,
-    /// The segment's index (library), or the discovery round.
+    /// The segment's index (library), the discovery round, or the track's acceleration
+    /// samples (centres).
     pub segment: usize,
     /// The most probable class's name (`None` before the heading channel has a segment of at
     /// least 10 samples); discovered classes are named `d<ID>`.
@@ -140,6 +142,10 @@ pub struct ClassEvent {
     pub posterior: Vec<f64>,
     /// Eqs. (7)–(8) on the running profile, per library class.
     pub posterior_profile: Vec<f64>,
+    /// `centres`: the squared distance in feature space to each class's centre (`null` for
+    /// a class of the other group, air or surface); absent otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub squared_distances: Vec<Option<f64>>,
 }
 
 /// Where a class came from.
@@ -150,6 +156,8 @@ pub enum ClassBy {
     Library,
     /// Online discovery.
     Discovery,
+    /// The nearest class centre of a library that a batch discovery saved.
+    Centres,
 }
 
 /// A class born or dead in discovery.

@@ -33,4 +33,4 @@ pub mod settings;
 
 pub use engine::{Engine, EngineState};
 pub use event::{Event, EventBody, Stats, SCHEMA_VERSION};
-pub use settings::{DiscoverySettings, EngineSettings, PredictionSettings};
+pub use settings::{CentreSettings, DiscoverySettings, EngineSettings, PredictionSettings};

@@ -1,10 +1,12 @@
 //! What the engine is asked to do, validated once ([`EngineSettings::validate`]).
 
 use jmpp_core::classify::scorer::ClassLibrary;
+use jmpp_core::discover::batch::SavedClasses;
 use jmpp_core::discover::recognition::RecognitionSettings;
 use jmpp_core::filter::track_cleaning::CleaningSettings;
 use jmpp_core::model::linear::LinearModel;
 use jmpp_core::profile::online::OnlineSettings;
+use jmpp_core::sim::simulation::Scenario;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the streaming engine. Times are event times (s), taken from the observations.
@@ -33,6 +35,34 @@ pub struct EngineSettings {
     pub library: Option<ClassLibrary>,
     /// Online discovery of classes (needs `profiling`).
     pub discovery: Option<DiscoverySettings>,
+    /// Classes a batch discovery saved (`jmpp profile --discover --save-classes`), by which
+    /// each track is classified from its rate-invariant profile; independent of `profiling`.
+    /// Absent in checkpoints that predate it.
+    #[serde(default)]
+    pub centres: Option<CentreSettings>,
+}
+
+/// Classification by a discovered library's class centres, as `jmpp profile --classes
+/// LIB.json` does over a whole track ([`jmpp_core::discover::batch::classify_by_centres`]):
+/// the track's rate-invariant profile (windows of 10 s, noise calibrated at its median row
+/// interval), its clustering features and the nearest centre of its group (air or surface).
+/// A `class` event (`by: centres`) when the track has `min_samples` samples, every `every`
+/// samples after, and when it ends.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CentreSettings {
+    /// The saved classes.
+    pub saved: SavedClasses,
+    /// Their names.
+    pub names: Vec<String>,
+    /// The scenario whose movers calibrate the estimation noise
+    /// ([`jmpp_core::sim::calibration::scenario_for_model`]).
+    pub base: Scenario,
+    /// Seed of the calibrations.
+    pub seed: u64,
+    /// Least acceleration samples for a class.
+    pub min_samples: usize,
+    /// Samples between class events.
+    pub every: usize,
 }
 
 /// k-step predictions `x̂(k+h | k)`, `h = 1..=steps`, each a further time update of `step`
@@ -70,6 +100,7 @@ impl EngineSettings {
             profiling: None,
             library: None,
             discovery: None,
+            centres: None,
         }
     }
 
@@ -122,6 +153,20 @@ impl EngineSettings {
         }
         if let Some(d) = &self.discovery {
             positive("the discovery interval", d.every)?;
+        }
+        if let Some(c) = &self.centres {
+            c.saved.check_features().map_err(|e| e.to_string())?;
+            if c.names.len() != c.saved.centres.len() || c.names.is_empty() {
+                return Err("the discovered library needs one name per class centre".into());
+            }
+            if c.every == 0 {
+                return Err("the samples between class events must be at least 1".into());
+            }
+            if self.library.is_some() {
+                return Err(
+                    "classify by a class library or by discovered centres, not both".into(),
+                );
+            }
         }
         Ok(())
     }

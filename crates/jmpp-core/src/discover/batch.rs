@@ -64,9 +64,35 @@ pub fn track_features(p: &TrackProfile) -> Vec<f64> {
 /// The sampling interval class of a track: its median row interval to two significant
 /// digits, in ms (tracks in one class share one noise calibration).
 fn interval_key(rows: &[Observation]) -> u64 {
-    let dt = median_interval(rows).max(1e-3);
+    interval_key_of(median_interval(rows))
+}
+
+/// An interval (s) to two significant digits, in ms (at least 1 ms): the key of
+/// [`rate_invariant_noise`]. Non-decreasing in `dt`, so the key of a median interval is the
+/// median of the intervals' keys (what the online form, [`CentreTrack`], keeps).
+pub fn interval_key_of(dt: f64) -> u64 {
+    let dt = dt.max(1e-3);
     let digits = 10f64.powf(dt.log10().floor() - 1.0);
     ((dt / digits).round() * digits * 1e3).round() as u64
+}
+
+/// The estimation noise of rate-invariant profiles of tracks sampled every `key` ms
+/// ([`interval_key_of`]), with altitude or without (`flat`): pulse-free movers of `base`
+/// observed at that interval, filtered by `model`, cut at [`PROFILE_SPACING`].
+pub fn rate_invariant_noise(
+    base: &Scenario,
+    model: &LinearModel,
+    key: u64,
+    flat: bool,
+    seed: u64,
+) -> EstimationNoise {
+    let mut s = calibration_scenario(base, key as f64 / 1e3);
+    s.scenario.dimensions = if flat {
+        Dimensions::Planar
+    } else {
+        Dimensions::Spatial
+    };
+    calibrate_noise_spaced(&s, model, false, 20, seed, PROFILE_SPACING)
 }
 
 /// Every track's rate-invariant profile ([`track_profile_gated`]) with one noise calibration
@@ -91,15 +117,7 @@ pub fn rate_invariant_profiles(
     distinct.dedup();
     let noises: Vec<EstimationNoise> = distinct
         .par_iter()
-        .map(|&(key, flat)| {
-            let mut s = calibration_scenario(base, key as f64 / 1e3);
-            s.scenario.dimensions = if flat {
-                Dimensions::Planar
-            } else {
-                Dimensions::Spatial
-            };
-            calibrate_noise_spaced(&s, model, false, 20, seed, PROFILE_SPACING)
-        })
+        .map(|&(key, flat)| rate_invariant_noise(base, model, key, flat, seed))
         .collect();
     let calibrations: BTreeMap<(u64, bool), EstimationNoise> =
         distinct.iter().copied().zip(noises).collect();
@@ -122,7 +140,7 @@ pub fn rate_invariant_profiles(
 
 /// The classes a discovery saved beside their Ψ_c, so that a later run can start from them
 /// or classify by them.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SavedClasses {
     /// Names of the clustering features ([`FEATURE_NAMES`] for this version).
     pub features: Vec<String>,
@@ -138,6 +156,27 @@ impl SavedClasses {
     /// Whether class `c` holds surface movers (false where the record does not say).
     pub fn is_surface_class(&self, c: usize) -> bool {
         self.surface.get(c).copied().unwrap_or(false)
+    }
+
+    /// The class of a track with clustering `features` ([`track_features`]): the nearest
+    /// centre among the classes of its group (`surface`: a track without altitude), and the
+    /// squared distance to every class's centre (`None` for the other group's).
+    pub fn nearest(&self, features: &[f64], surface: bool) -> (Option<usize>, Vec<Option<f64>>) {
+        let squared_distances: Vec<Option<f64>> = self
+            .centres
+            .iter()
+            .enumerate()
+            .map(|(c, centre)| {
+                (self.is_surface_class(c) == surface).then(|| dist2(features, centre))
+            })
+            .collect();
+        let class = squared_distances
+            .iter()
+            .enumerate()
+            .filter_map(|(c, d)| d.map(|d| (c, d)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(c, _)| c);
+        (class, squared_distances)
     }
 
     /// The features must be this version's.
@@ -511,7 +550,7 @@ pub fn score_against_labels(
 }
 
 /// One track classified by a discovered library.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LibraryClass {
     /// The track's rate-invariant profile's samples.
     pub samples: usize,
@@ -547,21 +586,7 @@ pub fn classify_by_centres(
         .map(|(t, p)| {
             let p = p?;
             let f = track_features(&p);
-            let surface = t.is_horizontal_only();
-            let squared_distances: Vec<Option<f64>> = saved
-                .centres
-                .iter()
-                .enumerate()
-                .map(|(c, centre)| {
-                    (saved.is_surface_class(c) == surface).then(|| dist2(&f, centre))
-                })
-                .collect();
-            let class = squared_distances
-                .iter()
-                .enumerate()
-                .filter_map(|(c, d)| d.map(|d| (c, d)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(c, _)| c);
+            let (class, squared_distances) = saved.nearest(&f, t.is_horizontal_only());
             Some(LibraryClass {
                 samples: p.samples,
                 features: f,
@@ -570,4 +595,163 @@ pub fn classify_by_centres(
             })
         })
         .collect())
+}
+
+/// The online form of [`classify_by_centres`] for one track: rows and filter states pushed as
+/// they come, the rate-invariant acceleration samples kept
+/// ([`crate::profile::reference_step::WindowSamples`]), and the track's class by the nearest
+/// centre whenever asked. Over a whole track it gives what [`classify_by_centres`] gives
+/// for it (the noise calibrated for [`CentreTrack::noise_key`], e.g. by
+/// [`rate_invariant_noise`]). Memory: a few hundred bytes, one row-interval count per distinct
+/// key, and 40 bytes per acceleration sample (one per [`PROFILE_SPACING`] of track).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CentreTrack {
+    windows: crate::profile::reference_step::WindowSamples,
+    /// Row intervals by [`interval_key_of`]: key (ms) and count.
+    intervals: BTreeMap<u64, u64>,
+    last_row: Option<f64>,
+    /// Whether any measurement had an altitude.
+    vertical: bool,
+}
+
+impl CentreTrack {
+    /// A track with no rows yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A cleaned row of the track (every row, with a measurement or not).
+    pub fn push_row(&mut self, row: &Observation) {
+        if let Some(t0) = self.last_row {
+            *self
+                .intervals
+                .entry(interval_key_of(row.t - t0))
+                .or_default() += 1;
+        }
+        self.last_row = Some(row.t);
+        if row
+            .measurement
+            .is_some_and(|m| m.axes != crate::model::observation::ObservedAxes::Horizontal)
+        {
+            self.vertical = true;
+        }
+    }
+
+    /// The filter's state after the row at `t`; true when it made an acceleration sample.
+    pub fn push_state(&mut self, t: f64, state: &crate::filter::kalman::Gaussian) -> bool {
+        self.windows.push(t, state)
+    }
+
+    /// Acceleration samples so far.
+    pub fn samples(&self) -> usize {
+        self.windows.series.len()
+    }
+
+    /// The calibration the track needs: its median row interval's key ([`interval_key_of`];
+    /// 1 s before two rows) and whether it has no altitude.
+    pub fn noise_key(&self) -> (u64, bool) {
+        let n: u64 = self.intervals.values().sum();
+        let key = if n == 0 {
+            interval_key_of(1.0)
+        } else {
+            let mut seen = 0;
+            *self
+                .intervals
+                .iter()
+                .find(|(_, c)| {
+                    seen += **c;
+                    seen > n / 2
+                })
+                .expect("a median")
+                .0
+        };
+        (key, !self.vertical)
+    }
+
+    /// The class by `saved` now, with `noise` calibrated for [`Self::noise_key`]; `None`
+    /// before `min_samples` samples.
+    pub fn classify(
+        &self,
+        saved: &SavedClasses,
+        noise: &EstimationNoise,
+        min_samples: usize,
+    ) -> Option<LibraryClass> {
+        if self.samples() < min_samples.max(1) {
+            return None;
+        }
+        let p = crate::profile::batch::profile_of_series(
+            self.windows.series.clone(),
+            noise,
+            &FitOptions::default(),
+            f64::NAN,
+        );
+        let features = track_features(&p);
+        let (class, squared_distances) = saved.nearest(&features, !self.vertical);
+        Some(LibraryClass {
+            samples: p.samples,
+            features,
+            class,
+            squared_distances,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::kalman::{Filter, KalmanFilter};
+    use crate::filter::tracking::TrackFilter;
+    use crate::sim::simulation::simulate;
+
+    /// Rows and states pushed one at a time into a [`CentreTrack`] give, at the track's end,
+    /// what [`classify_by_centres`] gives for the whole track.
+    #[test]
+    fn centre_track_online_equals_the_batch_classification() {
+        let mut scenario = Scenario::paper();
+        scenario.steps = 400;
+        for c in &mut scenario.classes {
+            c.objects = 2;
+        }
+        let model = LinearModel::paper(10.0);
+        let tracks: Vec<Track> = simulate(&scenario, 5)
+            .unwrap()
+            .into_iter()
+            .map(|s| Track {
+                id: s.id.to_string(),
+                rows: s.rows,
+                attributes: Vec::new(),
+            })
+            .collect();
+        let saved = SavedClasses {
+            features: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
+            centres: vec![vec![1.0, -12.0], vec![3.0, -6.0], vec![2.0, -9.0]],
+            members: vec![1, 1, 1],
+            surface: vec![false, false, true],
+        };
+        let batch = classify_by_centres(&tracks, &model, &scenario, &saved, 7, 10).unwrap();
+        let KalmanFilter::Axis(f) = KalmanFilter::for_model(model) else {
+            panic!("the paper's model has the axis form")
+        };
+        let mut classified = 0;
+        for (track, expected) in tracks.iter().zip(&batch) {
+            let mut online = CentreTrack::new();
+            let mut filter = TrackFilter::new();
+            for row in &track.rows {
+                online.push_row(row);
+                if let Some(s) = filter.push(&f, row) {
+                    online.push_state(row.t, &f.gaussian(s));
+                }
+            }
+            let (key, flat) = online.noise_key();
+            assert_eq!(
+                (key, flat),
+                (interval_key(&track.rows), track.is_horizontal_only())
+            );
+            let noise = rate_invariant_noise(&scenario, &model, key, flat, 7);
+            let got = online.classify(&saved, &noise, 10);
+            assert_eq!(&got, expected, "track {}", track.id);
+            classified += got.is_some() as usize;
+        }
+        assert!(classified > 0, "no track had enough samples");
+    }
 }

@@ -18,6 +18,7 @@
 //! variance of the increments of its estimate; the simulation measures exactly that.
 
 use crate::filter::kalman::Gaussian;
+use crate::model::linear::StateVector;
 use serde::{Deserialize, Serialize};
 
 /// Wrap an angle difference to (−π, π].
@@ -34,7 +35,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 }
 
 /// The three acceleration series of one track, one sample per pair of consecutive estimates.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct AccelerationSeries {
     /// Speed change `â` (m/s²).
     pub speed: Vec<f64>,
@@ -71,20 +72,25 @@ pub fn extract(states: &[(usize, Gaussian)], times: &[f64]) -> AccelerationSerie
         dt: Vec::with_capacity(n),
     };
     for w in states.windows(2) {
-        let (k0, a) = (&w[0].0, &w[0].1.mean);
-        let (k1, b) = (&w[1].0, &w[1].1.mean);
-        let dt = times[*k1] - times[*k0];
+        let dt = times[w[1].0] - times[w[0].0];
+        out.push_pair(&w[0].1.mean, &w[1].1.mean, dt);
+    }
+    out
+}
+
+impl AccelerationSeries {
+    /// Append the sample between consecutive estimates with means `a` and `b`, `dt` apart.
+    pub fn push_pair(&mut self, a: &StateVector, b: &StateVector, dt: f64) {
         let s0 = a[3].hypot(a[4]);
         let s1 = b[3].hypot(b[4]);
         let h0 = a[4].atan2(a[3]);
         let h1 = b[4].atan2(b[3]);
-        out.speed.push((s1 - s0) / dt);
-        out.heading.push(wrap_angle(h1 - h0) / dt);
-        out.vertical.push((b[5] - a[5]) / dt);
-        out.horizontal_speed.push(s0);
-        out.dt.push(dt);
+        self.speed.push((s1 - s0) / dt);
+        self.heading.push(wrap_angle(h1 - h0) / dt);
+        self.vertical.push((b[5] - a[5]) / dt);
+        self.horizontal_speed.push(s0);
+        self.dt.push(dt);
     }
-    out
 }
 
 /// Variances of the estimation noise of each channel.

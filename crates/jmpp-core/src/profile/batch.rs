@@ -10,7 +10,7 @@ use crate::model::linear::LinearModel;
 use crate::model::mobility::{ChannelProfile, MotionProfile};
 use crate::model::observation::Observation;
 use crate::numeric::median::median_high;
-use crate::profile::acceleration::{extract, EstimationNoise};
+use crate::profile::acceleration::{extract, AccelerationSeries, EstimationNoise};
 use crate::profile::fit::{log_likelihood, ChannelFit, FitOptions};
 use crate::profile::reference_step::{
     profile_states, to_reference_step, PROFILE_SPACING, REFERENCE_STEP,
@@ -133,6 +133,25 @@ pub fn track_profile_gated(
     // Leave out the filter's start-up (its velocity is the prior's until a few fixes).
     let settled = &e.states[START_UP_STATES.min(e.states.len())..];
     let series = extract(&profile_states(settled, &times, PROFILE_SPACING), &times);
+    let input_variance = crate::filter::tracking::input_variance_ml(model, rows, 1e-3, 1e4)
+        .map_or(f64::NAN, |(q, _)| q);
+    Ok((
+        profile_of_series(series, noise, options, input_variance),
+        report,
+    ))
+}
+
+/// The rate-invariant profile of a track's acceleration samples (consecutive windows' mean
+/// velocities, [`profile_states`]): each channel's EM fit, kept where its pulses beat noise
+/// alone by [`PULSE_EVIDENCE`], converted to the reference step at the samples' median
+/// interval. The part of [`track_profile`] after the filter, shared with the online form
+/// ([`crate::profile::reference_step::WindowSamples`]); `input_variance` is reported as given.
+pub fn profile_of_series(
+    series: AccelerationSeries,
+    noise: &EstimationNoise,
+    options: &FitOptions,
+    input_variance: f64,
+) -> TrackProfile {
     let interval = median_high(&mut series.dt.clone()).unwrap_or(0.0);
     let median_speed = median_high(&mut series.horizontal_speed.clone()).unwrap_or(0.0);
     let samples = series.len();
@@ -158,7 +177,7 @@ pub fn track_profile_gated(
                 variance: 0.0,
             })
     };
-    let profile = TrackProfile {
+    TrackProfile {
         profile: MotionProfile {
             speed: channel(0),
             heading: channel(1),
@@ -168,8 +187,6 @@ pub fn track_profile_gated(
         samples,
         interval,
         median_speed,
-        input_variance: crate::filter::tracking::input_variance_ml(model, rows, 1e-3, 1e4)
-            .map_or(f64::NAN, |(q, _)| q),
-    };
-    Ok((profile, report))
+        input_variance,
+    }
 }

@@ -47,6 +47,7 @@
 //! per-step Θ of the paper's tables.
 
 use crate::filter::kalman::Gaussian;
+use crate::model::linear::StateVector;
 use crate::model::mobility::ChannelProfile;
 
 /// The reference step of profiles (s): the paper's sampling interval.
@@ -146,6 +147,55 @@ pub fn at_sampling_interval(p: ChannelProfile, dt: f64, reference: f64) -> Chann
         rate: 1.0 - (1.0 - p.rate).powf(k),
         mean: p.mean * e1 / k,
         variance: (p.variance * e1 + p.mean * p.mean * var_n) / (k * k),
+    }
+}
+
+/// The online form of [`profile_states`] followed by
+/// [`crate::profile::acceleration::extract`]: a track's filter states pushed one at a time
+/// (the first [`crate::profile::batch::START_UP_STATES`] left out, as the batch profile
+/// does), its acceleration samples appended as windows close. Keeps the last spaced state and
+/// the last window's mean velocity; the same arithmetic as the batch functions, so the
+/// samples are equal bit for bit.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WindowSamples {
+    states: usize,
+    /// The last spaced state: its time and mean.
+    spaced: Option<(f64, StateVector)>,
+    /// The last window: its start and its state with the window's mean velocity.
+    window: Option<(f64, StateVector)>,
+    /// The acceleration samples so far.
+    pub series: crate::profile::acceleration::AccelerationSeries,
+}
+
+impl WindowSamples {
+    /// The filter's state after the row at `t`; true when it closed a sample.
+    pub fn push(&mut self, t: f64, state: &Gaussian) -> bool {
+        self.states += 1;
+        if self.states <= crate::profile::batch::START_UP_STATES {
+            return false;
+        }
+        if let Some((t0, _)) = self.spaced {
+            if t - t0 < 0.99 * PROFILE_SPACING {
+                return false;
+            }
+        }
+        let Some((t0, a)) = self.spaced.replace((t, state.mean)) else {
+            return false;
+        };
+        let dt = t - t0;
+        let mut w = a;
+        for axis in 0..3 {
+            w[axis + 3] = (state.mean[axis] - a[axis]) / dt;
+        }
+        let closed = match self.window {
+            Some((tw, previous)) => {
+                self.series.push_pair(&previous, &w, t0 - tw);
+                true
+            }
+            None => false,
+        };
+        self.window = Some((t0, w));
+        closed
     }
 }
 
