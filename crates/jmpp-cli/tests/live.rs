@@ -645,3 +645,74 @@ fn a_discovered_library_classifies_a_replay_as_the_batch_command() {
     let reclassified = std::fs::read_to_string(d.join("reclassified.jsonl")).unwrap();
     assert!(reclassified.contains(r#""by":"library""#));
 }
+
+/// A real flight as MAVLink telemetry: the development set's ArduCopter log
+/// (`../shared/data/real/drone.csv`, not part of the repository, and its source states no
+/// licence, so no converted copy is shipped) written as a `.tlog` of GLOBAL_POSITION_INT
+/// messages (1e-7 degrees and millimetres, the log's own resolution), replayed by `jmpp live`:
+/// the same states as `jmpp track` on the CSV. Skips, with a printed reason, without the
+/// development set.
+#[test]
+fn a_real_flight_converted_to_a_tlog_gives_the_csv_states() {
+    let csv_path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/real/drone.csv");
+    if !csv_path.exists() {
+        eprintln!(
+            "skipped: ../shared/data/real/drone.csv is absent (development data, not in the repo)"
+        );
+        return;
+    }
+    use jmpp_io::mavlink::{global_position, write_tlog_record};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut r = csv::Reader::from_path(&csv_path).unwrap();
+    let mut csv_out = String::from("track_id,t,lat,lon,alt_m\n");
+    let mut log = Vec::new();
+    let header = mavlink::MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 0,
+    };
+    let mut t0 = None;
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let (t, lat, lon, alt): (f64, f64, f64, f64) = (
+            rec[1].parse().unwrap(),
+            rec[2].parse().unwrap(),
+            rec[3].parse().unwrap(),
+            rec[4].parse().unwrap(),
+        );
+        let t0 = *t0.get_or_insert(t);
+        csv_out += &format!("mav1,{},{},{},{}\n", &rec[1], &rec[2], &rec[3], &rec[4]);
+        let boot_ms = ((t - t0) * 1e3).round() as u32;
+        write_tlog_record(
+            &mut log,
+            t,
+            header,
+            &global_position(boot_ms, lat, lon, alt),
+        )
+        .unwrap();
+    }
+    std::fs::write(d.join("flight.csv"), csv_out).unwrap();
+    std::fs::write(d.join("flight.tlog"), &log).unwrap();
+    run_ok(&["track", "flight.csv", "--out", "states.csv"], d);
+    run_ok(
+        &[
+            "live",
+            "flight.tlog",
+            "--csv-dir",
+            "live",
+            "-o",
+            "/dev/null",
+        ],
+        d,
+    );
+    let cols = ["x", "y", "z", "vx", "vy", "vz", "var_x", "var_vx"];
+    let batch = numeric_rows(&d.join("states.csv"), &["track_id", "t"]);
+    assert!(batch.len() > 1000, "{} states", batch.len());
+    assert_close(
+        &batch,
+        &numeric_rows(&d.join("live/states.csv"), &["track_id", "t"]),
+        &cols,
+    );
+}

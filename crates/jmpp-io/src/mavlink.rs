@@ -52,15 +52,18 @@ impl MavlinkDecoder {
     ) -> Option<StreamFix> {
         self.report.rows += 1;
         let fix = match message {
+            // Integers are divided by their scale (not multiplied by its inverse), so that
+            // 1e-7 degrees and millimetres read as the nearest f64 to the decimal value, the
+            // same number a CSV of those decimals gives.
             MavMessage::GLOBAL_POSITION_INT(d) => {
                 self.global.insert(header.system_id);
                 Some(StreamFix {
                     track: format!("mav{}", header.system_id),
                     t,
                     position: FixPosition::Geodetic {
-                        lat: f64::from(d.lat) * 1e-7,
-                        lon: f64::from(d.lon) * 1e-7,
-                        alt: Some(f64::from(d.alt) * 1e-3),
+                        lat: f64::from(d.lat) / 1e7,
+                        lon: f64::from(d.lon) / 1e7,
+                        alt: Some(f64::from(d.alt) / 1e3),
                     },
                 })
             }
@@ -69,12 +72,12 @@ impl MavlinkDecoder {
                     track: format!("{:06x}", d.ICAO_address & 0xff_ffff),
                     t,
                     position: FixPosition::Geodetic {
-                        lat: f64::from(d.lat) * 1e-7,
-                        lon: f64::from(d.lon) * 1e-7,
+                        lat: f64::from(d.lat) / 1e7,
+                        lon: f64::from(d.lon) / 1e7,
                         alt: d
                             .flags
                             .contains(AdsbFlags::ADSB_FLAGS_VALID_ALTITUDE)
-                            .then(|| f64::from(d.altitude) * 1e-3),
+                            .then(|| f64::from(d.altitude) / 1e3),
                     },
                 })
             }
@@ -178,7 +181,7 @@ pub(crate) fn read_tlog(
                 ))
             }
         }
-        let t = u64::from_be_bytes(stamp) as f64 * 1e-6;
+        let t = u64::from_be_bytes(stamp) as f64 / 1e6;
         let mut head = [0u8; 3];
         let got = read_full(&mut reader, &mut head)
             .map_err(|e| InputError::new(path, None, None, Problem::Io, e.to_string()))?;

@@ -15,7 +15,10 @@ use rs1090::decode::cpr::{
     airborne_position_with_reference, decode_position, AircraftState, Position,
 };
 use rs1090::decode::{adsb::ME, Message, DF, ICAO};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
+
+/// Seconds without a position message after which an aircraft's CPR state is forgotten.
+const FORGET_AFTER: f64 = 60.0;
 
 /// What one frame gave.
 pub(crate) enum Decoded {
@@ -30,6 +33,10 @@ pub(crate) enum Decoded {
 /// Decodes frames in time order, counting each frame that gives no position.
 pub(crate) struct ModeSDecoder {
     aircraft: BTreeMap<ICAO, AircraftState>,
+    /// Time of each aircraft's last position message, for [`Self::forget_silent`].
+    last_position: HashMap<u32, f64>,
+    /// When the silent aircraft are next forgotten.
+    next_forget: f64,
     receiver: Option<Position>,
     reference: Option<Position>,
     pub(crate) report: ReadReport,
@@ -44,6 +51,8 @@ impl ModeSDecoder {
         });
         ModeSDecoder {
             aircraft: BTreeMap::new(),
+            last_position: HashMap::new(),
+            next_forget: f64::NEG_INFINITY,
             receiver,
             reference: receiver,
             report: ReadReport::default(),
@@ -59,8 +68,16 @@ impl ModeSDecoder {
             self.report.count(Problem::Undecodable);
             return Decoded::Nothing;
         };
+        let crc = message.crc;
         let (me, icao) = match &mut message.df {
             DF::ExtendedSquitterADSB(adsb) => (&mut adsb.message, adsb.icao24),
+            // rs1090 checks the parity of DF 17 only; a DF 18 frame's parity field has no
+            // address in it either, so anything but 0 is a corrupt frame (random bytes would
+            // otherwise give TIS-B positions of random addresses).
+            DF::ExtendedSquitterTisB { .. } if crc != 0 => {
+                self.report.count(Problem::Undecodable);
+                return Decoded::Nothing;
+            }
             DF::ExtendedSquitterTisB { cf, .. } => (&mut cf.me, cf.aa),
             _ => {
                 self.report.count(Problem::NotPosition);
@@ -70,10 +87,27 @@ impl ModeSDecoder {
         self.message(t, icao, me)
     }
 
+    /// Every [`FORGET_AFTER`] seconds, forget the CPR state of aircraft without a position
+    /// message for that long, so that a feed that runs for days (or one full of corrupt
+    /// frames) holds the aircraft of the last minute, not every one ever heard. A forgotten
+    /// aircraft that comes back needs a new even/odd pair (or the reference), as it would
+    /// after 10 s anyway.
+    fn forget_silent(&mut self, t: f64) {
+        if t < self.next_forget {
+            return;
+        }
+        self.next_forget = t + FORGET_AFTER;
+        let last = &mut self.last_position;
+        last.retain(|_, seen| t - *seen <= FORGET_AFTER);
+        self.aircraft.retain(|icao, _| last.contains_key(&icao.0));
+    }
+
     /// An extended squitter's message field, decoded.
     fn message(&mut self, t: f64, icao: ICAO, me: &mut ME) -> Decoded {
         let is_position = matches!(me, ME::BDS05 { .. } | ME::BDS06 { .. });
         if is_position {
+            self.forget_silent(t);
+            self.last_position.insert(icao.0, t);
             decode_position(me, t, &icao, &mut self.aircraft, &mut self.reference, &None);
         }
         let fix = match me {
@@ -252,6 +286,62 @@ mod tests {
         let mut frame = crate::adsb::encode::airborne_position_frame(1, 50.0, 5.0, 1000.0, false);
         frame[13] ^= 1;
         assert!(airborne_position(&frame).is_none());
+    }
+
+    /// A DF 18 (TIS-B) airborne position decodes with a good parity and is counted
+    /// undecodable with a broken one (rs1090 checks DF 17's parity only): random bytes give
+    /// no positions.
+    #[test]
+    fn a_tis_b_frame_with_a_broken_parity_gives_no_position() {
+        let mut frame =
+            crate::adsb::encode::airborne_position_frame(0x40621d, 52.25, 3.92, 38_000.0, false);
+        frame[0] = 0x90; // DF 18, CF 0: ADS-B from a non-transponder device
+        frame[11..].fill(0);
+        let crc = rs1090::decode::crc::modes_checksum(&frame, 112).unwrap();
+        frame[11..].copy_from_slice(&crc.to_be_bytes()[1..]);
+        let mut d = DecodeToTracks::new(Some((52.258, 3.918)));
+        d.frame(0.0, &frame);
+        frame[13] ^= 1;
+        d.frame(1.0, &frame);
+        let (tracks, report) = d.finish();
+        assert_eq!(report.used, 1);
+        assert_eq!(tracks[0].rows.len(), 1);
+        assert_eq!(report.skipped.get(&Problem::Undecodable), Some(&1));
+        // Random long frames against a reference: none gives a position.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut d = DecodeToTracks::new(Some((52.258, 3.918)));
+        for k in 0..200_000 {
+            let mut bytes = [0u8; 14];
+            rng.fill(&mut bytes[..]);
+            bytes[0] = (bytes[0] & 0x07) | [0x88, 0x90][k % 2]; // DF 17 or 18
+            d.frame(k as f64 * 1e-3, &bytes);
+        }
+        let (tracks, report) = d.finish();
+        assert_eq!(report.used, 0, "{:?}", report.skipped);
+        assert!(tracks.is_empty());
+    }
+
+    /// An aircraft silent for a minute is forgotten; one still heard is kept.
+    #[test]
+    fn silent_aircraft_are_forgotten() {
+        let mut d = ModeSDecoder::new(None);
+        for (k, icao) in [0xa00001u32, 0xa00002].into_iter().enumerate() {
+            let f = crate::adsb::encode::airborne_position_frame(
+                icao,
+                52.0,
+                4.0 + k as f64,
+                1000.0,
+                false,
+            );
+            d.frame(0.0, &f);
+        }
+        assert_eq!(d.aircraft.len(), 2);
+        let keep = crate::adsb::encode::airborne_position_frame(0xa00002, 52.0, 5.0, 1000.0, true);
+        d.frame(50.0, &keep);
+        d.frame(100.0, &keep);
+        assert_eq!(d.aircraft.len(), 1);
+        assert_eq!(d.last_position.len(), 1);
     }
 
     /// The worked example of Sun, *The 1090 MHz Riddle* (2nd ed., ch. "Airborne position"):
