@@ -32,7 +32,8 @@ pub struct InputArgs {
     /// (receiver counters have no epoch; default: the wall clock for live sources, 0 for files).
     #[arg(long, value_parser = jmpp_io::parse_start_time)]
     pub start_time: Option<f64>,
-    /// Live sources: stop listening after this many seconds (default: until the peer closes).
+    /// `tcp://` sources: listen for this many seconds (or until the peer closes); required
+    /// with one, as a feed does not end by itself (`jmpp live` follows feeds as they arrive).
     #[arg(long)]
     pub listen: Option<f64>,
     /// Split a track where consecutive rows are more than this many seconds apart.

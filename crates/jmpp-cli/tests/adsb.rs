@@ -57,6 +57,20 @@ fn sbs_file() {
     assert_eq!(v["tracks"], 2);
 }
 
+/// A feed read whole by a batch command needs `--listen`: without it the command is refused
+/// before it connects (a silent source would hang it for ever).
+#[test]
+fn a_tcp_source_without_listen_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = jmpp(&["track", "tcp://127.0.0.1:9"], dir.path());
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("tcp://127.0.0.1:9") && err.contains("--listen"),
+        "{err}"
+    );
+}
+
 /// A Beast feed served on a loopback port, as readsb serves port 30005, read with
 /// `tcp://HOST:PORT` until the peer closes.
 #[test]

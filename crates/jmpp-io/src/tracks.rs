@@ -38,8 +38,8 @@ pub struct ReadOptions {
     pub origin: Option<Geodetic>,
     /// ADS-B decoding: receiver reference and start time.
     pub adsb: AdsbOptions,
-    /// How long to listen to a live `tcp://HOST:PORT` source (seconds); `None`: until the
-    /// peer closes the connection.
+    /// How long to listen to a live `tcp://HOST:PORT` source (seconds), or until the peer
+    /// closes the connection if sooner; required for such a source.
     pub listen: Option<f64>,
 }
 
@@ -73,7 +73,20 @@ pub fn open_input(path: &Path) -> Result<Box<dyn Read>, InputError> {
 
 /// A live TCP source (`tcp://HOST:PORT`, as dump1090 and readsb serve Beast on 30005, AVR on
 /// 30002 and SBS-1 on 30003), read until the peer closes or `listen` seconds have passed.
+/// A feed does not end by itself, so reading one whole needs `listen` (else an error, before
+/// connecting: a silent source would hang the command for ever).
 fn connect(path: &Path, address: &str, listen: Option<f64>) -> Result<Box<dyn Read>, InputError> {
+    if listen.is_none() {
+        return Err(InputError::new(
+            path,
+            None,
+            None,
+            Problem::Io,
+            "a live feed does not end by itself: give --listen SECONDS, or follow it as it \
+             arrives with `jmpp live`"
+                .to_string(),
+        ));
+    }
     let stream = std::net::TcpStream::connect(address).map_err(|e| {
         InputError::new(
             path,
