@@ -69,6 +69,16 @@ fn a_tcp_source_without_listen_is_refused() {
         err.contains("tcp://127.0.0.1:9") && err.contains("--listen"),
         "{err}"
     );
+    // Out of range, before connecting (these panicked in the deadline's arithmetic).
+    for bad in ["-1", "nan", "inf", "1e20"] {
+        let out = jmpp(
+            &["track", "tcp://127.0.0.1:9", &format!("--listen={bad}")],
+            dir.path(),
+        );
+        assert_eq!(out.status.code(), Some(1), "--listen {bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--listen must be 0 to 1e9 seconds"), "{err}");
+    }
 }
 
 /// A Beast feed served on a loopback port, as readsb serves port 30005, read with

@@ -87,6 +87,15 @@ fn connect(path: &Path, address: &str, listen: Option<f64>) -> Result<Box<dyn Re
                 .to_string(),
         ));
     }
+    if let Some(s) = listen.filter(|s| !(0.0..=1e9).contains(s)) {
+        return Err(InputError::new(
+            path,
+            None,
+            None,
+            Problem::OutOfRange,
+            format!("--listen must be 0 to 1e9 seconds, got {s}"),
+        ));
+    }
     let stream = std::net::TcpStream::connect(address).map_err(|e| {
         InputError::new(
             path,
