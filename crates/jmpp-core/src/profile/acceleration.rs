@@ -21,6 +21,10 @@ use crate::filter::kalman::Gaussian;
 use crate::model::linear::StateVector;
 use serde::{Deserialize, Serialize};
 
+/// Filter states left out at the start of a track before accelerations are extracted (its
+/// velocity is the prior's until the filter has seen a few fixes).
+pub const START_UP_STATES: usize = 5;
+
 /// Wrap an angle difference to (−π, π].
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {

@@ -94,9 +94,7 @@ pub struct TrackProfile {
     pub input_variance: f64,
 }
 
-/// Filter states left out at the start of a track (its velocity is the prior's until the
-/// filter has seen a few fixes).
-pub const START_UP_STATES: usize = 5;
+pub use crate::profile::acceleration::START_UP_STATES;
 
 /// Least likelihood-ratio statistic `2(ln L̂ − ln L₀)` of a channel's spike-and-slab fit over
 /// noise alone for its pulses to count: χ²₃ at 0.99 (a conservative reading, λ = 0 being on

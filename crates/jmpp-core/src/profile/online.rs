@@ -30,7 +30,7 @@ use crate::filter::tracking::TrackFilter;
 use crate::model::mobility::{ChannelProfile, MotionProfile};
 use crate::model::observation::Observation;
 use crate::profile::acceleration::{extract, EstimationNoise};
-use crate::profile::batch::START_UP_STATES;
+use crate::profile::acceleration::START_UP_STATES;
 use crate::profile::fit::{ChannelFit, FitOptions};
 use crate::profile::posterior::{accumulate_grids, GridLikelihood, SampleDensity};
 use std::collections::HashMap;

@@ -152,7 +152,7 @@ pub fn at_sampling_interval(p: ChannelProfile, dt: f64, reference: f64) -> Chann
 
 /// The online form of [`profile_states`] followed by
 /// [`crate::profile::acceleration::extract`]: a track's filter states pushed one at a time
-/// (the first [`crate::profile::batch::START_UP_STATES`] left out, as the batch profile
+/// (the first [`crate::profile::acceleration::START_UP_STATES`] left out, as the batch profile
 /// does), its acceleration samples appended as windows close. Keeps the last spaced state and
 /// the last window's mean velocity; the same arithmetic as the batch functions, so the
 /// samples are equal bit for bit.
@@ -171,7 +171,7 @@ impl WindowSamples {
     /// The filter's state after the row at `t`; true when it closed a sample.
     pub fn push(&mut self, t: f64, state: &Gaussian) -> bool {
         self.states += 1;
-        if self.states <= crate::profile::batch::START_UP_STATES {
+        if self.states <= crate::profile::acceleration::START_UP_STATES {
             return false;
         }
         if let Some((t0, _)) = self.spaced {
