@@ -67,6 +67,11 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         args.inputs.is_none() || matches!(model.input, InputTreatment::Estimated { .. }),
         "--inputs needs --unknown-input estimated"
     );
+    anyhow::ensure!(
+        args.horizon <= 10_000,
+        "--horizon must be at most 10000 steps, got {}",
+        args.horizon
+    );
     let mut outputs = vec![("--out", args.out.as_path())];
     if args.horizon > 0 {
         outputs.push(("--predictions", args.predictions.as_path()));

@@ -214,6 +214,27 @@ fn missing_file_is_an_error_not_a_panic() {
     assert!(stderr.contains("no-such-file.csv: cannot open"), "{stderr}");
 }
 
+/// A prediction horizon beyond 10,000 steps is refused before any file is read or written
+/// (`usize::MAX` panicked with "capacity overflow", 1e8 aborted on a 33 GB allocation).
+#[test]
+fn an_absurd_horizon_is_an_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    for h in ["18446744073709551615", "100000000", "10001"] {
+        let out = jmpp(&["track", "no-such-file.csv", "--horizon", h], dir.path());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains("--horizon must be at most 10000 steps"),
+            "{stderr}"
+        );
+    }
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "nothing written"
+    );
+}
+
 /// `jmpp … | head`: when the reader closes the pipe early, jmpp ends quietly (killed by
 /// SIGPIPE, or exit 0), never with a panic. The output (every segment event of 300 tracks,
 /// about a megabyte) is far larger than a pipe's buffer, so jmpp is still writing when the

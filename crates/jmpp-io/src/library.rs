@@ -105,6 +105,21 @@ pub fn read_library_file(
             e.to_string(),
         )
     })?;
+    // `library` is flattened, which serde's deny_unknown_fields does not support: check the
+    // top-level keys here, so that a misspelt field is an error, not silently ignored.
+    if let Ok(serde_json::Value::Object(fields)) = serde_json::from_str::<serde_json::Value>(&text)
+    {
+        const KNOWN: [&str; 6] = ["format", "version", "names", "priors", "gamma", "discovery"];
+        if let Some(unknown) = fields.keys().find(|k| !KNOWN.contains(&k.as_str())) {
+            return Err(InputError::new(
+                path,
+                None,
+                Some(unknown),
+                Problem::InvalidScenario,
+                format!("unknown field; a class library has {}", KNOWN.join(", ")),
+            ));
+        }
+    }
     if file.format != FORMAT || file.version > VERSION {
         return Err(InputError::new(
             path,
@@ -162,6 +177,21 @@ pub fn read_library_file(
 mod tests {
     use super::*;
     use jmpp_core::sim::simulation::Scenario;
+
+    /// A misspelt or foreign top-level field is an error naming it, not ignored.
+    #[test]
+    fn unknown_fields_are_refused() {
+        let lib = ClassLibrary::from_scenario(&Scenario::paper());
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("lib.json");
+        let text = library_to_json(&lib, None).replacen('{', "{\n  \"prior\": 1,", 1);
+        std::fs::write(&path, text).unwrap();
+        let e = read_library(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("lib.json") && e.contains("prior") && e.contains("unknown field"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn round_trips_through_a_real_file() {
