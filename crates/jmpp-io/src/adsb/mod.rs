@@ -250,12 +250,22 @@ pub enum AdsbFormat {
 }
 
 impl AdsbFormat {
-    /// The format whose data starts with `head`, if any.
+    /// The format whose data starts with `head`, if any: Beast by its first byte; AVR or
+    /// SBS-1 by the first line that is not a `#` comment, or, when that line is neither (a
+    /// capture cut mid-line), by the line after it.
     pub fn sniff(head: &[u8]) -> Option<AdsbFormat> {
         if head.first() == Some(&0x1a) {
             return Some(AdsbFormat::Beast);
         }
-        let text = head.trim_ascii_start();
+        let mut lines = head
+            .split(|&b| b == b'\n')
+            .map(<[u8]>::trim_ascii)
+            .filter(|l| !l.is_empty() && !l.starts_with(b"#"));
+        let first = lines.next()?;
+        Self::sniff_line(first).or_else(|| lines.next().and_then(Self::sniff_line))
+    }
+
+    fn sniff_line(text: &[u8]) -> Option<AdsbFormat> {
         match text.first() {
             Some(b'*') | Some(b'@') => Some(AdsbFormat::Avr),
             _ if ["MSG,", "SEL,", "ID,", "AIR,", "STA,", "CLK,"]

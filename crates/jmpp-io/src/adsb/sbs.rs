@@ -60,8 +60,11 @@ pub(crate) fn parse_line(text: &str) -> Result<Line, (Option<&'static str>, Stri
         };
     let lat = number(14, "lat")?.ok_or((Some("lat"), "longitude without latitude".into()))?;
     let lon = number(15, "lon")?.ok_or((Some("lon"), "latitude without longitude".into()))?;
-    if lat.abs() > 90.0 || lon.abs() > 180.0 {
-        return Err((Some("lat"), format!("({lat}, {lon}) is not a position")));
+    if lat.abs() > 90.0 {
+        return Err((Some("lat"), format!("{lat} is not a latitude (±90°)")));
+    }
+    if lon.abs() > 180.0 {
+        return Err((Some("lon"), format!("{lon} is not a longitude (±180°)")));
     }
     let altitude = if f[1] == "3" {
         number(11, "altitude")?.map(|ft| (ft * FOOT, AltitudeSource::Barometric))
@@ -128,6 +131,42 @@ MSG,3,1,1,4CA2D6,1,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,,37025,,,51.1
 MSG,2,1,1,40621D,1,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,,,10,180,51.47000,-0.45000,,,,,,-1
 STA,,5,179,400AE7,10103,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,RM
 ";
+
+    /// An out-of-range coordinate is reported against its own field.
+    #[test]
+    fn a_bad_longitude_names_the_longitude() {
+        let line = "MSG,3,1,1,4CA2D6,1,2016/03/14,23:00:00.000,2016/03/14,23:00:00.000,,35000,,,52.1,400,,,,,,0";
+        let Err((field, message)) = parse_line(line) else {
+            panic!("accepted")
+        };
+        assert_eq!(field, Some("lon"), "{message}");
+        let line = line.replace("52.1,400", "-91,4");
+        assert_eq!(parse_line(&line).err().unwrap().0, Some("lat"));
+    }
+
+    /// Files are told apart past leading `#` comments and a first line cut short.
+    #[test]
+    fn formats_are_sniffed_past_comments_and_a_partial_first_line() {
+        use crate::adsb::AdsbFormat;
+        let avr = b"*8D40621D58C382D690C8AC2863A7;\n";
+        let sbs = LINES.as_bytes();
+        assert_eq!(AdsbFormat::sniff(avr), Some(AdsbFormat::Avr));
+        assert_eq!(
+            AdsbFormat::sniff(&[b"# a capture\n".as_slice(), avr].concat()),
+            Some(AdsbFormat::Avr)
+        );
+        assert_eq!(
+            AdsbFormat::sniff(&[b"0D690C8AC2863A7;\n".as_slice(), avr].concat()),
+            Some(AdsbFormat::Avr)
+        );
+        assert_eq!(
+            AdsbFormat::sniff(&[b"0:00.000,,,,,,,,,,0\n".as_slice(), sbs].concat()),
+            Some(AdsbFormat::Sbs)
+        );
+        // A CSV is none of them, header or not.
+        assert_eq!(AdsbFormat::sniff(b"track_id,t,x,y,z\n0,0,1,2,3\n"), None);
+        assert_eq!(AdsbFormat::sniff(b"0,0,1,2,3\n0,1,1,2,3\n"), None);
+    }
 
     #[test]
     fn positions_per_aircraft_with_callsign_time_and_altitude() {
