@@ -93,11 +93,23 @@ pub(crate) fn read_beast(
                     decoder.decoder.report.rows += 1;
                     let error = bad(bytes.offset, &format!("0x{b:02x} outside a Beast frame"));
                     bad_rows.reject(&mut decoder.decoder.report, error)?;
-                    while !matches!(bytes.next().map_err(io)?, Some(ESCAPE) | None) {}
+                    loop {
+                        match bytes.next().map_err(io)? {
+                            Some(ESCAPE) => break,
+                            Some(_) => {}
+                            None => return Ok(decoder.finish()),
+                        }
+                    }
                 }
                 match bytes.next().map_err(io)? {
                     Some(k) => k,
-                    None => break,
+                    None => {
+                        // A lone escape at the very end: a frame that never started.
+                        decoder.decoder.report.rows += 1;
+                        let error = bad(bytes.offset, "a lone escape byte at the end");
+                        bad_rows.reject(&mut decoder.decoder.report, error)?;
+                        break;
+                    }
                 }
             }
         };
@@ -156,6 +168,44 @@ mod tests {
 
     /// The book's pair as Beast records 2 s apart (24 M ticks; one stamp contains 0x1a, so
     /// escaping is exercised), with a Mode A/C record and junk between them.
+    /// Every byte is in a counted row: a lone escape at the end is one bad frame, and bytes
+    /// outside a frame that run to the end are one.
+    #[test]
+    fn a_lone_escape_at_the_end_is_counted() {
+        let frame = encode_frame(
+            1,
+            0x30,
+            &crate::adsb::frame_from_hex("8D40621D58C382D690C8AC2863A7").unwrap(),
+        );
+        let read = |data: &[u8]| {
+            read_beast(
+                data,
+                Path::new("t.beast"),
+                BadRows::Skip,
+                &AdsbOptions::default(),
+                false,
+            )
+            .unwrap()
+            .1
+        };
+        let whole = read(&frame);
+        let escaped = read(&[frame.as_slice(), &[ESCAPE]].concat());
+        assert_eq!(escaped.rows, whole.rows + 1);
+        assert_eq!(escaped.skipped.get(&Problem::BadFrame), Some(&1));
+        let trailing = read(&[frame.as_slice(), b"xyz"].concat());
+        assert_eq!(trailing.rows, whole.rows + 1);
+        assert_eq!(trailing.skipped.get(&Problem::BadFrame), Some(&1));
+        let e = read_beast(
+            &[frame.as_slice(), &[ESCAPE]].concat()[..],
+            Path::new("t.beast"),
+            BadRows::Fail,
+            &AdsbOptions::default(),
+            false,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("lone escape"), "{e}");
+    }
+
     #[test]
     fn beast_records_decode_with_counter_time() {
         let t0: u64 = 0x1a_0000_0000;
