@@ -128,3 +128,66 @@ fn beast_from_a_live_tcp_source() {
         "{states}"
     );
 }
+
+/// AVR and SBS-1 files are split into lines as bytes: an invalid UTF-8 byte and a line of
+/// 200 KB are one bad row each (counted under --skip-bad; without it, an error naming the
+/// line and quoting at most 100 bytes), and the good lines around them are used.
+#[test]
+fn invalid_bytes_and_endless_lines_in_text_files_are_bad_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let sbs = "MSG,3,1,1,4CA2D6,1,2016/03/14,23:00:0S.000,2016/03/14,23:00:0S.000,,35000,,,52.1,4.1,,,,,,0\n";
+    let mut data = Vec::new();
+    for s in 0..4 {
+        data.extend(sbs.replace("0S", &format!("0{s}")).into_bytes());
+        if s == 1 {
+            data.extend(b"MSG,3,1,1,4CA2D6,1,2016/03/14,\xff\xfe\n");
+            data.extend(std::iter::repeat_n(b'7', 200_000));
+            data.push(b'\n');
+        }
+    }
+    std::fs::write(dir.path().join("feed.sbs"), &data).unwrap();
+    let out = jmpp(
+        &["track", "feed.sbs", "--skip-bad", "--format", "json"],
+        dir.path(),
+    );
+    let v = stdout_json(&out);
+    assert_eq!(v["rows"], 6);
+    assert_eq!(v["rows_used"], 4);
+    assert_eq!(v["rows_skipped"]["not_utf8"], 1);
+    assert_eq!(v["rows_skipped"]["line_too_long"], 1);
+    let out = jmpp(&["track", "feed.sbs"], dir.path());
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("feed.sbs:3") && err.contains("not UTF-8"),
+        "{err}"
+    );
+    // AVR: a line of 100 KB that is not a frame is quoted in at most 100 bytes.
+    let mut avr = b"@0000000000008D40621D58C382D690C8AC2863A7;\n".to_vec();
+    avr.extend(b"@".iter().chain(std::iter::repeat_n(&b'A', 60_000)));
+    avr.extend(b";\n@00000000000\xff8D40621D58C382D690C8AC2863A7;\n");
+    std::fs::write(dir.path().join("feed.avr"), &avr).unwrap();
+    let out = jmpp(
+        &["track", "feed.avr", "--start-time", "1457996400"],
+        dir.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("feed.avr:2") && err.len() < 400, "{err}");
+    let out = jmpp(
+        &[
+            "track",
+            "feed.avr",
+            "--start-time",
+            "1457996400",
+            "--skip-bad",
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    );
+    let v = stdout_json(&out);
+    assert_eq!(v["rows"], 3);
+    assert_eq!(v["rows_skipped"]["not_utf8"], 1);
+    assert_eq!(v["rows_skipped"]["bad_frame"], 1);
+}

@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 
 pub mod adsb;
+mod byte_lines;
 pub mod checkpoint;
 mod csv_records;
 pub mod csv_text;

@@ -9,6 +9,7 @@ use super::{decode_hex, AdsbOptions, FrameClock};
 use crate::error::{InputError, Problem};
 use crate::geodetic_rows::GeodeticTrack;
 use crate::read_report::{BadRows, ReadReport};
+use crate::stream::quote;
 use std::io::BufRead;
 use std::path::Path;
 
@@ -16,17 +17,17 @@ use std::path::Path;
 pub(crate) fn parse_line(text: &str, frame: &mut Vec<u8>) -> Result<Option<u64>, String> {
     let body = text
         .strip_suffix(';')
-        .ok_or_else(|| format!("'{text}' does not end with ';'"))?;
+        .ok_or_else(|| format!("'{}' does not end with ';'", quote(text)))?;
     let (ticks, hex) = if let Some(rest) = body.strip_prefix('@') {
         let ticks = rest
             .get(..12)
             .and_then(|stamp| u64::from_str_radix(stamp, 16).ok())
-            .ok_or_else(|| format!("'{text}': '@' needs 12 hex digits of timestamp"))?;
+            .ok_or_else(|| format!("'{}': '@' needs 12 hex digits of timestamp", quote(text)))?;
         (Some(ticks), &rest[12..])
     } else if let Some(rest) = body.strip_prefix('*') {
         (None, rest)
     } else {
-        return Err(format!("'{text}' starts with neither '*' nor '@'"));
+        return Err(format!("'{}' starts with neither '*' nor '@'", quote(text)));
     };
     if !matches!(hex.len(), 4 | 14 | 28) {
         return Err(format!(
@@ -49,11 +50,20 @@ pub(crate) fn read_avr(
     let mut decoder = DecodeToTracks::new(options.reference);
     let mut clock = FrameClock::new(options.start_time, live);
     let mut frame = Vec::with_capacity(14);
-    for (i, line) in reader.lines().enumerate() {
-        let line_no = i as u64 + 1;
-        let text = line
-            .map_err(|e| InputError::new(path, Some(line_no), None, Problem::Io, e.to_string()))?;
-        let text = text.trim();
+    let mut lines = crate::byte_lines::ByteLines::new(reader);
+    while let Some((line_no, line)) = lines
+        .next_line()
+        .map_err(|e| InputError::new(path, None, None, Problem::Io, e.to_string()))?
+    {
+        let text = match line {
+            Ok(text) => text.trim(),
+            Err((problem, message)) => {
+                decoder.decoder.report.rows += 1;
+                let error = InputError::new(path, Some(line_no), None, problem, message);
+                bad_rows.reject(&mut decoder.decoder.report, error)?;
+                continue;
+            }
+        };
         if text.is_empty() {
             continue;
         }
@@ -70,8 +80,9 @@ pub(crate) fn read_avr(
         };
         let Some(t) = clock.time(ticks) else {
             let message = format!(
-                "'{text}' has no timestamp: a file needs the '@' form (receiver timestamps); \
-                 untimed lines are only read from a live stream"
+                "'{}' has no timestamp: a file needs the '@' form (receiver timestamps); \
+                 untimed lines are only read from a live stream",
+                quote(text)
             );
             bad_rows.reject(&mut decoder.decoder.report, bad(message))?;
             continue;

@@ -13,6 +13,7 @@ use super::{AircraftFix, AircraftTracks, AltitudeSource, FOOT};
 use crate::error::{InputError, Problem};
 use crate::geodetic_rows::GeodeticTrack;
 use crate::read_report::{BadRows, ReadReport};
+use crate::stream::quote;
 use crate::utc_time::unix_seconds;
 use std::io::BufRead;
 use std::path::Path;
@@ -37,7 +38,7 @@ pub(crate) fn parse_line(text: &str) -> Result<Line, (Option<&'static str>, Stri
         .filter(|v| f[4].len() <= 6 && *v <= 0xff_ffff)
         .ok_or((
             Some("hex_ident"),
-            format!("'{}' is not an ICAO 24-bit address", f[4]),
+            format!("'{}' is not an ICAO 24-bit address", quote(f[4])),
         ))?;
     match f[1] {
         "1" => return Ok(Line::Callsign(icao24, f[10].to_string())),
@@ -56,7 +57,7 @@ pub(crate) fn parse_line(text: &str) -> Result<Line, (Option<&'static str>, Stri
                 .ok()
                 .filter(|v| v.is_finite())
                 .map(Some)
-                .ok_or((Some(name), format!("'{}' is not a number", f[i])))
+                .ok_or((Some(name), format!("'{}' is not a number", quote(f[i]))))
         };
     let lat = number(14, "lat")?.ok_or((Some("lat"), "longitude without latitude".into()))?;
     let lon = number(15, "lon")?.ok_or((Some("lon"), "latitude without longitude".into()))?;
@@ -75,7 +76,7 @@ pub(crate) fn parse_line(text: &str) -> Result<Line, (Option<&'static str>, Stri
         .or_else(|| unix_seconds(f[8], f[9]))
         .ok_or((
             Some("time_generated"),
-            format!("'{} {}' is not a date and time", f[6], f[7]),
+            format!("'{} {}' is not a date and time", quote(f[6]), quote(f[7])),
         ))?;
     Ok(Line::Position(AircraftFix {
         icao24,
@@ -94,15 +95,25 @@ pub(crate) fn read_sbs(
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
     let mut tracks = AircraftTracks::default();
     let mut report = ReadReport::default();
-    for (i, line) in reader.lines().enumerate() {
-        let line_no = i as u64 + 1;
-        let text = line
-            .map_err(|e| InputError::new(path, Some(line_no), None, Problem::Io, e.to_string()))?;
+    let mut lines = crate::byte_lines::ByteLines::new(reader);
+    while let Some((line_no, line)) = lines
+        .next_line()
+        .map_err(|e| InputError::new(path, None, None, Problem::Io, e.to_string()))?
+    {
+        let text = match line {
+            Ok(text) => text,
+            Err((problem, message)) => {
+                report.rows += 1;
+                let error = InputError::new(path, Some(line_no), None, problem, message);
+                bad_rows.reject(&mut report, error)?;
+                continue;
+            }
+        };
         if text.trim().is_empty() {
             continue;
         }
         report.rows += 1;
-        match parse_line(&text) {
+        match parse_line(text) {
             Ok(Line::Position(fix)) => tracks.add(fix, &mut report),
             Ok(other) => {
                 if let Line::Callsign(icao, c) = other {
