@@ -214,6 +214,45 @@ fn missing_file_is_an_error_not_a_panic() {
     assert!(stderr.contains("no-such-file.csv: cannot open"), "{stderr}");
 }
 
+/// An invalid UTF-8 byte in a CSV field is one bad row: an error naming file, line and field,
+/// or counted as `not_utf8` under --skip-bad with the other rows used (it ended the read,
+/// even with --skip-bad). Local and geodetic CSV alike.
+#[test]
+fn invalid_utf8_in_a_csv_is_one_bad_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let local = b"track_id,t,x,y,z\na,0,0,0,0\na,1,1,0,0\n\xffb,2,2,0,0\na,3,3,0,0\n";
+    let geodetic = b"track_id,t,lat,lon,alt_m\na,0,52.0,4.0,100\na,1,52.001,4.0,100\na,2,52.002,4.0\xfe,100\na,3,52.003,4.0,100\n";
+    for (name, data, field) in [
+        ("local.csv", local.as_slice(), "track_id"),
+        ("geo.csv", geodetic.as_slice(), "lon"),
+    ] {
+        std::fs::write(dir.path().join(name), data).unwrap();
+        let out = jmpp(&["track", name, "-o", "s.csv"], dir.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(&format!("{name}:4")) && err.contains(&format!("field '{field}'")),
+            "{err}"
+        );
+        let out = jmpp(
+            &[
+                "track",
+                name,
+                "--skip-bad",
+                "--format",
+                "json",
+                "-o",
+                "s.csv",
+            ],
+            dir.path(),
+        );
+        let v = stdout_json(&out);
+        assert_eq!(v["rows"], 4, "{name}");
+        assert_eq!(v["rows_used"], 3, "{name}");
+        assert_eq!(v["rows_skipped"]["not_utf8"], 1, "{name}");
+    }
+}
+
 /// A prediction horizon beyond 10,000 steps is refused before any file is read or written
 /// (`usize::MAX` panicked with "capacity overflow", 1e8 aborted on a 33 GB allocation).
 #[test]

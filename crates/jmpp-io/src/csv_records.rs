@@ -56,10 +56,13 @@ pub(crate) fn for_each_row<R: std::io::Read>(
     report: &mut ReadReport,
     mut row: impl FnMut(&csv::StringRecord, u64) -> Result<(), InputError>,
 ) -> Result<(), InputError> {
-    let mut record = csv::StringRecord::new();
+    // Read as bytes, then checked as UTF-8 row by row: an invalid byte is one bad row
+    // (`not_utf8`), not the end of the read. The buffers pass back and forth, so a row
+    // allocates nothing once they have grown.
+    let mut bytes = csv::ByteRecord::new();
     loop {
         let line = csv.position().line();
-        match csv.read_record(&mut record) {
+        match csv.read_byte_record(&mut bytes) {
             Ok(false) => return Ok(()),
             Ok(true) => {}
             Err(e) => {
@@ -72,8 +75,28 @@ pub(crate) fn for_each_row<R: std::io::Read>(
                 ))
             }
         }
-        let line = record.position().map_or(line, |p| p.line());
+        let line = bytes.position().map_or(line, |p| p.line());
         report.rows += 1;
+        let record = match csv::StringRecord::from_byte_record(std::mem::take(&mut bytes)) {
+            Ok(r) => r,
+            Err(e) => {
+                let field = e.utf8_error().field();
+                let name = headers.get(field).map(str::trim);
+                let error = InputError::new(
+                    path,
+                    Some(line),
+                    name,
+                    Problem::NotUtf8,
+                    format!(
+                        "byte {} of the field is not UTF-8",
+                        e.utf8_error().valid_up_to() + 1
+                    ),
+                );
+                bytes = e.into_byte_record();
+                bad_rows.reject(report, error)?;
+                continue;
+            }
+        };
         let result = if record.len() != headers.len() {
             Err(InputError::new(
                 path,
@@ -89,6 +112,7 @@ pub(crate) fn for_each_row<R: std::io::Read>(
         } else {
             row(&record, line)
         };
+        bytes = record.into_byte_record();
         match result {
             Ok(()) => report.used += 1,
             Err(e) => bad_rows.reject(report, e)?,
