@@ -14,13 +14,21 @@ pub(crate) fn days_from_civil(year: i64, month: u32, day: u32) -> i64 {
     era * 146_097 + doe - 719_468
 }
 
-/// `YYYY-MM-DD` or `YYYY/MM/DD` as (year, month, day), checked.
+/// Years a receiver's time can be in (a corrupt year, e.g. 99999, would make every later fix
+/// of the aircraft look older than it).
+const YEARS: std::ops::RangeInclusive<i64> = 1970..=2099;
+
+/// `YYYY-MM-DD` or `YYYY/MM/DD` as (year, month, day), checked (years 1970 to 2099).
 fn date(text: &str) -> Option<(i64, u32, u32)> {
     let mut parts = text.trim().split(['-', '/']);
     let y: i64 = parts.next()?.parse().ok()?;
     let m: u32 = parts.next()?.parse().ok()?;
     let d: u32 = parts.next()?.parse().ok()?;
-    if parts.next().is_some() || !(1..=12).contains(&m) || !(1..=31).contains(&d) {
+    if parts.next().is_some()
+        || !YEARS.contains(&y)
+        || !(1..=12).contains(&m)
+        || !(1..=31).contains(&d)
+    {
         return None;
     }
     Some((y, m, d))

@@ -68,7 +68,16 @@ pub(crate) fn parse_line(text: &str) -> Result<Line, (Option<&'static str>, Stri
         return Err((Some("lon"), format!("{lon} is not a longitude (±180°)")));
     }
     let altitude = if f[1] == "3" {
-        number(11, "altitude")?.map(|ft| (ft * FOOT, AltitudeSource::Barometric))
+        match number(11, "altitude")? {
+            // Mode S reports −1,000 to 126,700 ft.
+            Some(ft) if !(-2_000.0..=130_000.0).contains(&ft) => {
+                return Err((
+                    Some("altitude"),
+                    format!("{ft} ft is not an altitude (-2000 to 130000 ft)"),
+                ))
+            }
+            ft => ft.map(|ft| (ft * FOOT, AltitudeSource::Barometric)),
+        }
     } else {
         None
     };
@@ -153,6 +162,20 @@ STA,,5,179,400AE7,10103,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,RM
         assert_eq!(field, Some("lon"), "{message}");
         let line = line.replace("52.1,400", "-91,4");
         assert_eq!(parse_line(&line).err().unwrap().0, Some("lat"));
+    }
+
+    /// A corrupt year or altitude is a bad row naming its field, not a fix that drops the
+    /// aircraft's next ones as older (year 99999) or a state of 1e307 m.
+    #[test]
+    fn absurd_years_and_altitudes_are_bad_rows() {
+        let line = "MSG,3,1,1,4CA2D6,1,2016/03/14,23:00:00.000,2016/03/14,23:00:00.000,,35000,,,52.1,4.1,,,,,,0";
+        assert!(matches!(parse_line(line), Ok(Line::Position(_))));
+        let year = line.replace("2016/03/14", "99999/03/14");
+        assert_eq!(parse_line(&year).err().unwrap().0, Some("time_generated"));
+        for alt in ["1e308", "200000", "-5000"] {
+            let bad = line.replace(",35000,", &format!(",{alt},"));
+            assert_eq!(parse_line(&bad).err().unwrap().0, Some("altitude"), "{alt}");
+        }
     }
 
     /// Files are told apart past leading `#` comments and a first line cut short.
