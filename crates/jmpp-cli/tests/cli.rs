@@ -253,6 +253,38 @@ fn invalid_utf8_in_a_csv_is_one_bad_row() {
     }
 }
 
+/// Numbers beyond ±1e12 are out of range, a bad row naming the field (1e308 gave infinite
+/// states).
+#[test]
+fn huge_coordinates_are_out_of_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let data =
+        "track_id,t,x,y,z\na,0,0,0,0\na,1,1e308,0,0\na,2,2,0,0\na,1e300,3,0,0\na,4,4,0,-1e13\n";
+    std::fs::write(dir.path().join("big.csv"), data).unwrap();
+    let out = jmpp(&["track", "big.csv", "-o", "s.csv"], dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("big.csv:3") && err.contains("field 'x'"),
+        "{err}"
+    );
+    let out = jmpp(
+        &[
+            "track",
+            "big.csv",
+            "--skip-bad",
+            "--format",
+            "json",
+            "-o",
+            "s.csv",
+        ],
+        dir.path(),
+    );
+    let v = stdout_json(&out);
+    assert_eq!(v["rows_used"], 2);
+    assert_eq!(v["rows_skipped"]["out_of_range"], 3);
+}
+
 /// A prediction horizon beyond 10,000 steps is refused before any file is read or written
 /// (`usize::MAX` panicked with "capacity overflow", 1e8 aborted on a 33 GB allocation).
 #[test]

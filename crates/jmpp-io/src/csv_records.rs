@@ -140,7 +140,13 @@ pub(crate) fn track_id<'r>(
     Ok(id)
 }
 
-/// A finite number in column `index`, `None` when the field is empty.
+/// The largest magnitude a number field may have: 10¹² (m, or s: Unix times are about
+/// 1.7 × 10⁹). Beyond it, squares in the filter would lose all precision or overflow (±1e308
+/// gave infinite states).
+pub(crate) const MAX_MAGNITUDE: f64 = 1e12;
+
+/// A finite number of magnitude at most [`MAX_MAGNITUDE`] in column `index`, `None` when the
+/// field is empty.
 pub(crate) fn number(
     record: &csv::StringRecord,
     index: usize,
@@ -158,7 +164,7 @@ pub(crate) fn number(
             Some(line),
             Some(name),
             Problem::NotNumeric,
-            format!("'{raw}' is not a number"),
+            format!("'{}' is not a number", crate::stream::quote(raw)),
         )
     })?;
     if !v.is_finite() {
@@ -168,6 +174,15 @@ pub(crate) fn number(
             Some(name),
             Problem::NotFinite,
             format!("'{raw}' is not finite"),
+        ));
+    }
+    if v.abs() > MAX_MAGNITUDE {
+        return Err(InputError::new(
+            path,
+            Some(line),
+            Some(name),
+            Problem::OutOfRange,
+            format!("{v:e} is beyond ±1e12"),
         ));
     }
     Ok(Some(v))
