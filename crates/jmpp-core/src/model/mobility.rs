@@ -118,16 +118,16 @@ impl MotionProfile {
 /// Errors in hyper-parameters.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PriorError {
-    /// A parameter that must be positive and finite is not.
-    #[error("{name} must be positive and finite, got {value}")]
+    /// A parameter that must be positive is not, or is beyond 1e-100 to 1e100.
+    #[error("{name} must be from 1e-100 to 1e100, got {value}")]
     NotPositive {
         /// Which parameter.
         name: &'static str,
         /// Its value.
         value: f64,
     },
-    /// A parameter that must be finite is not.
-    #[error("{name} must be finite, got {value}")]
+    /// A mean beyond ±1e6.
+    #[error("{name} must be within ±1e6, got {value}")]
     NotFinite {
         /// Which parameter.
         name: &'static str,
@@ -136,8 +136,15 @@ pub enum PriorError {
     },
 }
 
+/// The range of a prior's positive parameters: wide enough for every fitted library, narrow
+/// enough that a drawn variance divided by the shrinkage stays finite.
+const POSITIVE_RANGE: std::ops::RangeInclusive<f64> = 1e-100..=1e100;
+
+/// The largest magnitude of a prior's mean (m/s² or rad/s per step).
+const MAX_MEAN: f64 = 1e6;
+
 fn positive(name: &'static str, value: f64) -> Result<(), PriorError> {
-    if value.is_finite() && value > 0.0 {
+    if POSITIVE_RANGE.contains(&value) {
         Ok(())
     } else {
         Err(PriorError::NotPositive { name, value })
@@ -152,7 +159,7 @@ impl ChannelPrior {
         positive("gamma.alpha", self.gamma[0])?;
         positive("gamma.beta", self.gamma[1])?;
         positive("shrinkage", self.shrinkage)?;
-        if !self.mean.is_finite() {
+        if !(self.mean.abs() <= MAX_MEAN) {
             return Err(PriorError::NotFinite {
                 name: "mean",
                 value: self.mean,
@@ -173,7 +180,7 @@ impl ChannelPrior {
         let precision = Gamma::new(self.gamma[0], gamma.scale(self.gamma[1]))
             .expect("validated Gamma parameters")
             .sample(rng)
-            .max(f64::MIN_POSITIVE);
+            .max(*POSITIVE_RANGE.start());
         let variance = 1.0 / precision;
         let mean = Normal::new(self.mean, (variance / self.shrinkage).sqrt())
             .expect("finite standard deviation")

@@ -47,6 +47,10 @@ pub struct ClassSpec {
     pub prior: ClassPrior,
 }
 
+/// The most rows (objects × steps) a scenario may simulate: each takes about 100 bytes
+/// (observation and truth).
+pub const MAX_ROWS: usize = 10_000_000;
+
 /// A complete simulation scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -143,18 +147,29 @@ impl Scenario {
         if self.steps == 0 {
             return bad("steps", "must be at least 1");
         }
+        let rows = self
+            .classes
+            .iter()
+            .try_fold(0usize, |n, c| n.checked_add(c.objects))
+            .and_then(|n| n.checked_mul(self.steps));
+        if rows.is_none_or(|r| r > MAX_ROWS) {
+            return bad(
+                "steps",
+                "objects × steps must be at most 10,000,000 rows (about 1 GB)",
+            );
+        }
         if !(self.dt.is_finite() && self.dt > 0.0) {
             return bad("dt", "must be positive and finite");
         }
-        for (name, v) in [
-            ("process_noise_position", self.process_noise_position),
-            ("process_noise_velocity", self.process_noise_velocity),
-            ("measurement_noise", self.measurement_noise),
-            ("initial_speed", self.initial_speed),
-            ("start_half_width", self.start_half_width),
+        for (name, v, max) in [
+            ("process_noise_position", self.process_noise_position, 1e12),
+            ("process_noise_velocity", self.process_noise_velocity, 1e12),
+            ("measurement_noise", self.measurement_noise, 1e12),
+            ("initial_speed", self.initial_speed, 1e5),
+            ("start_half_width", self.start_half_width, 1e8),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(name, "must be finite and not negative");
+            if !(0.0..=max).contains(&v) {
+                return bad(name, &format!("must be from 0 to {max:e}, got {v}"));
             }
         }
         if !(0.0..=1.0).contains(&self.observation_rate) {
@@ -318,6 +333,48 @@ fn simulate_with_profile(
 mod tests {
     use super::*;
 
+    /// Settings that passed validation and then panicked or aborted (capacity overflow, an
+    /// 8 GB allocation, rand's range overflow, a non-finite standard deviation) are refused
+    /// by `validate`, naming the field.
+    #[test]
+    fn hostile_settings_are_refused_before_simulating() {
+        let field_of = |s: &Scenario| match s.validate() {
+            Err(ScenarioError::Invalid { field, .. }) => field,
+            Err(ScenarioError::Prior { source, .. }) => format!("prior: {source}"),
+            Ok(()) => "accepted".into(),
+        };
+        let mut s = Scenario::paper();
+        s.steps = i64::MAX as usize;
+        assert_eq!(field_of(&s), "steps");
+        let mut s = Scenario::paper();
+        s.classes[0].objects = i64::MAX as usize;
+        assert_eq!(field_of(&s), "steps");
+        let mut s = Scenario::paper();
+        s.classes[0].objects = 1_000_000_000;
+        assert_eq!(field_of(&s), "steps");
+        let mut s = Scenario::paper();
+        s.start_half_width = 1e308;
+        assert_eq!(field_of(&s), "start_half_width");
+        for bad in [1e-300, 1e300] {
+            let mut s = Scenario::paper();
+            s.classes[1].prior.heading.gamma = [bad, bad];
+            assert!(field_of(&s).starts_with("prior: gamma.alpha"), "{bad}");
+            let mut s = Scenario::paper();
+            s.classes[1].prior.speed.shrinkage = bad;
+            assert!(field_of(&s).starts_with("prior: shrinkage"), "{bad}");
+        }
+        let mut s = Scenario::paper();
+        s.classes[2].prior.vertical.mean = 1e308;
+        assert!(field_of(&s).starts_with("prior: mean"));
+        // The edge of the range simulates without a panic.
+        let mut s = Scenario::paper();
+        s.steps = 20;
+        s.classes[0].prior.heading.gamma = [1e-100, 1e-100];
+        s.classes[0].prior.heading.shrinkage = 1e-100;
+        assert_eq!(field_of(&s), "accepted");
+        simulate(&s, 1).unwrap();
+    }
+
     #[test]
     fn same_seed_same_tracks_bit_for_bit() {
         let mut s = Scenario::paper();
@@ -388,7 +445,7 @@ mod tests {
         s.classes[1].prior.speed.beta[0] = -1.0;
         assert_eq!(
             s.validate().unwrap_err().to_string(),
-            "classes[1].prior: beta.a must be positive and finite, got -1"
+            "classes[1].prior: beta.a must be from 1e-100 to 1e100, got -1"
         );
     }
 }
