@@ -159,7 +159,7 @@ impl ChannelPrior {
         positive("gamma.alpha", self.gamma[0])?;
         positive("gamma.beta", self.gamma[1])?;
         positive("shrinkage", self.shrinkage)?;
-        if !(self.mean.abs() <= MAX_MEAN) {
+        if !(-MAX_MEAN..=MAX_MEAN).contains(&self.mean) {
             return Err(PriorError::NotFinite {
                 name: "mean",
                 value: self.mean,
