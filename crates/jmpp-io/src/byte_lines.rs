@@ -1,12 +1,26 @@
 //! Lines of a text file read as bytes, each at most [`MAX_LINE`] bytes: the file readers' form
-//! of what [`crate::stream`] does for live streams. An endless line takes no more memory than
+//! of what `crate::stream` does for live streams. An endless line takes no more memory than
 //! the bound and is one [`Problem::LineTooLong`]; a line that is not UTF-8 is one
 //! [`Problem::NotUtf8`]; both are bad rows the caller rejects or counts (`--skip-bad`), and
 //! the lines after them are read as usual.
 
 use crate::error::Problem;
-use crate::stream::MAX_LINE;
 use std::io::BufRead;
+
+/// The longest text line kept (bytes).
+pub const MAX_LINE: usize = 64 * 1024;
+
+/// At most 100 bytes of `text`, on a character boundary, with an ellipsis when cut.
+pub fn quote(text: &str) -> String {
+    if text.len() <= 100 {
+        return text.to_string();
+    }
+    let mut end = 100;
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!("{}…", &text[..end])
+}
 
 /// A reader's lines, numbered from 1.
 pub(crate) struct ByteLines<R> {

@@ -164,7 +164,7 @@ pub(crate) fn number(
             Some(line),
             Some(name),
             Problem::NotNumeric,
-            format!("'{}' is not a number", crate::stream::quote(raw)),
+            format!("'{}' is not a number", crate::byte_lines::quote(raw)),
         )
     })?;
     if !v.is_finite() {

@@ -21,8 +21,7 @@ use crate::adsb::{payload_len, AdsbOptions, BEAST_ESCAPE as ESCAPE};
 use crate::error::Problem;
 use crate::read_report::ReadReport;
 
-/// The longest text line kept (bytes).
-pub const MAX_LINE: usize = 64 * 1024;
+pub use crate::byte_lines::{quote, MAX_LINE};
 
 /// Problems kept with their place, per stream.
 const SAMPLES: usize = 5;
@@ -152,18 +151,6 @@ pub struct StreamDecoder {
     frame: Vec<u8>,
     report: ReadReport,
     samples: Vec<ProblemSample>,
-}
-
-/// At most 100 bytes of `text`, on a character boundary, with an ellipsis when cut.
-pub fn quote(text: &str) -> String {
-    if text.len() <= 100 {
-        return text.to_string();
-    }
-    let mut end = 100;
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
-    format!("{}…", &text[..end])
 }
 
 impl StreamDecoder {

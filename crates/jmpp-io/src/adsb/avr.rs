@@ -6,10 +6,10 @@
 
 use super::mode_s::DecodeToTracks;
 use super::{decode_hex, AdsbOptions, FrameClock};
+use crate::byte_lines::quote;
 use crate::error::{InputError, Problem};
 use crate::geodetic_rows::GeodeticTrack;
 use crate::read_report::{BadRows, ReadReport};
-use crate::stream::quote;
 use std::io::BufRead;
 use std::path::Path;
 

@@ -10,10 +10,10 @@
 //! counted as `not_position`.
 
 use super::{AircraftFix, AircraftTracks, AltitudeSource, FOOT};
+use crate::byte_lines::quote;
 use crate::error::{InputError, Problem};
 use crate::geodetic_rows::GeodeticTrack;
 use crate::read_report::{BadRows, ReadReport};
-use crate::stream::quote;
 use crate::utc_time::unix_seconds;
 use std::io::BufRead;
 use std::path::Path;
