@@ -285,6 +285,30 @@ fn huge_coordinates_are_out_of_range() {
     assert_eq!(v["rows_skipped"]["out_of_range"], 3);
 }
 
+/// Rows 1e-200 s apart are filtered, but classifying them is refused with the reason (the
+/// calibration at that interval made a training set of non-finite features and panicked).
+#[test]
+fn a_degenerate_sampling_interval_is_refused_by_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut data = String::from("track_id,t,x,y,z\n");
+    for i in 0..300 {
+        data += &format!("a,{},{i},0,0\n", i as f64 * 1e-200);
+    }
+    std::fs::write(dir.path().join("tiny.csv"), data).unwrap();
+    for args in [
+        &["profile", "tiny.csv", "--classes", "paper", "-o", "p.csv"][..],
+        &["profile", "tiny.csv", "--online", "60", "-o", "p.csv"],
+    ] {
+        let out = jmpp(args, dir.path());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("1.000e-200 s") && err.contains("1 ms to 1 h"),
+            "{err}"
+        );
+    }
+}
+
 /// A prediction horizon beyond 10,000 steps is refused before any file is read or written
 /// (`usize::MAX` panicked with "capacity overflow", 1e8 aborted on a 33 GB allocation).
 #[test]

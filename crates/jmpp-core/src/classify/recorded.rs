@@ -22,6 +22,12 @@ pub enum RecordedError {
     /// No tracks.
     #[error("no tracks in the input")]
     NoTracks,
+    /// A sampling interval the calibration cannot simulate.
+    #[error(
+        "a sampling interval of {0:.3e} s (the tracks' median, or --interval); classifying \
+         needs 1 ms to 1 h (the estimation noise is calibrated on movers simulated at it)"
+    )]
+    Interval(f64),
     /// The model's noises cannot be simulated for calibration.
     #[error(transparent)]
     Noise(#[from] UnsimulatedNoise),
@@ -56,6 +62,9 @@ pub fn calibration_scenario_at(
     dt: f64,
     planar: bool,
 ) -> Result<Scenario, RecordedError> {
+    if !(1e-3..=3600.0).contains(&dt) {
+        return Err(RecordedError::Interval(dt));
+    }
     let mut scenario = scenario_for_model(model)?;
     scenario.dt = dt;
     scenario.dimensions = if planar {
