@@ -117,6 +117,14 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             "--online must be a positive number of seconds, got {seconds}"
         );
     }
+    // Air and surface movers are clustered apart, each up to --max-classes, and a saved
+    // library must load again.
+    anyhow::ensure!(
+        (1..=jmpp_io::library::MAX_CLASSES / 2).contains(&args.max_classes),
+        "--max-classes must be 1 to {}, got {}",
+        jmpp_io::library::MAX_CLASSES / 2,
+        args.max_classes
+    );
     let mut outputs = vec![("--out", args.out.as_path())];
     for (option, path) in [
         ("--save-classes", &args.save_classes),

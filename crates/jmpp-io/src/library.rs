@@ -74,6 +74,10 @@ struct LibraryFile {
     discovery: Option<DiscoveryRecord>,
 }
 
+/// The most classes a library file may hold (a 2,000-class library took `jmpp profile` to
+/// 6.2 GB).
+pub const MAX_CLASSES: usize = 100;
+
 /// Serialise a library, with the discovery record when there is one.
 pub fn library_to_json(library: &ClassLibrary, discovery: Option<&DiscoveryRecord>) -> String {
     serde_json::to_string_pretty(&LibraryFile {
@@ -149,6 +153,35 @@ pub fn read_library_file(
                  surface flag per class",
             ));
         }
+        // The features are logarithms (of a speed, of a pulse intensity): a centre beyond
+        // ±1e3 is corrupt (±1e308 made the Hungarian matching of --discover spin).
+        if let Some(v) = d
+            .centres
+            .iter()
+            .flatten()
+            .find(|v| !(-1e3..=1e3).contains(*v))
+        {
+            return Err(InputError::new(
+                path,
+                None,
+                Some("discovery.centres"),
+                Problem::InvalidScenario,
+                format!("a centre coordinate of {v:e}; features are logarithms within ±1e3"),
+            ));
+        }
+    }
+    if lib.priors.len() > MAX_CLASSES {
+        return Err(InputError::new(
+            path,
+            None,
+            Some("priors"),
+            Problem::InvalidScenario,
+            format!(
+                "{} classes; a library has at most {MAX_CLASSES} (each class costs a \
+                 training set of simulated objects)",
+                lib.priors.len()
+            ),
+        ));
     }
     if lib.names.len() != lib.priors.len() || lib.priors.is_empty() {
         return Err(InputError::new(
@@ -177,6 +210,31 @@ pub fn read_library_file(
 mod tests {
     use super::*;
     use jmpp_core::sim::simulation::Scenario;
+
+    /// A library of more than 100 classes, or with a centre beyond ±1e3, is refused.
+    #[test]
+    fn oversized_libraries_and_absurd_centres_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("lib.json");
+        let mut lib = ClassLibrary::from_scenario(&Scenario::paper());
+        let record = DiscoveryRecord {
+            features: vec!["a".into(), "b".into()],
+            centres: vec![vec![1.0, 2.0], vec![1e308, 0.0], vec![0.0, -1.0]],
+            members: vec![5, 6, 7],
+            surface: vec![],
+            settings: serde_json::json!({}),
+        };
+        std::fs::write(&path, library_to_json(&lib, Some(&record))).unwrap();
+        let e = read_library(&path).unwrap_err().to_string();
+        assert!(e.contains("discovery.centres"), "{e}");
+        for k in 0..101 {
+            lib.names.push(format!("extra {k}"));
+            lib.priors.push(lib.priors[0]);
+        }
+        std::fs::write(&path, library_to_json(&lib, None)).unwrap();
+        let e = read_library(&path).unwrap_err().to_string();
+        assert!(e.contains("at most 100"), "{e}");
+    }
 
     /// A misspelt or foreign top-level field is an error naming it, not ignored.
     #[test]
