@@ -48,6 +48,37 @@ pub struct InputArgs {
     pub skip_bad: bool,
 }
 
+/// ADS-B decoding options from `--reference` and `--start-time` (shared with `jmpp live`).
+pub fn adsb_options(reference: Option<Geodetic>, start_time: Option<f64>) -> AdsbOptions {
+    AdsbOptions {
+        reference: reference.map(|g| (g.lat, g.lon)),
+        start_time,
+    }
+}
+
+/// Cleaning settings from `--max-gap` and `--keep-repeated`, checked (shared with `jmpp
+/// live`).
+pub fn cleaning_settings(max_gap: f64, keep_repeated: bool) -> anyhow::Result<CleaningSettings> {
+    anyhow::ensure!(max_gap > 0.0, "--max-gap must be positive, got {max_gap}");
+    Ok(CleaningSettings {
+        max_gap,
+        repeated: if keep_repeated {
+            RepeatedPositions::Keep
+        } else {
+            RepeatedPositions::Missing
+        },
+    })
+}
+
+/// Print each file's read report on stderr when it skipped rows (or `--skip-bad` asks).
+pub fn report_reads(files: &[(PathBuf, ReadReport)], skip_bad: bool) {
+    for (path, r) in files {
+        if skip_bad || r.skipped_total() > 0 {
+            eprintln!("{}: {}", path.display(), r.summary());
+        }
+    }
+}
+
 /// Cleaned tracks with what reading and cleaning did.
 pub struct CleanInput {
     /// Tracks after cleaning; a track split at gaps gives pieces `id`, `id#1`, ….
@@ -68,38 +99,21 @@ impl InputArgs {
     /// Read every input, report skipped rows on stderr, and clean every track.
     pub fn read_clean(&self) -> anyhow::Result<CleanInput> {
         anyhow::ensure!(!self.files.is_empty(), "no input files given");
-        anyhow::ensure!(
-            self.max_gap > 0.0,
-            "--max-gap must be positive, got {}",
-            self.max_gap
-        );
+        let settings = cleaning_settings(self.max_gap, self.keep_repeated)?;
         let set = read_tracks(
             &self.files,
             &ReadOptions {
                 bad_rows: BadRows::skip_if(self.skip_bad),
                 origin: self.origin,
-                adsb: AdsbOptions {
-                    reference: self.reference.map(|g| (g.lat, g.lon)),
-                    start_time: self.start_time,
-                },
+                adsb: adsb_options(self.reference, self.start_time),
                 listen: self.listen,
             },
         )?;
+        report_reads(&set.files, self.skip_bad);
         let mut report = ReadReport::default();
-        for (path, r) in &set.files {
-            if self.skip_bad || r.skipped_total() > 0 {
-                eprintln!("{}: {}", path.display(), r.summary());
-            }
+        for (_, r) in &set.files {
             report.add(r);
         }
-        let settings = CleaningSettings {
-            max_gap: self.max_gap,
-            repeated: if self.keep_repeated {
-                RepeatedPositions::Keep
-            } else {
-                RepeatedPositions::Missing
-            },
-        };
         let mut cleaning = CleaningReport::default();
         let mut tracks = Vec::new();
         let mut track_file = Vec::new();

@@ -14,7 +14,6 @@ use jmpp_core::classify::recorded::{calibration_scenario_at, calibration_scenari
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::discover::recognition::{Criterion, RecognitionSettings};
 use jmpp_core::filter::kalman::{Filter, KalmanFilter};
-use jmpp_core::filter::track_cleaning::{CleaningSettings, RepeatedPositions};
 use jmpp_core::model::geodesy::{EnuFrame, Geodetic};
 use jmpp_core::model::linear::InputTreatment;
 use jmpp_core::model::observation::{Measurement, Observation, Track};
@@ -25,7 +24,6 @@ use jmpp_engine::{
     CentreSettings, DiscoverySettings, Engine, EngineSettings, EngineState, Event,
     PredictionSettings,
 };
-use jmpp_io::adsb::AdsbOptions;
 use jmpp_io::csv_text::report_field;
 use jmpp_io::feeds::{spawn_stdin, spawn_tcp, FeedMessage, FeedOptions};
 use jmpp_io::read_report::BadRows;
@@ -435,18 +433,11 @@ pub fn run(args: LiveArgs) -> anyhow::Result<()> {
             &ReadOptions {
                 bad_rows: BadRows::skip_if(args.skip_bad),
                 origin: args.origin,
-                adsb: AdsbOptions {
-                    reference: args.reference.map(|g| (g.lat, g.lon)),
-                    start_time: args.start_time,
-                },
+                adsb: crate::input::adsb_options(args.reference, args.start_time),
                 listen: None,
             },
         )?;
-        for (path, r) in &set.files {
-            if args.skip_bad || r.skipped_total() > 0 {
-                eprintln!("{}: {}", path.display(), r.summary());
-            }
-        }
+        crate::input::report_reads(&set.files, args.skip_bad);
         Inputs::Files {
             files: set
                 .files
@@ -493,11 +484,7 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
         !matches!(model.input, InputTreatment::Estimated { .. }),
         "jmpp live filters with the folded input; --unknown-input estimated is for jmpp track"
     );
-    anyhow::ensure!(
-        args.max_gap > 0.0,
-        "--max-gap must be positive, got {}",
-        args.max_gap
-    );
+    let cleaning = crate::input::cleaning_settings(args.max_gap, args.keep_repeated)?;
     let (library, centres) = match args.classes.as_deref() {
         None => (None, None),
         Some("paper") => (Some(ClassLibrary::from_scenario(&Scenario::paper())), None),
@@ -537,14 +524,7 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
     };
     Ok(EngineSettings {
         model,
-        cleaning: CleaningSettings {
-            max_gap: args.max_gap,
-            repeated: if args.keep_repeated {
-                RepeatedPositions::Keep
-            } else {
-                RepeatedPositions::Missing
-            },
-        },
+        cleaning,
         prediction: (args.horizon > 0).then_some(PredictionSettings {
             step: args.step,
             steps: args.horizon,
@@ -844,10 +824,7 @@ where
     F::State: Serialize + for<'de> Deserialize<'de>,
 {
     let options = FeedOptions {
-        adsb: AdsbOptions {
-            reference: args.reference.map(|g| (g.lat, g.lon)),
-            start_time: args.start_time,
-        },
+        adsb: crate::input::adsb_options(args.reference, args.start_time),
         reconnect: !args.no_reconnect,
         ..FeedOptions::default()
     };

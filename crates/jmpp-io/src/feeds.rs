@@ -100,6 +100,23 @@ fn skipped_beyond(
     out
 }
 
+/// Send what a read gave, when it gave anything; `false` when the consumer is gone.
+fn send_fixes(
+    tx: &SyncSender<FeedMessage>,
+    feed: usize,
+    fixes: Vec<StreamFix>,
+    skipped: Vec<(Problem, u64)>,
+) -> bool {
+    (fixes.is_empty() && skipped.is_empty())
+        || tx
+            .send(FeedMessage::Fixes {
+                feed,
+                fixes,
+                skipped,
+            })
+            .is_ok()
+}
+
 /// Decode `reader` to its end (or until `stop`) into `tx`; `false` when the consumer is gone.
 fn pump(
     feed: usize,
@@ -132,31 +149,14 @@ fn pump(
         let mut fixes = Vec::new();
         decoder.push(&buf[..n], &mut fixes);
         let skipped = skipped_since(decoder, &mut seen);
-        if (!fixes.is_empty() || !skipped.is_empty())
-            && tx
-                .send(FeedMessage::Fixes {
-                    feed,
-                    fixes,
-                    skipped,
-                })
-                .is_err()
-        {
+        if !send_fixes(tx, feed, fixes, skipped) {
             return Ok(false);
         }
     }
     let mut fixes = Vec::new();
     decoder.finish(&mut fixes);
     let skipped = skipped_since(decoder, &mut seen);
-    if !fixes.is_empty() || !skipped.is_empty() {
-        return Ok(tx
-            .send(FeedMessage::Fixes {
-                feed,
-                fixes,
-                skipped,
-            })
-            .is_ok());
-    }
-    Ok(true)
+    Ok(send_fixes(tx, feed, fixes, skipped))
 }
 
 /// Read standard input as feed `feed`.
@@ -312,13 +312,7 @@ pub fn spawn_mavlink(
                 }
                 Err(::mavlink::error::MessageReadError::Io(_)) => break,
                 Err(_) => {
-                    let skipped = vec![(Problem::Undecodable, 1)];
-                    let message = FeedMessage::Fixes {
-                        feed,
-                        fixes: Vec::new(),
-                        skipped,
-                    };
-                    if tx.send(message).is_err() {
+                    if !send_fixes(&tx, feed, Vec::new(), vec![(Problem::Undecodable, 1)]) {
                         return;
                     }
                     continue;
@@ -329,15 +323,7 @@ pub fn spawn_mavlink(
                 .into_iter()
                 .collect();
             let skipped = skipped_beyond(decoder.report.skipped.clone(), &mut seen);
-            if (!fixes.is_empty() || !skipped.is_empty())
-                && tx
-                    .send(FeedMessage::Fixes {
-                        feed,
-                        fixes,
-                        skipped,
-                    })
-                    .is_err()
-            {
+            if !send_fixes(&tx, feed, fixes, skipped) {
                 return;
             }
         }
