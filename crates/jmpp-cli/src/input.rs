@@ -67,6 +67,7 @@ pub fn cleaning_settings(max_gap: f64, keep_repeated: bool) -> anyhow::Result<Cl
         } else {
             RepeatedPositions::Missing
         },
+        ..CleaningSettings::default()
     })
 }
 
@@ -132,6 +133,17 @@ impl InputArgs {
                 });
                 track_file.push(file);
             }
+        }
+        if cleaning.dropped() > 0 {
+            eprintln!(
+                "cleaning dropped {} of {} rows: {} exact duplicates, {} duplicate times \
+                 (within {} s of the row kept before)",
+                cleaning.dropped(),
+                cleaning.rows,
+                cleaning.exact_duplicates,
+                cleaning.duplicate_times,
+                settings.min_step
+            );
         }
         Ok(CleanInput {
             tracks,

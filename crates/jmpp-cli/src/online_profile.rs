@@ -45,6 +45,7 @@ pub fn run(
         cleaning: CleaningSettings {
             max_gap: f64::INFINITY,
             repeated: RepeatedPositions::Keep,
+            min_step: 0.0,
         },
         idle_timeout: f64::MAX,
         max_tracks: tracks.len().max(1),

@@ -227,21 +227,30 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
     writeln!(out)?;
     let mut json_tracks = Vec::new();
     let mut counts = vec![0usize; library.len()];
+    // A track with no acceleration sample (one row, or all its rows within 1 ms) has the
+    // prior for a posterior: it gets no class rather than the prior's argmax.
+    let mut unclassified = 0usize;
     for (((file, t), o), p) in files
         .iter()
         .zip(&input.tracks)
         .zip(&objects)
         .zip(&posteriors)
     {
-        let c = argmax(p);
-        counts[c] += 1;
+        let class = if o.series.is_empty() {
+            unclassified += 1;
+            None
+        } else {
+            let c = argmax(p);
+            counts[c] += 1;
+            Some(library.names[c].as_str())
+        };
         write!(
             out,
             "{},{},{},{}",
             report_field(file),
             report_field(&t.id),
             o.series.len(),
-            report_field(&library.names[c])
+            report_field(class.unwrap_or(""))
         )?;
         for v in p {
             write!(out, ",{v:?}")?;
@@ -262,7 +271,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         writeln!(out)?;
         json_tracks.push(serde_json::json!({
             "file": file, "track_id": t.id, "samples": o.series.len(),
-            "class": library.names[c], "posterior": p,
+            "class": class, "posterior": p,
             "profile": {"speed": o.fits[0], "heading": o.fits[1], "vertical": o.fits[2]},
         }));
     }
@@ -285,6 +294,12 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             );
             for (n, c) in library.names.iter().zip(&counts) {
                 println!("  {n:<16} {c}");
+            }
+            if unclassified > 0 {
+                println!(
+                    "  {:<16} {unclassified} (no acceleration sample)",
+                    "unclassified"
+                );
             }
             println!("per-track profiles and posteriors: {}", args.out.display());
         }

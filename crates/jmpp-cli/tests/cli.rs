@@ -285,28 +285,107 @@ fn huge_coordinates_are_out_of_range() {
     assert_eq!(v["rows_skipped"]["out_of_range"], 3);
 }
 
-/// Rows 1e-200 s apart are filtered, but classifying them is refused with the reason (the
-/// calibration at that interval made a training set of non-finite features and panicked).
+/// Rows less than 1 ms after the row kept before are duplicate times, dropped and counted,
+/// whether the whole track is 1e-200 s apart (its calibration made a training set of
+/// non-finite features and panicked) or a few such rows sit between 1 s fixes (a profile
+/// speed mean of 1.3e9 m/s² before); a track left without an acceleration sample is
+/// unclassified, not the prior's argmax. An `--interval` outside 1 ms to 1 h is refused.
 #[test]
-fn a_degenerate_sampling_interval_is_refused_by_profile() {
+fn degenerate_time_steps_are_counted_not_classified() {
     let dir = tempfile::tempdir().unwrap();
-    let mut data = String::from("track_id,t,x,y,z\n");
+    let mut tiny = String::from("track_id,t,x,y,z\n");
     for i in 0..300 {
-        data += &format!("a,{},{i},0,0\n", i as f64 * 1e-200);
+        tiny += &format!("a,{},{i},0,0\n", i as f64 * 1e-200);
     }
-    std::fs::write(dir.path().join("tiny.csv"), data).unwrap();
-    for args in [
-        &["profile", "tiny.csv", "--classes", "paper", "-o", "p.csv"][..],
-        &["profile", "tiny.csv", "--online", "60", "-o", "p.csv"],
-    ] {
-        let out = jmpp(args, dir.path());
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
-        assert!(
-            err.contains("1.000e-200 s") && err.contains("1 ms to 1 h"),
-            "{err}"
+    std::fs::write(dir.path().join("tiny.csv"), tiny).unwrap();
+    let (mut clean, mut mixed) = (String::new(), String::new());
+    for text in [&mut clean, &mut mixed] {
+        *text += "track_id,t,x,y,z\n";
+    }
+    for i in 0..400 {
+        let t = 1000.0 + i as f64;
+        let row = format!("a,{t},{},{},100\n", i as f64 * 10.0, i as f64 * 0.5);
+        clean.push_str(&row);
+        mixed.push_str(&row);
+        if i % 50 == 10 {
+            mixed += &format!(
+                "a,{},{},{},100\n",
+                t + 1e-9,
+                i as f64 * 10.0 + 5.0,
+                i as f64 * 0.5
+            );
+        }
+    }
+    std::fs::write(dir.path().join("clean.csv"), clean).unwrap();
+    std::fs::write(dir.path().join("mixed.csv"), mixed).unwrap();
+
+    let out = jmpp(
+        &["track", "tiny.csv", "--format", "json", "-o", "s.csv"],
+        dir.path(),
+    );
+    assert_eq!(stdout_json(&out)["cleaning"]["duplicate_times"], 299);
+    let out = jmpp(
+        &["track", "mixed.csv", "--format", "json", "-o", "s.csv"],
+        dir.path(),
+    );
+    assert_eq!(stdout_json(&out)["cleaning"]["duplicate_times"], 8);
+
+    let out = jmpp(
+        &[
+            "profile",
+            "tiny.csv",
+            "--classes",
+            "paper",
+            "--format",
+            "json",
+            "-o",
+            "p.csv",
+        ],
+        dir.path(),
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("299 duplicate times"));
+    let v = stdout_json(&out);
+    assert_eq!(v["tracks"][0]["samples"], 0);
+    assert!(v["tracks"][0]["class"].is_null(), "{v}");
+    let profile = |name: &str| {
+        let out = jmpp(
+            &[
+                "profile",
+                name,
+                "--classes",
+                "paper",
+                "--format",
+                "json",
+                "-o",
+                "p.csv",
+            ],
+            dir.path(),
         );
+        stdout_json(&out)["tracks"][0]["profile"].clone()
+    };
+    assert_eq!(profile("mixed.csv"), profile("clean.csv"));
+
+    let mut slow = String::from("track_id,t,x,y,z\n");
+    for i in 0..300 {
+        slow += &format!("a,{},{},0,0\n", i as f64 * 7200.0, i as f64 * 1e4);
     }
+    std::fs::write(dir.path().join("slow.csv"), slow).unwrap();
+    let out = jmpp(
+        &[
+            "profile",
+            "slow.csv",
+            "--classes",
+            "paper",
+            "--max-gap",
+            "1e6",
+            "-o",
+            "p.csv",
+        ],
+        dir.path(),
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("1 ms to 1 h"), "{err}");
 }
 
 /// A prediction horizon beyond 10,000 steps is refused before any file is read or written
@@ -518,4 +597,51 @@ fn track_ids_are_quoted_and_formulas_neutralised() {
         ids.dedup();
         assert_eq!(ids, ["a,b", "'=HYPERLINK(\"http://x\")", "-7"], "{file}");
     }
+}
+
+/// A gzip file holding one 32 MB line (a 306 KB gzip of a 300 MB line took 2.8 GB and echoed
+/// 314 MB into the error): the line is one bad row, its error quotes none of it, and with
+/// --skip-bad the rows around it are used.
+#[test]
+fn an_endless_line_in_a_gzip_is_one_bad_row() {
+    use flate2::write::GzEncoder;
+    use std::io::Write;
+    let dir = tempfile::tempdir().unwrap();
+    let mut gz = GzEncoder::new(Vec::new(), flate2::Compression::default());
+    gz.write_all(b"track_id,t,x,y,z\na,0,0,0,0\na,1,1,0,0\na,2,")
+        .unwrap();
+    let chunk = vec![b'7'; 1 << 20];
+    for _ in 0..32 {
+        gz.write_all(&chunk).unwrap();
+    }
+    gz.write_all(b",0,0\na,3,3,0,0\n").unwrap();
+    std::fs::write(dir.path().join("long.csv.gz"), gz.finish().unwrap()).unwrap();
+    let out = jmpp(&["track", "long.csv.gz", "-o", "s.csv"], dir.path());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("long.csv.gz:4") && err.contains("longer than 65536 bytes"),
+        "{err}"
+    );
+    assert!(
+        err.len() < 500,
+        "the error quotes the line: {} bytes",
+        err.len()
+    );
+    let out = jmpp(
+        &[
+            "track",
+            "long.csv.gz",
+            "--skip-bad",
+            "--format",
+            "json",
+            "-o",
+            "s.csv",
+        ],
+        dir.path(),
+    );
+    let v = stdout_json(&out);
+    assert_eq!(v["rows"], 4);
+    assert_eq!(v["rows_used"], 3);
+    assert_eq!(v["rows_skipped"]["line_too_long"], 1);
 }

@@ -1,24 +1,52 @@
 //! The record loop and typed fields shared by the CSV readers: every row read is counted, used
 //! or skipped under a [`Problem`], and every error names file, line and field.
 
+use crate::byte_lines::{BoundedReader, MAX_LINE};
 use crate::error::{InputError, Problem};
 use crate::read_report::{BadRows, ReadReport};
+use std::io::BufReader;
 use std::path::Path;
 
-/// A CSV reader (header row, flexible field counts: checked per row) and its header.
+/// The CSV reader of [`open_csv`]: lines longer than [`MAX_LINE`] never reach the parser.
+pub(crate) type CsvReader<R> = csv::Reader<BoundedReader<BufReader<R>>>;
+
+/// A CSV reader (header row, flexible field counts: checked per row) and its header. Lines
+/// are bounded ([`BoundedReader`]): an endless line costs [`MAX_LINE`] bytes of memory and is
+/// one bad row ([`for_each_row`]); an endless header line is an error.
 pub(crate) fn open_csv<R: std::io::Read>(
     reader: R,
     path: &Path,
-) -> Result<(csv::Reader<R>, csv::StringRecord), InputError> {
+) -> Result<(CsvReader<R>, csv::StringRecord), InputError> {
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
-        .from_reader(reader);
+        .from_reader(BoundedReader::new(BufReader::new(reader)));
     let headers = csv
         .headers()
         .map_err(|e| InputError::new(path, Some(1), None, Problem::Io, e.to_string()))?
         .clone();
+    let after_header = csv.position().line() + 1;
+    if let Some(line) = csv.get_mut().take_overlong_before(after_header) {
+        return Err(InputError::new(
+            path,
+            Some(line),
+            None,
+            Problem::LineTooLong,
+            format!("the header line is longer than {MAX_LINE} bytes"),
+        ));
+    }
     Ok((csv, headers))
+}
+
+/// An overlong line, as the bad row it is.
+fn overlong_line(path: &Path, line: u64) -> InputError {
+    InputError::new(
+        path,
+        Some(line),
+        None,
+        Problem::LineTooLong,
+        format!("a line longer than {MAX_LINE} bytes"),
+    )
 }
 
 /// The index of column `name`; `expected` describes the format in the error.
@@ -39,22 +67,22 @@ pub(crate) fn column(
                 Problem::MissingColumn,
                 format!(
                     "missing column '{name}' (header is '{}'; expected {expected})",
-                    headers.iter().collect::<Vec<_>>().join(",")
+                    crate::byte_lines::quote(&headers.iter().collect::<Vec<_>>().join(","))
                 ),
             )
         })
 }
 
-/// Call `row(record, line)` for every data row. A row with the wrong number of fields, or one
-/// `row` rejects, stops the read ([`BadRows::Fail`]) or is counted in `report`
-/// ([`BadRows::Skip`]); read errors always stop it.
+/// Call `row(record, line)` for every data row, until it returns `Ok(false)`. A row with the
+/// wrong number of fields, or one `row` rejects, stops the read ([`BadRows::Fail`]) or is
+/// counted in `report` ([`BadRows::Skip`]); read errors always stop it.
 pub(crate) fn for_each_row<R: std::io::Read>(
-    csv: &mut csv::Reader<R>,
+    csv: &mut CsvReader<R>,
     headers: &csv::StringRecord,
     path: &Path,
     bad_rows: BadRows,
     report: &mut ReadReport,
-    mut row: impl FnMut(&csv::StringRecord, u64) -> Result<(), InputError>,
+    mut row: impl FnMut(&csv::StringRecord, u64) -> Result<bool, InputError>,
 ) -> Result<(), InputError> {
     // Read as bytes, then checked as UTF-8 row by row: an invalid byte is one bad row
     // (`not_utf8`), not the end of the read. The buffers pass back and forth, so a row
@@ -62,7 +90,18 @@ pub(crate) fn for_each_row<R: std::io::Read>(
     let mut bytes = csv::ByteRecord::new();
     loop {
         let line = csv.position().line();
-        match csv.read_byte_record(&mut bytes) {
+        let more = csv.read_byte_record(&mut bytes);
+        // Overlong lines reach the parser as empty lines, which it skips: each is counted
+        // here, in line order, before the record that follows it.
+        let before = match more {
+            Ok(true) => bytes.position().map_or(line, |p| p.line()),
+            _ => u64::MAX,
+        };
+        while let Some(long) = csv.get_mut().take_overlong_before(before) {
+            report.rows += 1;
+            bad_rows.reject(report, overlong_line(path, long))?;
+        }
+        match more {
             Ok(false) => return Ok(()),
             Ok(true) => {}
             Err(e) => {
@@ -114,7 +153,12 @@ pub(crate) fn for_each_row<R: std::io::Read>(
         };
         bytes = record.into_byte_record();
         match result {
-            Ok(()) => report.used += 1,
+            Ok(true) => report.used += 1,
+            Ok(false) => {
+                // The row was not read: it is not counted.
+                report.rows -= 1;
+                return Ok(());
+            }
             Err(e) => bad_rows.reject(report, e)?,
         }
     }
@@ -173,7 +217,7 @@ pub(crate) fn number(
             Some(line),
             Some(name),
             Problem::NotFinite,
-            format!("'{raw}' is not finite"),
+            format!("'{}' is not finite", crate::byte_lines::quote(raw)),
         ));
     }
     if v.abs() > MAX_MAGNITUDE {

@@ -30,8 +30,7 @@ pub fn read_observations_from(
     bad_rows: BadRows,
 ) -> Result<(Vec<Track>, ReadReport), InputError> {
     let (mut csv, headers) = open_csv(reader, path)?;
-    let col = |name: &str| column(&headers, name, path, "track_id,t,x,y,z");
-    let cols = [col("track_id")?, col("t")?, col("x")?, col("y")?, col("z")?];
+    let cols = local_columns(&headers, path)?;
     let mut tracks: Vec<Track> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut report = ReadReport::default();
@@ -42,7 +41,9 @@ pub fn read_observations_from(
         bad_rows,
         &mut report,
         |record, line| {
-            let (id, obs) = parse_row(record, &cols, path, line, &tracks, &index)?;
+            let previous = index.get(record.get(cols[0]).unwrap_or("").trim());
+            let previous = previous.and_then(|&i| tracks[i].rows.last());
+            let (id, obs) = parse_row(record, &cols, path, line, previous)?;
             let i = *index.entry(id.to_string()).or_insert_with(|| {
                 tracks.push(Track {
                     id: id.to_string(),
@@ -52,19 +53,29 @@ pub fn read_observations_from(
                 tracks.len() - 1
             });
             tracks[i].rows.push(obs);
-            Ok(())
+            Ok(true)
         },
     )?;
     Ok((tracks, report))
 }
 
-fn parse_row<'r>(
+/// The columns `track_id,t,x,y,z` of a local observations file.
+pub(crate) fn local_columns(
+    headers: &csv::StringRecord,
+    path: &Path,
+) -> Result<[usize; 5], InputError> {
+    let col = |name: &str| column(headers, name, path, "track_id,t,x,y,z");
+    Ok([col("track_id")?, col("t")?, col("x")?, col("y")?, col("z")?])
+}
+
+/// One row of a local observations file; `previous` is the row before it of the same track,
+/// if any (a duplicate of it, or a time not after it, is an error).
+pub(crate) fn parse_row<'r>(
     record: &'r csv::StringRecord,
     cols: &[usize; 5],
     path: &Path,
     line: u64,
-    tracks: &[Track],
-    index: &HashMap<String, usize>,
+    previous: Option<&Observation>,
 ) -> Result<(&'r str, Observation), InputError> {
     let id = track_id(record, cols[0], path, line)?;
     let t = time(record, cols[1], path, line)?;
@@ -87,8 +98,8 @@ fn parse_row<'r>(
         }
     };
     let obs = Observation { t, measurement };
-    if let Some(&i) = index.get(id) {
-        if let Some(last) = tracks[i].rows.last() {
+    {
+        if let Some(last) = previous {
             if *last == obs {
                 return Err(InputError::new(
                     path,
@@ -206,6 +217,32 @@ mod tests {
         assert_eq!(report.skipped[&Problem::TimeNotIncreasing], 1);
         assert_eq!(report.used + report.skipped_total(), report.rows);
         assert_eq!(tracks[0].rows.len(), 2);
+    }
+
+    /// An endless line is one bad row: counted under `--skip-bad` (with the rows around it
+    /// read), an error naming its line otherwise, and the message quotes none of it. A digit
+    /// string that parses to infinity is quoted short.
+    #[test]
+    fn endless_lines_are_one_bad_row() {
+        let long = "9".repeat(3 * crate::byte_lines::MAX_LINE);
+        let text = format!("track_id,t,x,y,z\na,0,1,2,3\na,1,1,2,{long}\na,2,1,2,3\n");
+        let (tracks, report) = read(&text, BadRows::Skip).unwrap();
+        assert_eq!(report.rows, 3);
+        assert_eq!(report.used, 2);
+        assert_eq!(report.skipped[&Problem::LineTooLong], 1);
+        assert_eq!(tracks[0].rows.len(), 2);
+        let e = read(&text, BadRows::Fail).unwrap_err().to_string();
+        assert!(
+            e.starts_with("obs.csv:3: a line longer than 65536 bytes"),
+            "{e}"
+        );
+        assert!(e.len() < 200, "{e}");
+        let header = format!("track_id,t,x,y,z{long}\na,0,1,2,3\n");
+        let e = read(&header, BadRows::Skip).unwrap_err().to_string();
+        assert!(e.starts_with("obs.csv:1: the header line is longer"), "{e}");
+        let inf = format!("track_id,t,x,y,z\na,0,1,2,1{}\n", "0".repeat(400));
+        let e = read(&inf, BadRows::Fail).unwrap_err().to_string();
+        assert!(e.contains("is not finite") && e.len() < 200, "{e}");
     }
 
     #[test]

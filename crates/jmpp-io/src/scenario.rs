@@ -11,12 +11,20 @@ pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, InputError> {
         let line = e
             .span()
             .map(|s| text[..s.start.min(text.len())].matches('\n').count() as u64 + 1);
+        // The messages of the toml crate quote the input (an unknown key, a bad value): at
+        // most ~100 bytes of it reach the error.
         let message = e.message().to_string();
         let field = message
             .split('`')
             .nth(1)
             .filter(|_| message.contains("field"))
-            .map(str::to_string);
+            .map(crate::byte_lines::quote);
+        let message = match message.split('`').nth(1) {
+            Some(quoted) if quoted.len() > 100 => {
+                message.replacen(quoted, &crate::byte_lines::quote(quoted), 1)
+            }
+            _ => message,
+        };
         InputError::new(
             path,
             line,

@@ -335,18 +335,113 @@ fn bounded_number(
     }
 }
 
+/// The columns of a geodetic file: `track_id`, `t`, `lat`, `lon`, `alt_m` if present, and
+/// every other column (carried as attributes).
+pub(crate) struct GeodeticColumns {
+    id: usize,
+    t: usize,
+    lat: usize,
+    lon: usize,
+    alt: Option<usize>,
+    extra: Vec<usize>,
+}
+
+impl GeodeticColumns {
+    pub(crate) fn of(headers: &csv::StringRecord, path: &Path) -> Result<Self, InputError> {
+        let col = |name: &str| column(headers, name, path, "track_id,t,lat,lon[,alt_m]");
+        let (id, t, lat, lon) = (col("track_id")?, col("t")?, col("lat")?, col("lon")?);
+        let alt = headers.iter().position(|h| h.trim() == "alt_m");
+        let extra: Vec<usize> = (0..headers.len())
+            .filter(|i| ![Some(id), Some(t), Some(lat), Some(lon), alt].contains(&Some(*i)))
+            .collect();
+        Ok(GeodeticColumns {
+            id,
+            t,
+            lat,
+            lon,
+            alt,
+            extra,
+        })
+    }
+
+    /// The track id of a row, as [`GeodeticColumns::parse`] reads it.
+    pub(crate) fn id_of<'r>(&self, record: &'r csv::StringRecord) -> &'r str {
+        record.get(self.id).unwrap_or("").trim()
+    }
+
+    /// One row; `previous` is the row before it of the same track, if any (a time before it is
+    /// an error).
+    pub(crate) fn parse<'r>(
+        &self,
+        record: &'r csv::StringRecord,
+        path: &Path,
+        line: u64,
+        previous: Option<&GeodeticRow>,
+    ) -> Result<(&'r str, GeodeticRow), InputError> {
+        let id = track_id(record, self.id, path, line)?;
+        let t = time(record, self.t, path, line)?;
+        let lat = bounded_number(record, self.lat, "lat", path, line, 90.0)?;
+        let lon = bounded_number(record, self.lon, "lon", path, line, 180.0)?;
+        let alt = match self.alt {
+            // Above 1000 km is not a height of anything this reads.
+            Some(c) => bounded_number(record, c, "alt_m", path, line, 1e6)?,
+            None => None,
+        };
+        let position = match (lat, lon) {
+            (Some(la), Some(lo)) => Some((la, lo, alt)),
+            (None, None) => None,
+            (None, _) | (_, None) => {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    Some(if lat.is_none() { "lat" } else { "lon" }),
+                    Problem::PartialPosition,
+                    "lat and lon must both be given or both be empty",
+                ))
+            }
+        };
+        if let Some(last) = previous {
+            if t < last.t {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    Some("t"),
+                    Problem::TimeNotIncreasing,
+                    format!(
+                        "time {t} goes back within track '{id}' (previous row: t = {})",
+                        last.t
+                    ),
+                ));
+            }
+        }
+        Ok((id, GeodeticRow { t, position }))
+    }
+
+    /// The attributes of a track from its first row: every extra column's name and value.
+    pub(crate) fn attributes(
+        &self,
+        headers: &csv::StringRecord,
+        record: &csv::StringRecord,
+    ) -> Vec<(String, String)> {
+        self.extra
+            .iter()
+            .map(|&c| {
+                (
+                    headers[c].trim().to_string(),
+                    record.get(c).unwrap_or("").trim().to_string(),
+                )
+            })
+            .collect()
+    }
+}
+
 fn read_geodetic(
     reader: impl Read,
     path: &Path,
     bad_rows: BadRows,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
     let (mut csv, headers) = open_csv(reader, path)?;
-    let col = |name: &str| column(&headers, name, path, "track_id,t,lat,lon[,alt_m]");
-    let (c_id, c_t, c_lat, c_lon) = (col("track_id")?, col("t")?, col("lat")?, col("lon")?);
-    let c_alt = headers.iter().position(|h| h.trim() == "alt_m");
-    let extra: Vec<usize> = (0..headers.len())
-        .filter(|i| ![Some(c_id), Some(c_t), Some(c_lat), Some(c_lon), c_alt].contains(&Some(*i)))
-        .collect();
+    let cols = GeodeticColumns::of(&headers, path)?;
     let mut tracks: Vec<GeodeticTrack> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     let mut report = ReadReport::default();
@@ -357,61 +452,19 @@ fn read_geodetic(
         bad_rows,
         &mut report,
         |record, line| {
-            let id = track_id(record, c_id, path, line)?;
-            let t = time(record, c_t, path, line)?;
-            let lat = bounded_number(record, c_lat, "lat", path, line, 90.0)?;
-            let lon = bounded_number(record, c_lon, "lon", path, line, 180.0)?;
-            let alt = match c_alt {
-                // Above 1000 km is not a height of anything this reads.
-                Some(c) => bounded_number(record, c, "alt_m", path, line, 1e6)?,
-                None => None,
-            };
-            let position = match (lat, lon) {
-                (Some(la), Some(lo)) => Some((la, lo, alt)),
-                (None, None) => None,
-                (None, _) | (_, None) => {
-                    return Err(InputError::new(
-                        path,
-                        Some(line),
-                        Some(if lat.is_none() { "lat" } else { "lon" }),
-                        Problem::PartialPosition,
-                        "lat and lon must both be given or both be empty",
-                    ))
-                }
-            };
-            let previous = index.get(id).and_then(|&i| tracks[i].rows.last());
-            if let Some(last) = previous {
-                if t < last.t {
-                    return Err(InputError::new(
-                        path,
-                        Some(line),
-                        Some("t"),
-                        Problem::TimeNotIncreasing,
-                        format!(
-                            "time {t} goes back within track '{id}' (previous row: t = {})",
-                            last.t
-                        ),
-                    ));
-                }
-            }
+            let previous = index.get(cols.id_of(record));
+            let previous = previous.and_then(|&i| tracks[i].rows.last());
+            let (id, row) = cols.parse(record, path, line, previous)?;
             let i = *index.entry(id.to_string()).or_insert_with(|| {
                 tracks.push(GeodeticTrack {
                     id: id.to_string(),
                     rows: Vec::new(),
-                    attributes: extra
-                        .iter()
-                        .map(|&c| {
-                            (
-                                headers[c].trim().to_string(),
-                                record.get(c).unwrap_or("").trim().to_string(),
-                            )
-                        })
-                        .collect(),
+                    attributes: cols.attributes(&headers, record),
                 });
                 tracks.len() - 1
             });
-            tracks[i].rows.push(GeodeticRow { t, position });
-            Ok(())
+            tracks[i].rows.push(row);
+            Ok(true)
         },
     )?;
     Ok((tracks, report))

@@ -64,11 +64,17 @@ pub fn parse_start_time(text: &str) -> Result<f64, String> {
         }
     }
     let body = text.strip_suffix('Z').unwrap_or(text);
-    let (d, t) = body
-        .split_once(['T', ' '])
-        .ok_or_else(|| format!("'{text}' is neither Unix seconds nor YYYY-MM-DDTHH:MM:SS[Z]"))?;
+    let (d, t) = body.split_once(['T', ' ']).ok_or_else(|| {
+        format!(
+            "'{}' is neither Unix seconds nor YYYY-MM-DDTHH:MM:SS[Z]",
+            crate::byte_lines::quote(text)
+        )
+    })?;
     unix_seconds(d, t).ok_or_else(|| {
-        format!("'{text}' is not a valid UTC time (YYYY-MM-DDTHH:MM:SS[.fff][Z], no offsets)")
+        format!(
+            "'{}' is not a valid UTC time (YYYY-MM-DDTHH:MM:SS[.fff][Z], no offsets)",
+            crate::byte_lines::quote(text)
+        )
     })
 }
 

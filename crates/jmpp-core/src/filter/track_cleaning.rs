@@ -1,9 +1,13 @@
 //! What recorded tracks need before filtering, each step counted so nothing is dropped silently:
 //!
 //! * **exact duplicates** (same time and position as the row before) are dropped;
-//! * **duplicate times** (same time, another position) keep the first row and drop the rest:
-//!   two fixes with no time between them cannot both be filtered, and the source order is the
-//!   only order there is;
+//! * **duplicate times** (the same time as the row kept before, or less than
+//!   [`CleaningSettings::min_step`] after it, with another position) keep the first row and
+//!   drop the rest: two fixes with no time between them cannot both be filtered, and the
+//!   source order is the only order there is. A step of a nanosecond is no time either: the
+//!   filter takes it, but every velocity difference over it is an acceleration of 10⁹ times
+//!   the noise (a track with steps of 1e-9 s between its 1 s fixes got a profile speed mean of
+//!   1.3e9 m/s²);
 //! * **repeated positions** (a later row with exactly the position of the previous fix) become
 //!   missing observations at their time, by default: a 1 s ADS-B state vector that was not
 //!   refreshed repeats the old position, and filtering it as a fix invents a stop and a jump.
@@ -33,6 +37,19 @@ pub struct CleaningSettings {
     pub max_gap: f64,
     /// Repeated positions.
     pub repeated: RepeatedPositions,
+    /// Least time after the previous kept row for a row to be kept (s); closer rows count as
+    /// duplicate times. Default [`MIN_STEP`].
+    #[serde(default = "default_min_step")]
+    pub min_step: f64,
+}
+
+/// The default [`CleaningSettings::min_step`]: 1 ms, below the spacing of any position source
+/// jmpp reads (ADS-B positions come at most every 0.5 s per aircraft, MAVLink at most at
+/// 50 Hz) and far above the time resolution of their clocks.
+pub const MIN_STEP: f64 = 1e-3;
+
+fn default_min_step() -> f64 {
+    MIN_STEP
 }
 
 impl Default for CleaningSettings {
@@ -40,6 +57,7 @@ impl Default for CleaningSettings {
         CleaningSettings {
             max_gap: 600.0,
             repeated: RepeatedPositions::Missing,
+            min_step: MIN_STEP,
         }
     }
 }
@@ -51,7 +69,8 @@ pub struct CleaningReport {
     pub rows: usize,
     /// Rows dropped as exact duplicates.
     pub exact_duplicates: usize,
-    /// Rows dropped for a time equal to the previous row's.
+    /// Rows dropped for a time equal to the previous kept row's, or less than
+    /// [`CleaningSettings::min_step`] after it.
     pub duplicate_times: usize,
     /// Rows whose repeated position became a missing observation (or was kept, with
     /// [`RepeatedPositions::Keep`]).
@@ -81,7 +100,8 @@ impl CleaningReport {
 pub enum CleanedRow {
     /// Dropped: the previous row again.
     ExactDuplicate,
-    /// Dropped: the previous row's time with another position.
+    /// Dropped: the previous row's time (within [`CleaningSettings::min_step`]) with another
+    /// position.
     DuplicateTime,
     /// Kept (its repeated position possibly made missing); `new_piece`: it starts a new piece
     /// after a gap longer than [`CleaningSettings::max_gap`].
@@ -116,7 +136,7 @@ impl RowCleaner {
                 report.exact_duplicates += 1;
                 return CleanedRow::ExactDuplicate;
             }
-            if row.t == prev.t {
+            if row.t - prev.t < settings.min_step {
                 report.duplicate_times += 1;
                 return CleanedRow::DuplicateTime;
             }
@@ -208,5 +228,12 @@ mod tests {
             },
         );
         assert_eq!(keep.repeated_positions, 1);
+        // A row less than 1 ms after the row kept before is a duplicate time; one 1 ms after
+        // the kept row is kept, even when a dropped row came between.
+        let rows = vec![at(0.0, 0.0), at(1e-9, 1.0), at(5e-4, 2.0), at(1e-3, 3.0)];
+        let (pieces, r) = clean_track(&rows, &CleaningSettings::default());
+        assert_eq!(r.duplicate_times, 2);
+        assert_eq!(pieces[0].len(), 2);
+        assert_eq!(pieces[0][1].t, 1e-3);
     }
 }
