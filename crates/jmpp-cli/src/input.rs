@@ -119,32 +119,12 @@ impl InputArgs {
         let mut tracks = Vec::new();
         let mut track_file = Vec::new();
         for (t, file) in set.tracks.into_iter().zip(set.track_file) {
-            let (pieces, r) = clean_track(&t.rows, &settings);
-            cleaning.add(&r);
-            for (k, rows) in pieces.into_iter().enumerate() {
-                tracks.push(Track {
-                    id: if k == 0 {
-                        t.id.clone()
-                    } else {
-                        format!("{}#{k}", t.id)
-                    },
-                    rows,
-                    attributes: t.attributes.clone(),
-                });
+            for piece in clean_pieces(t, &settings, &mut cleaning) {
+                tracks.push(piece);
                 track_file.push(file);
             }
         }
-        if cleaning.dropped() > 0 {
-            eprintln!(
-                "cleaning dropped {} of {} rows: {} exact duplicates, {} duplicate times \
-                 (within {} s of the row kept before)",
-                cleaning.dropped(),
-                cleaning.rows,
-                cleaning.exact_duplicates,
-                cleaning.duplicate_times,
-                settings.min_step
-            );
-        }
+        report_cleaning(&cleaning, &settings);
         Ok(CleanInput {
             tracks,
             track_file,
@@ -153,6 +133,91 @@ impl InputArgs {
             cleaning,
             origin: set.origin,
         })
+    }
+}
+
+impl InputArgs {
+    /// [`InputArgs::read_clean`] one track at a time, in memory bounded by the largest track,
+    /// where the files allow it ([`jmpp_io::grouped`]: CSV files grouped by track): every
+    /// cleaned piece goes to `each(file_index, piece)` in the order `read_clean` gives, and
+    /// the result holds the counts (its `tracks` empty). `None` when the files must be read
+    /// whole: the pieces passed so far are to be discarded (only a file that is not grouped
+    /// gets so far). `say`: report skipped rows and cleaning on stderr (once per run, for a
+    /// command that reads twice).
+    pub fn for_each_clean_track(
+        &self,
+        say: bool,
+        mut each: impl FnMut(usize, Track) -> anyhow::Result<()>,
+    ) -> anyhow::Result<Option<CleanInput>> {
+        anyhow::ensure!(!self.files.is_empty(), "no input files given");
+        let settings = cleaning_settings(self.max_gap, self.keep_repeated)?;
+        let options = ReadOptions {
+            bad_rows: BadRows::skip_if(self.skip_bad),
+            origin: self.origin,
+            adsb: adsb_options(self.reference, self.start_time),
+            listen: self.listen,
+        };
+        let mut cleaning = CleaningReport::default();
+        let grouped = jmpp_io::grouped::for_each_track(&self.files, &options, |file, t| {
+            for piece in clean_pieces(t, &settings, &mut cleaning) {
+                each(file, piece)?;
+            }
+            Ok::<_, anyhow::Error>(())
+        })?;
+        let jmpp_io::grouped::Grouped::Done { files, origin } = grouped else {
+            return Ok(None);
+        };
+        if say {
+            report_reads(&files, self.skip_bad);
+            report_cleaning(&cleaning, &settings);
+        }
+        let mut report = ReadReport::default();
+        for (_, r) in &files {
+            report.add(r);
+        }
+        Ok(Some(CleanInput {
+            tracks: Vec::new(),
+            track_file: Vec::new(),
+            files,
+            report,
+            cleaning,
+            origin,
+        }))
+    }
+}
+
+/// A track cleaned ([`clean_track`]) into its pieces: `id`, then `id#1`, `id#2`, … after each
+/// gap.
+fn clean_pieces(
+    t: Track,
+    settings: &CleaningSettings,
+    cleaning: &mut CleaningReport,
+) -> impl Iterator<Item = Track> {
+    let (pieces, r) = clean_track(&t.rows, settings);
+    cleaning.add(&r);
+    pieces.into_iter().enumerate().map(move |(k, rows)| Track {
+        id: if k == 0 {
+            t.id.clone()
+        } else {
+            format!("{}#{k}", t.id)
+        },
+        rows,
+        attributes: t.attributes.clone(),
+    })
+}
+
+/// Say on stderr what cleaning dropped, if anything.
+fn report_cleaning(cleaning: &CleaningReport, settings: &CleaningSettings) {
+    if cleaning.dropped() > 0 {
+        eprintln!(
+            "cleaning dropped {} of {} rows: {} exact duplicates, {} duplicate times \
+             (within {} s of the row kept before)",
+            cleaning.dropped(),
+            cleaning.rows,
+            cleaning.exact_duplicates,
+            cleaning.duplicate_times,
+            settings.min_step
+        );
     }
 }
 

@@ -6,9 +6,12 @@ use crate::online_profile::Replay;
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
-use jmpp_core::classify::recorded::{calibration_scenario_for, classify_tracks, Classified};
+use jmpp_core::classify::recorded::{
+    calibration_scenario_for, classify_tracks, Classified, RecordedClassifier, TrackSampling,
+};
 use jmpp_core::classify::registry::Method;
 use jmpp_core::classify::scorer::{argmax, ClassLibrary};
+use jmpp_core::model::observation::Track;
 use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
 use jmpp_core::sim::simulation::{Dimensions, Scenario};
 use jmpp_io::csv_text::report_field;
@@ -136,6 +139,14 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         }
     }
     jmpp_args::output::check_outputs(&args.input.files, &outputs)?;
+    // With a per-step library, files grouped by track are profiled one track at a time.
+    if !args.discover
+        && record.is_none()
+        && args.online.is_none()
+        && profile_by_track(&args, &model, &library)?.is_some()
+    {
+        return Ok(());
+    }
     let input = args.input.read_clean()?;
     anyhow::ensure!(!input.tracks.is_empty(), "no tracks in the input");
     // The paper's scenario with the data's noises: the template of every noise calibration.
@@ -214,36 +225,133 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         objects,
         posteriors,
     } = classify_tracks(&input.tracks, &model, &library, method, args.seed)?;
-    let planar = scenario.dimensions == Dimensions::Planar;
-
-    let mut out = create_file(&args.out)?;
-    write!(out, "file,track_id,samples,class")?;
-    for n in &library.names {
-        write!(out, ",{}", report_field(&format!("p[{n}]")))?;
-    }
-    for ch in ["speed", "heading", "vertical"] {
-        write!(out, ",{ch}_rate,{ch}_mean,{ch}_variance,{ch}_status")?;
-    }
-    writeln!(out)?;
-    let mut json_tracks = Vec::new();
-    let mut counts = vec![0usize; library.len()];
-    // A track with no acceleration sample (one row, or all its rows within 1 ms) has the
-    // prior for a posterior: it gets no class rather than the prior's argmax.
-    let mut unclassified = 0usize;
+    let mut writer = ProfileWriter::new(&args.out, &library)?;
     for (((file, t), o), p) in files
         .iter()
         .zip(&input.tracks)
         .zip(&objects)
         .zip(&posteriors)
     {
+        writer.push(file, t, o, p)?;
+    }
+    writer.finish(&args, &library, &scenario, &noise)
+}
+
+/// `jmpp profile` with a per-step library, one track at a time: a first read counts each
+/// track's sampling (for the calibration), a second classifies the tracks in batches and
+/// writes them. `None` when the files must be read whole ([`InputArgs::for_each_clean_track`]).
+fn profile_by_track(
+    args: &ProfileArgs,
+    model: &jmpp_core::model::linear::LinearModel,
+    library: &ClassLibrary,
+) -> anyhow::Result<Option<()>> {
+    let mut sampling = TrackSampling::default();
+    let Some(first) = args.input.for_each_clean_track(true, |_, t| {
+        sampling.add(&t);
+        Ok(())
+    })?
+    else {
+        return Ok(None);
+    };
+    anyhow::ensure!(!sampling.is_empty(), "no tracks in the input");
+    let method = Method::from_name(&args.method).expect("clap checks the method's name");
+    let classifier = RecordedClassifier::new(
+        sampling.scenario(model, library)?,
+        model,
+        library,
+        method,
+        args.seed,
+    )?;
+    let names: Vec<String> = first
+        .files
+        .iter()
+        .map(|(p, _)| p.display().to_string())
+        .collect();
+    let mut writer = ProfileWriter::new(&args.out, library)?;
+    let mut batch: Vec<(usize, Track)> = Vec::new();
+    let mut batch_rows = 0usize;
+    let flush = |batch: &mut Vec<(usize, Track)>, writer: &mut ProfileWriter| {
+        let (objects, posteriors) = classifier.classify(
+            model,
+            batch
+                .iter()
+                .map(|(_, t)| t.rows.as_slice())
+                .collect::<Vec<_>>(),
+        )?;
+        for (((f, t), o), p) in batch.iter().zip(&objects).zip(&posteriors) {
+            writer.push(&names[*f], t, o, p)?;
+        }
+        batch.clear();
+        anyhow::Ok(())
+    };
+    let second = args.input.for_each_clean_track(false, |f, t| {
+        batch_rows += t.rows.len();
+        batch.push((f, t));
+        if batch_rows >= BATCH_ROWS {
+            flush(&mut batch, &mut writer)?;
+            batch_rows = 0;
+        }
+        Ok(())
+    })?;
+    anyhow::ensure!(second.is_some(), "the input changed between its two reads");
+    flush(&mut batch, &mut writer)?;
+    writer.finish(args, library, &classifier.scenario, &classifier.noise)?;
+    Ok(Some(()))
+}
+
+/// Rows of tracks classified together (in parallel) before they are written.
+const BATCH_ROWS: usize = 200_000;
+
+/// Writes `jmpp profile`'s per-track CSV as tracks come, and its summary at the end.
+struct ProfileWriter {
+    out: jmpp_args::output::OutputFile,
+    names: Vec<String>,
+    counts: Vec<usize>,
+    /// Tracks with no acceleration sample (one row, or all rows within 1 ms): their posterior
+    /// is the prior, so they get no class rather than the prior's argmax.
+    unclassified: usize,
+    tracks: usize,
+    json_tracks: Vec<serde_json::Value>,
+}
+
+impl ProfileWriter {
+    fn new(path: &std::path::Path, library: &ClassLibrary) -> anyhow::Result<Self> {
+        let mut out = create_file(path)?;
+        write!(out, "file,track_id,samples,class")?;
+        for n in &library.names {
+            write!(out, ",{}", report_field(&format!("p[{n}]")))?;
+        }
+        for ch in ["speed", "heading", "vertical"] {
+            write!(out, ",{ch}_rate,{ch}_mean,{ch}_variance,{ch}_status")?;
+        }
+        writeln!(out)?;
+        Ok(ProfileWriter {
+            out,
+            names: library.names.clone(),
+            counts: vec![0; library.len()],
+            unclassified: 0,
+            tracks: 0,
+            json_tracks: Vec::new(),
+        })
+    }
+
+    fn push(
+        &mut self,
+        file: &str,
+        t: &Track,
+        o: &jmpp_core::classify::scorer::ObjectEvidence,
+        p: &[f64],
+    ) -> anyhow::Result<()> {
+        self.tracks += 1;
         let class = if o.series.is_empty() {
-            unclassified += 1;
+            self.unclassified += 1;
             None
         } else {
             let c = argmax(p);
-            counts[c] += 1;
-            Some(library.names[c].as_str())
+            self.counts[c] += 1;
+            Some(self.names[c].as_str())
         };
+        let out = &mut self.out;
         write!(
             out,
             "{},{},{},{}",
@@ -269,40 +377,51 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             }
         }
         writeln!(out)?;
-        json_tracks.push(serde_json::json!({
+        self.json_tracks.push(serde_json::json!({
             "file": file, "track_id": t.id, "samples": o.series.len(),
             "class": class, "posterior": p,
             "profile": {"speed": o.fits[0], "heading": o.fits[1], "vertical": o.fits[2]},
         }));
+        Ok(())
     }
-    out.finish()?;
-    match args.format {
-        Format::Json => print_json(&serde_json::json!({
-            "method": args.method,
-            "classes": library.names,
-            "estimation_noise": noise,
-            "tracks": json_tracks,
-        })),
-        Format::Table => {
-            println!(
-                "{} tracks profiled with {} under {} classes (dt {} s, {}):",
-                input.tracks.len(),
-                args.method,
-                library.len(),
-                scenario.dt,
-                if planar { "2D" } else { "3D" }
-            );
-            for (n, c) in library.names.iter().zip(&counts) {
-                println!("  {n:<16} {c}");
-            }
-            if unclassified > 0 {
+
+    fn finish(
+        self,
+        args: &ProfileArgs,
+        library: &ClassLibrary,
+        scenario: &jmpp_core::sim::simulation::Scenario,
+        noise: &jmpp_core::profile::acceleration::EstimationNoise,
+    ) -> anyhow::Result<()> {
+        self.out.finish()?;
+        let planar = scenario.dimensions == Dimensions::Planar;
+        match args.format {
+            Format::Json => print_json(&serde_json::json!({
+                "method": args.method,
+                "classes": library.names,
+                "estimation_noise": noise,
+                "tracks": self.json_tracks,
+            })),
+            Format::Table => {
                 println!(
-                    "  {:<16} {unclassified} (no acceleration sample)",
-                    "unclassified"
+                    "{} tracks profiled with {} under {} classes (dt {} s, {}):",
+                    self.tracks,
+                    args.method,
+                    library.len(),
+                    scenario.dt,
+                    if planar { "2D" } else { "3D" }
                 );
+                for (n, c) in library.names.iter().zip(&self.counts) {
+                    println!("  {n:<16} {c}");
+                }
+                if self.unclassified > 0 {
+                    println!(
+                        "  {:<16} {} (no acceleration sample)",
+                        "unclassified", self.unclassified
+                    );
+                }
+                println!("per-track profiles and posteriors: {}", args.out.display());
             }
-            println!("per-track profiles and posteriors: {}", args.out.display());
         }
+        Ok(())
     }
-    Ok(())
 }

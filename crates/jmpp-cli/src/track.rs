@@ -80,97 +80,45 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         outputs.push(("--inputs", p.as_path()));
     }
     jmpp_args::output::check_outputs(&args.input.files, &outputs)?;
-    let input = args.input.read_clean()?;
-    let tracks = &input.tracks;
-    let results: Vec<(TrackEstimates, GateReport)> = tracks
-        .par_iter()
-        .map(|t| match &gate {
-            Some(g) => estimate_track_gated(&model, &t.rows, g),
-            None => {
-                estimate_track(&model, &t.rows, args.smooth).map(|e| (e, GateReport::default()))
+    let run = TrackRun {
+        args: &args,
+        model: &model,
+        gate: gate.as_ref(),
+    };
+    // Track by track where the files allow it (memory bounded by the largest track), else
+    // every track in memory; the outputs are the same bytes.
+    let mut writer = run.writer()?;
+    let streamed = args
+        .input
+        .for_each_clean_track(true, |_, t| writer.push(t))?;
+    let by_track = streamed.is_some();
+    let (input, writer) = match streamed {
+        Some(input) => (input, writer),
+        None => {
+            drop(writer);
+            let mut writer = run.writer()?;
+            let mut input = args.input.read_clean()?;
+            for t in std::mem::take(&mut input.tracks) {
+                writer.push(t)?;
             }
-        })
-        .collect::<Result<_, _>>()?;
-    let mut gated = GateReport::default();
-    let estimates: Vec<TrackEstimates> = results
-        .into_iter()
-        .map(|(e, g)| {
-            gated.add(&g);
-            e
-        })
-        .collect();
-
-    let mut out = create_file(&args.out)?;
-    writeln!(out, "{STATES_HEADER}")?;
-    for (t, e) in tracks.iter().zip(&estimates) {
-        for (i, g) in &e.states {
-            let row = &t.rows[*i];
-            write_state_row(&mut out, &t.id, row.t, row.measurement.is_some(), g)?;
+            (input, writer)
         }
-    }
-    out.finish()
-        .with_context(|| format!("writing {}", args.out.display()))?;
-
-    let mut prediction_rows = 0usize;
-    if args.horizon > 0 {
-        let predictor = predictor_for(&model);
-        let mut out = create_file(&args.predictions)?;
-        writeln!(out, "{PREDICTIONS_HEADER}")?;
-        let mut buffer = Vec::with_capacity(args.horizon);
-        for (t, e) in tracks.iter().zip(&estimates) {
-            let step = args.step.unwrap_or_else(|| median_interval(&t.rows));
-            for (i, g) in &e.states {
-                let t0 = t.rows[*i].t;
-                predict_ahead(&predictor, g, step, args.horizon, &mut buffer);
-                for (k, p) in buffer.iter().enumerate() {
-                    let h = k + 1;
-                    write_prediction_row(&mut out, &t.id, t0, h, t0 + h as f64 * step, p)?;
-                    prediction_rows += 1;
-                }
-            }
-        }
-        out.finish()
-            .with_context(|| format!("writing {}", args.predictions.display()))?;
-    }
-
-    if let Some(path) = &args.inputs {
-        let mut out = create_file(path)?;
-        writeln!(out, "track_id,t,estimated,ax,ay,az,var_ax,var_ay,var_az")?;
-        for (t, e) in tracks.iter().zip(&estimates) {
-            let Some(inputs) = &e.inputs else {
-                anyhow::bail!("--inputs needs --unknown-input estimated");
-            };
-            for ((i, _), a) in e.states.iter().zip(inputs) {
-                writeln!(
-                    out,
-                    "{},{},{},{},{},{},{},{},{}",
-                    report_field(&t.id),
-                    t.rows[*i].t,
-                    u8::from(a.estimated),
-                    a.input.x,
-                    a.input.y,
-                    a.input.z,
-                    a.variance.x,
-                    a.variance.y,
-                    a.variance.z
-                )?;
-            }
-        }
-        out.finish()?;
-    }
-
-    let states: usize = estimates.iter().map(|e| e.states.len()).sum();
-    let unestimated: usize = estimates
-        .iter()
-        .map(|e| e.rows_before_first_measurement)
-        .sum();
+    };
+    let Totals {
+        tracks,
+        states,
+        predictions: prediction_rows,
+        unestimated,
+        gated,
+    } = writer.finish()?;
     let skipped = input.skipped_json();
     let (report, cleaning) = (&input.report, &input.cleaning);
     match args.format {
         Format::Json => print_json(&serde_json::json!({
             "files": input.files_json(),
+            "read": if by_track { "by_track" } else { "whole" },
             "origin": input.origin.map(|o| [o.lat, o.lon, o.alt]),
-            "tracks": tracks.len(),
+            "tracks": tracks,
             "rows": report.rows,
             "rows_used": report.used,
             "rows_skipped": skipped,
@@ -186,7 +134,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             "predictions": prediction_rows,
         })),
         Format::Table => {
-            println!("tracks                         {}", tracks.len());
+            println!("tracks                         {tracks}");
             println!(
                 "rows read / used               {} / {}",
                 report.rows, report.used
@@ -254,4 +202,157 @@ fn process_noise_json(model: &jmpp_core::model::linear::LinearModel) -> serde_js
         "effective_q": (0..6).map(|i| (0..6).map(|j| q[(i, j)]).collect::<Vec<f64>>()).collect::<Vec<_>>(),
         "prior": model.initiation.prior,
     })
+}
+
+/// What `jmpp track` writes each track with.
+struct TrackRun<'a> {
+    args: &'a TrackArgs,
+    model: &'a jmpp_core::model::linear::LinearModel,
+    gate: Option<&'a jmpp_core::filter::tracking::Gate>,
+}
+
+/// Rows of tracks filtered together (in parallel) before they are written: bounds the
+/// states held at once (about 340 bytes each) without starving the threads.
+const BATCH_ROWS: usize = 200_000;
+
+impl TrackRun<'_> {
+    fn writer(&self) -> anyhow::Result<TrackWriter<'_>> {
+        let args = self.args;
+        let mut states = create_file(&args.out)?;
+        writeln!(states, "{STATES_HEADER}")?;
+        let predictions = if args.horizon > 0 {
+            let mut out = create_file(&args.predictions)?;
+            writeln!(out, "{PREDICTIONS_HEADER}")?;
+            Some(out)
+        } else {
+            None
+        };
+        let inputs = match &args.inputs {
+            Some(path) => {
+                let mut out = create_file(path)?;
+                writeln!(out, "track_id,t,estimated,ax,ay,az,var_ax,var_ay,var_az")?;
+                Some(out)
+            }
+            None => None,
+        };
+        Ok(TrackWriter {
+            run: self,
+            batch: Vec::new(),
+            batch_rows: 0,
+            states,
+            predictions,
+            inputs,
+            buffer: Vec::with_capacity(args.horizon),
+            totals: Totals::default(),
+        })
+    }
+}
+
+/// Counts of a `jmpp track` run.
+#[derive(Default)]
+struct Totals {
+    tracks: usize,
+    states: usize,
+    predictions: usize,
+    unestimated: usize,
+    gated: GateReport,
+}
+
+/// Filters tracks in batches and writes their states, predictions and inputs in track order.
+struct TrackWriter<'a> {
+    run: &'a TrackRun<'a>,
+    batch: Vec<jmpp_core::model::observation::Track>,
+    batch_rows: usize,
+    states: jmpp_args::output::OutputFile,
+    predictions: Option<jmpp_args::output::OutputFile>,
+    inputs: Option<jmpp_args::output::OutputFile>,
+    buffer: Vec<jmpp_core::filter::kalman::Gaussian>,
+    totals: Totals,
+}
+
+impl TrackWriter<'_> {
+    fn push(&mut self, t: jmpp_core::model::observation::Track) -> anyhow::Result<()> {
+        self.batch_rows += t.rows.len();
+        self.batch.push(t);
+        if self.batch_rows >= BATCH_ROWS {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> anyhow::Result<()> {
+        let TrackRun { args, model, gate } = *self.run;
+        let results: Vec<(TrackEstimates, GateReport)> =
+            self.batch
+                .par_iter()
+                .map(|t| match gate {
+                    Some(g) => estimate_track_gated(model, &t.rows, g),
+                    None => estimate_track(model, &t.rows, args.smooth)
+                        .map(|e| (e, GateReport::default())),
+                })
+                .collect::<Result<_, _>>()?;
+        let predictor = predictor_for(model);
+        for (t, (e, g)) in self.batch.iter().zip(&results) {
+            self.totals.tracks += 1;
+            self.totals.gated.add(g);
+            self.totals.states += e.states.len();
+            self.totals.unestimated += e.rows_before_first_measurement;
+            for (i, g) in &e.states {
+                let row = &t.rows[*i];
+                write_state_row(&mut self.states, &t.id, row.t, row.measurement.is_some(), g)?;
+            }
+            if let Some(out) = self.predictions.as_mut() {
+                let step = args.step.unwrap_or_else(|| median_interval(&t.rows));
+                for (i, g) in &e.states {
+                    let t0 = t.rows[*i].t;
+                    predict_ahead(&predictor, g, step, args.horizon, &mut self.buffer);
+                    for (k, p) in self.buffer.iter().enumerate() {
+                        let h = k + 1;
+                        write_prediction_row(out, &t.id, t0, h, t0 + h as f64 * step, p)?;
+                        self.totals.predictions += 1;
+                    }
+                }
+            }
+            if let Some(out) = self.inputs.as_mut() {
+                let Some(inputs) = &e.inputs else {
+                    anyhow::bail!("--inputs needs --unknown-input estimated");
+                };
+                for ((i, _), a) in e.states.iter().zip(inputs) {
+                    writeln!(
+                        out,
+                        "{},{},{},{},{},{},{},{},{}",
+                        report_field(&t.id),
+                        t.rows[*i].t,
+                        u8::from(a.estimated),
+                        a.input.x,
+                        a.input.y,
+                        a.input.z,
+                        a.variance.x,
+                        a.variance.y,
+                        a.variance.z
+                    )?;
+                }
+            }
+        }
+        self.batch.clear();
+        self.batch_rows = 0;
+        Ok(())
+    }
+
+    /// Write what is left and close every file.
+    fn finish(mut self) -> anyhow::Result<Totals> {
+        self.flush()?;
+        let args = self.run.args;
+        self.states
+            .finish()
+            .with_context(|| format!("writing {}", args.out.display()))?;
+        if let Some(out) = self.predictions {
+            out.finish()
+                .with_context(|| format!("writing {}", args.predictions.display()))?;
+        }
+        if let Some(out) = self.inputs {
+            out.finish()?;
+        }
+        Ok(self.totals)
+    }
 }

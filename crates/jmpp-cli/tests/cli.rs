@@ -645,3 +645,98 @@ fn an_endless_line_in_a_gzip_is_one_bad_row() {
     assert_eq!(v["rows_used"], 3);
     assert_eq!(v["rows_skipped"]["line_too_long"], 1);
 }
+
+/// A file grouped by track is read one track at a time (memory bounded by the largest track)
+/// and an interleaved one whole; both give the same bytes: states, predictions and profiles,
+/// local and geodetic (the ENU origin from the first of two reads), bad rows skipped alike.
+#[test]
+fn grouped_and_interleaved_files_give_the_same_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = jmpp(
+        &[
+            "simulate", "--seed", "4", "--steps", "120", "--rate", "0.8", "--out", "obs.csv",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(dir.path().join("obs.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let rows: Vec<&str> = lines.collect();
+    // Interleave: every track's k-th row together (tracks keep their first-appearance order).
+    let mut by_track: Vec<Vec<&str>> = Vec::new();
+    for r in &rows {
+        let id = r.split(',').next().unwrap();
+        match by_track
+            .iter_mut()
+            .find(|t| t[0].split(',').next() == Some(id))
+        {
+            Some(t) => t.push(r),
+            None => by_track.push(vec![r]),
+        }
+    }
+    let longest = by_track.iter().map(Vec::len).max().unwrap();
+    let mut mixed = format!("{header}\n");
+    for k in 0..longest {
+        for t in &by_track {
+            if let Some(r) = t.get(k) {
+                mixed += r;
+                mixed.push('\n');
+            }
+        }
+    }
+    // One bad row in each, skipped.
+    let grouped = format!("{header}\n{}\nzz,1e300,1,1,1\n", rows.join("\n"));
+    mixed += "zz,1e300,1,1,1\n";
+    std::fs::write(dir.path().join("grouped.csv"), grouped).unwrap();
+    std::fs::write(dir.path().join("mixed.csv"), mixed).unwrap();
+    let outputs = |name: &str| {
+        let args = [
+            "track",
+            name,
+            "--skip-bad",
+            "--horizon",
+            "3",
+            "-o",
+            "s.csv",
+            "--predictions",
+            "p.csv",
+        ];
+        let out = jmpp(&args, dir.path());
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let args = [
+            "profile",
+            name,
+            "--skip-bad",
+            "--classes",
+            "paper",
+            "-o",
+            "c.csv",
+        ];
+        let out = jmpp(&args, dir.path());
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let read = |f: &str| std::fs::read_to_string(dir.path().join(f)).unwrap();
+        (
+            read("s.csv"),
+            read("p.csv"),
+            read("c.csv").replace(name, "FILE"),
+        )
+    };
+    let (a, b) = (outputs("grouped.csv"), outputs("mixed.csv"));
+    assert!(a.0.lines().count() > 1000);
+    assert!(a.0 == b.0, "states differ");
+    assert!(a.1 == b.1, "predictions differ");
+    assert!(a.2 == b.2, "profiles differ");
+}

@@ -29,6 +29,7 @@ pub mod csv_text;
 pub mod error;
 pub mod feeds;
 mod geodetic_rows;
+pub mod grouped;
 pub mod library;
 #[cfg(feature = "mavlink")]
 pub mod mavlink;

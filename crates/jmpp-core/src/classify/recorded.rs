@@ -99,6 +99,112 @@ pub struct Classified {
     pub posteriors: Vec<Vec<f64>>,
 }
 
+/// The sampling of a set of tracks, gathered one track at a time: each track's median
+/// interval and whether every track is horizontal-only, for [`calibration_scenario_for`]
+/// without holding the tracks.
+#[derive(Clone, Debug)]
+pub struct TrackSampling {
+    intervals: Vec<f64>,
+    planar: bool,
+}
+
+impl Default for TrackSampling {
+    fn default() -> Self {
+        TrackSampling {
+            intervals: Vec::new(),
+            planar: true,
+        }
+    }
+}
+
+impl TrackSampling {
+    /// Count one track.
+    pub fn add(&mut self, track: &Track) {
+        self.intervals.push(median_interval(&track.rows));
+        self.planar &= track.is_horizontal_only();
+    }
+
+    /// Tracks counted.
+    pub fn len(&self) -> usize {
+        self.intervals.len()
+    }
+
+    /// Whether no track was counted.
+    pub fn is_empty(&self) -> bool {
+        self.intervals.is_empty()
+    }
+
+    /// [`calibration_scenario_for`] the tracks counted.
+    pub fn scenario(
+        &self,
+        model: &LinearModel,
+        library: &ClassLibrary,
+    ) -> Result<Scenario, RecordedError> {
+        let dt = median_high(&mut self.intervals.clone()).ok_or(RecordedError::NoTracks)?;
+        calibration_scenario_at(model, library, dt, self.planar)
+    }
+}
+
+/// Step 3 for recorded tracks, set up once (noise calibrated, scorer built and trained) and
+/// then applied to any number of tracks, in batches: what [`classify_tracks`] does, without
+/// holding every track's evidence.
+pub struct RecordedClassifier {
+    /// The calibration scenario.
+    pub scenario: Scenario,
+    /// The calibrated estimation noise.
+    pub noise: EstimationNoise,
+    scorer: Box<dyn crate::classify::scorer::ClassScorer>,
+}
+
+impl RecordedClassifier {
+    /// Calibrate at `scenario` (from [`calibration_scenario_for`] or [`TrackSampling`]) and
+    /// build `method`'s scorer for `library`; `seed` seeds the calibration, the Monte Carlo
+    /// draws and the training set.
+    pub fn new(
+        scenario: Scenario,
+        model: &LinearModel,
+        library: &ClassLibrary,
+        method: Method,
+        seed: u64,
+    ) -> Result<Self, RecordedError> {
+        let noise = calibrate(&scenario, model, false, seed);
+        let train = if method.needs_training() {
+            Some(training_set(&scenario, model, &noise, seed)?)
+        } else {
+            None
+        };
+        let scorer = build_scorer(
+            method,
+            library,
+            &channels(scenario.dimensions),
+            train.as_ref(),
+            seed,
+        )
+        .expect("a training set is made for the methods that need one");
+        Ok(RecordedClassifier {
+            scenario,
+            noise,
+            scorer,
+        })
+    }
+
+    /// Each track's Step 2 evidence and class posterior (tracks in parallel).
+    pub fn classify<'a>(
+        &self,
+        model: &LinearModel,
+        tracks: impl rayon::iter::IntoParallelIterator<
+            Item = &'a [crate::model::observation::Observation],
+        >,
+    ) -> Result<(Vec<ObjectEvidence>, Vec<Vec<f64>>), RecordedError> {
+        let objects = evidence_for_tracks(tracks, model, &self.noise, &FitOptions::default())?;
+        let posteriors = objects
+            .iter()
+            .map(|o| posterior(&self.scorer.log_likelihoods(o)))
+            .collect();
+        Ok((objects, posteriors))
+    }
+}
+
 /// Classify `tracks` under `library` with `method`; `seed` seeds the calibration, the Monte
 /// Carlo draws and the training set.
 pub fn classify_tracks(
@@ -109,33 +215,14 @@ pub fn classify_tracks(
     seed: u64,
 ) -> Result<Classified, RecordedError> {
     let scenario = calibration_scenario_for(tracks, model, library)?;
-    let noise = calibrate(&scenario, model, false, seed);
-    let train = if method.needs_training() {
-        Some(training_set(&scenario, model, &noise, seed)?)
-    } else {
-        None
-    };
-    let scorer = build_scorer(
-        method,
-        library,
-        &channels(scenario.dimensions),
-        train.as_ref(),
-        seed,
-    )
-    .expect("a training set is made for the methods that need one");
-    let objects = evidence_for_tracks(
-        tracks.iter().map(|t| t.rows.as_slice()).collect::<Vec<_>>(),
+    let classifier = RecordedClassifier::new(scenario, model, library, method, seed)?;
+    let (objects, posteriors) = classifier.classify(
         model,
-        &noise,
-        &FitOptions::default(),
+        tracks.iter().map(|t| t.rows.as_slice()).collect::<Vec<_>>(),
     )?;
-    let posteriors = objects
-        .iter()
-        .map(|o| posterior(&scorer.log_likelihoods(o)))
-        .collect();
     Ok(Classified {
-        scenario,
-        noise,
+        scenario: classifier.scenario,
+        noise: classifier.noise,
         objects,
         posteriors,
     })
