@@ -132,7 +132,8 @@ pub fn read_library_file(
             Problem::InvalidScenario,
             format!(
                 "not a {FORMAT} file of version ≤ {VERSION} (found '{}' version {})",
-                file.format, file.version
+                crate::byte_lines::quote(&file.format),
+                file.version
             ),
         ));
     }

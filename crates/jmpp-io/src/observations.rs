@@ -106,7 +106,10 @@ pub(crate) fn parse_row<'r>(
                     Some(line),
                     None,
                     Problem::DuplicateRow,
-                    format!("duplicate of an earlier row of track '{id}' at t = {t}"),
+                    format!(
+                        "duplicate of an earlier row of track '{}' at t = {t}",
+                        crate::byte_lines::quote(id)
+                    ),
                 ));
             }
             if t <= last.t {
@@ -116,7 +119,8 @@ pub(crate) fn parse_row<'r>(
                     Some("t"),
                     Problem::TimeNotIncreasing,
                     format!(
-                        "time {t} does not increase within track '{id}' (previous row: t = {})",
+                        "time {t} does not increase within track '{}' (previous row: t = {})",
+                        crate::byte_lines::quote(id),
                         last.t
                     ),
                 ));
@@ -243,6 +247,21 @@ mod tests {
         let inf = format!("track_id,t,x,y,z\na,0,1,2,1{}\n", "0".repeat(400));
         let e = read(&inf, BadRows::Fail).unwrap_err().to_string();
         assert!(e.contains("is not finite") && e.len() < 200, "{e}");
+    }
+
+    /// A long track id is quoted short in the errors that name it.
+    #[test]
+    fn long_track_ids_are_quoted_short() {
+        let id = "k".repeat(5000);
+        for rows in [
+            format!("{id},1,1,2,3\n{id},0,1,2,3\n"),
+            format!("{id},1,1,2,3\n{id},1,1,2,3\n"),
+        ] {
+            let e = read(&format!("track_id,t,x,y,z\n{rows}"), BadRows::Fail)
+                .unwrap_err()
+                .to_string();
+            assert!(e.len() < 300, "{} bytes: {e}", e.len());
+        }
     }
 
     #[test]

@@ -575,7 +575,10 @@ fn number(field: Option<&str>, name: &str) -> Result<Option<f64>, RowError> {
         None | Some("") => Ok(None),
         Some(f) => match f.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(Some(v)),
-            Ok(_) => Err((Problem::NotFinite, format!("{name} '{f}' is not finite"))),
+            Ok(_) => Err((
+                Problem::NotFinite,
+                format!("{name} '{}' is not finite", quote(f)),
+            )),
             Err(_) => Err((
                 Problem::NotNumeric,
                 format!("{name} '{}' is not a number", quote(f)),

@@ -408,7 +408,8 @@ impl GeodeticColumns {
                     Some("t"),
                     Problem::TimeNotIncreasing,
                     format!(
-                        "time {t} goes back within track '{id}' (previous row: t = {})",
+                        "time {t} goes back within track '{}' (previous row: t = {})",
+                        crate::byte_lines::quote(id),
                         last.t
                     ),
                 ));

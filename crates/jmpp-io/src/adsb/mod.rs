@@ -178,13 +178,16 @@ impl AircraftTracks {
 pub fn decode_hex(hex: &str, out: &mut Vec<u8>) -> Result<(), String> {
     out.clear();
     if !hex.len().is_multiple_of(2) {
-        return Err(format!("'{hex}' has an odd number of hex digits"));
+        return Err(format!(
+            "'{}' has an odd number of hex digits",
+            crate::byte_lines::quote(hex)
+        ));
     }
     for i in (0..hex.len()).step_by(2) {
         let b = hex
             .get(i..i + 2)
             .and_then(|h| u8::from_str_radix(h, 16).ok())
-            .ok_or_else(|| format!("'{hex}' is not hex"))?;
+            .ok_or_else(|| format!("'{}' is not hex", crate::byte_lines::quote(hex)))?;
         out.push(b);
     }
     Ok(())
