@@ -36,6 +36,7 @@ pub mod mavlink;
 pub mod observations;
 pub mod read_report;
 pub mod scenario;
+pub mod settings_text;
 pub mod sink;
 pub mod source;
 pub mod states;

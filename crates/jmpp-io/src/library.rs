@@ -98,8 +98,7 @@ pub fn read_library(path: &Path) -> Result<ClassLibrary, InputError> {
 pub fn read_library_file(
     path: &Path,
 ) -> Result<(ClassLibrary, Option<DiscoveryRecord>), InputError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(path, None, None, Problem::Io, format!("cannot read: {e}")))?;
+    let text = crate::settings_text::read_settings_text(path)?;
     let file: LibraryFile = serde_json::from_str(&text).map_err(|e| {
         InputError::new(
             path,

@@ -48,8 +48,7 @@ pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, InputError> {
 
 /// Read a scenario file.
 pub fn read_scenario(path: &Path) -> Result<Scenario, InputError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::new(path, None, None, Problem::Io, format!("cannot read: {e}")))?;
+    let text = crate::settings_text::read_settings_text(path)?;
     parse_scenario(&text, path)
 }
 
