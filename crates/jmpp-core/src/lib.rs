@@ -16,6 +16,7 @@
 //! | [`classify`] | sec. IV **Step 3**, eqs. (7)–(8) | class posteriors behind one `ClassScorer` trait, the class library, the rate-aware class estimate |
 //! | [`discover`] | sec. IV **Step 4**, Fig. 11 | re-clustering with births and deaths, the class-prior mixture, the novelty test, Ψ refits |
 //! | [`predict`] | sec. II, IV | class-aware and mixture prediction |
+//! | [`topology`] | sec. I, Fig. 1 | predicted links: link models, link probabilities from predictive distributions, link expiration time |
 //! | [`eval`] | sec. V, Figs. 7–8 | MSE ratio, prediction error and coverage, cluster agreement |
 //! | [`numeric`] | — | the Hungarian method, k-means++ |
 //!
@@ -44,3 +45,4 @@ pub mod numeric;
 pub mod predict;
 pub mod profile;
 pub mod sim;
+pub mod topology;

@@ -1,0 +1,16 @@
+//! Predicted network topology, the paper's purpose (its introduction and Fig. 1): from two
+//! nodes' predictive position distributions, the probability that the radio link between them
+//! is up at a horizon, under a link model.
+//!
+//! * [`link_model`]: when a link is up: within a range (a 3D disk), or with a received SNR
+//!   above a threshold under log-distance path loss and log-normal shadowing.
+//! * [`link_probability`]: `P(link up at t + h)` for positions `pᵢ ~ N(μᵢ, Σᵢ)` and
+//!   `pⱼ ~ N(μⱼ, Σⱼ)`, **independent** (each node's prediction uses only its own track; two
+//!   nodes that follow one another, a formation, break the assumption), so that the
+//!   separation is `d ~ N(μᵢ − μⱼ, Σᵢ + Σⱼ)`; computed by quadrature, not by sampling.
+//! * [`link_expiration`]: the link expiration time of Su, Lee & Gerla (2001), the classical
+//!   baseline that ignores uncertainty and manoeuvres.
+
+pub mod link_expiration;
+pub mod link_model;
+pub mod link_probability;
