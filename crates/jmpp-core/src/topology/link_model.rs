@@ -7,7 +7,7 @@
 //!   the received SNR `P_tx − PL(d) − N` is at least `snr_min`. For one draw of `X` that is a
 //!   disk of radius `R(X) = d₀ · 10^((P_tx − N − snr_min − PL(d₀) − X) / (10 n))`, so the link
 //!   probability is that of the disk averaged over the shadowing
-//!   ([`crate::topology::link_probability::link_probability`]). The shadowing is drawn
+//!   ([`crate::topology::link_probability::LinkQuadrature::link_probability`]). The shadowing is drawn
 //!   independently at each horizon and for each pair.
 
 /// Log-distance path loss with log-normal shadowing; powers in dBm, losses and SNR in dB.
