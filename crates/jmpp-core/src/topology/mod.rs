@@ -14,3 +14,4 @@
 pub mod link_expiration;
 pub mod link_model;
 pub mod link_probability;
+pub mod neighbour_graph;
