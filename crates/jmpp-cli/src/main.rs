@@ -9,6 +9,7 @@ mod live;
 mod online_profile;
 mod profile;
 mod simulate;
+mod topology;
 mod track;
 
 use clap::{Parser, Subcommand};
@@ -34,6 +35,9 @@ enum Command {
     /// Stream sources through the online engine: states, predictions, profiles, classes and
     /// discovered classes as events, as observations arrive.
     Live(live::LiveArgs),
+    /// The predicted neighbour graph of the tracks: link probabilities at each horizon, LET,
+    /// components and the probability of staying connected.
+    Topology(topology::TopologyArgs),
     /// Reproduce a figure or table of the paper.
     Reproduce(jmpp_paper::ReproduceArgs),
     /// Measure filter throughput.
@@ -61,6 +65,7 @@ fn main() {
         Command::Track(a) => track::run(a),
         Command::Profile(a) => profile::run(a),
         Command::Live(a) => live::run(a),
+        Command::Topology(a) => topology::run(a),
         Command::Reproduce(a) => jmpp_paper::run(a),
         Command::Bench(a) => jmpp_paper::bench::run(a),
     };

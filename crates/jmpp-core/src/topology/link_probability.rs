@@ -17,10 +17,13 @@
 //! covariances, where the quadrature needs none of that.
 //!
 //! **Path loss.** The disk probability at the range `R(X)` of each shadowing draw
-//! ([`crate::topology::link_model::PathLoss::range_at`]), averaged over `X ~ N(0, σ²)` by
-//! composite Gauss–Legendre panels over ±8 σ, doubled until two agree within 1e-8 (a 40-node
-//! Gauss–Hermite rule was 7 standard errors off 10⁶ samples: the step it averages is sharper
-//! than its nodes are apart).
+//! ([`crate::topology::link_model::PathLoss::range_at`]), averaged over `X ~ N(0, σ²)`. The
+//! order is swapped: given the separation `ρ`, `P(up | ρ) = Φ(10 n log₁₀(R(0)/ρ) / σ)` is
+//! smooth, and its expectation over the Gaussian separation is a tensor Gauss–Hermite rule.
+//! Averaging the disk probability over `X` instead was rejected: as a function of `X` it is a
+//! step as sharp as the separation is certain. A 40-node Gauss–Hermite rule over `X` was 7
+//! standard errors off 10⁶ samples, and composite panels that got it right cost thousands of
+//! disk integrals a pair.
 
 use crate::topology::link_model::LinkModel;
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
@@ -31,6 +34,8 @@ use statrs::function::erf::erfc;
 pub struct LinkQuadrature {
     /// Gauss–Legendre rules on [−1, 1] with 16, 32, 64, 128, 256 nodes.
     legendre: Vec<Vec<(f64, f64)>>,
+    /// Gauss–Hermite rules for the standard normal with 8, 16, 32 nodes (weights sum to 1).
+    hermite: Vec<Vec<(f64, f64)>>,
 }
 
 impl Default for LinkQuadrature {
@@ -75,7 +80,11 @@ impl LinkQuadrature {
             .iter()
             .map(|&n| golub_welsch(n, |k| k as f64 / ((4 * k * k - 1) as f64).sqrt(), 2.0))
             .collect();
-        LinkQuadrature { legendre }
+        let hermite = [8, 16, 32]
+            .iter()
+            .map(|&n| golub_welsch(n, |k| (k as f64).sqrt(), 1.0))
+            .collect();
+        LinkQuadrature { legendre, hermite }
     }
 
     /// `P(link up)` under `model` for a separation `d ~ N(mean, cov)`.
@@ -91,22 +100,32 @@ impl LinkQuadrature {
                 if p.shadowing == 0.0 {
                     return self.disk(mean, cov, p.range_at(0.0));
                 }
+                // Given the separation ρ the link is up when the shadowing is at most the
+                // margin left at ρ: P(up | ρ) = Φ(x(ρ) / σ) with x(ρ) = 10 n log₁₀(R(0) / ρ),
+                // smooth in ρ (on the scale of ρ itself), so its expectation over the
+                // Gaussian separation is a tensor Gauss–Hermite rule in the eigenbasis,
+                // 8 then 16 then 32 nodes a direction until two agree within 1e-8.
                 let frame = Frame::new(mean, cov);
-                // The disk probability against the shadowing draw is a step as sharp as the
-                // separation is certain (a 5% spread at n = 3, σ = 6 dB: 0.1 standard
-                // deviations wide), which a global Gauss–Hermite rule misses: composite
-                // 16-node Gauss–Legendre panels over ±8 σ, doubled until two agree.
-                let rule = &self.legendre[0];
+                let r0 = p.range_at(0.0);
+                let up = |rho: f64| {
+                    if rho <= 0.0 {
+                        return 1.0;
+                    }
+                    normal_cdf(10.0 * p.exponent * (r0 / rho).log10() / p.shadowing)
+                };
                 let mut previous = f64::NAN;
-                for panels in [8usize, 16, 32, 64, 128, 256] {
-                    let width = 2.0 * CUT / panels as f64;
+                for rule in &self.hermite {
                     let mut total = 0.0;
-                    for k in 0..panels {
-                        let centre = -CUT + (k as f64 + 0.5) * width;
-                        for &(x, w) in rule {
-                            let z = centre + 0.5 * width * x;
-                            let r = p.range_at(p.shadowing * z);
-                            total += w * 0.5 * width * normal_density(z) * self.disk_in(&frame, r);
+                    for &(x, wx) in rule {
+                        let cx = frame.m[0] + frame.s[0] * x;
+                        for &(y, wy) in rule {
+                            let cy = frame.m[1] + frame.s[1] * y;
+                            let mut inner = 0.0;
+                            for &(z, wz) in rule {
+                                let cz = frame.m[2] + frame.s[2] * z;
+                                inner += wz * up((cx * cx + cy * cy + cz * cz).sqrt());
+                            }
+                            total += wx * wy * inner;
                         }
                     }
                     if (total - previous).abs() <= 1e-8 {

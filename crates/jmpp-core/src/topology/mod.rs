@@ -11,6 +11,7 @@
 //! * [`link_expiration`]: the link expiration time of Su, Lee & Gerla (2001), the classical
 //!   baseline that ignores uncertainty and manoeuvres.
 
+pub mod forecast;
 pub mod link_expiration;
 pub mod link_model;
 pub mod link_probability;

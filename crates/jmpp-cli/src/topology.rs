@@ -1,0 +1,254 @@
+//! `jmpp topology`: the predicted neighbour graph of the tracks at a snapshot time, at each
+//! horizon: links with their probability under a link model, the link expiration time (LET)
+//! beside each, expected degrees, components and the probability that the graph stays
+//! connected.
+
+use crate::input::InputArgs;
+use clap::Args;
+use jmpp_args::model::ModelArgs;
+use jmpp_args::output::{create_file, print_json, Format};
+use jmpp_core::filter::tracking::estimate_track;
+use jmpp_core::topology::forecast::{position_of, predict_to, velocity_of};
+use jmpp_core::topology::link_expiration::link_expiration_time;
+use jmpp_core::topology::link_model::{LinkModel, PathLoss};
+use jmpp_core::topology::link_probability::LinkQuadrature;
+use jmpp_core::topology::neighbour_graph::{model_reach, predicted_graph, PredictedGraph};
+use jmpp_io::csv_text::report_field;
+use rand::SeedableRng;
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Arguments of `jmpp topology`.
+#[derive(Args, Debug)]
+pub struct TopologyArgs {
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// Disk link model: nodes within this many metres (3D) are linked.
+    #[arg(long)]
+    pub range: Option<f64>,
+    /// Path-loss link model instead of --range: `TX_DBM,NOISE_DBM,SNR_DB,PL0_DB,D0_M,N,SIGMA_DB`
+    /// (transmit power, noise power, least SNR, path loss at the reference distance, reference
+    /// distance, exponent, shadowing spread; Rappaport §4.9).
+    #[arg(long, value_parser = parse_path_loss)]
+    pub path_loss: Option<PathLoss>,
+    /// Horizons (s) after the snapshot time, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1,5,10,30")]
+    pub horizon: Vec<f64>,
+    /// Snapshot time (s, the data's clock); default: the latest filtered state of any track.
+    #[arg(long)]
+    pub at: Option<f64>,
+    /// Leave out tracks whose last state is older than this at the snapshot (s).
+    #[arg(long, default_value_t = 60.0)]
+    pub max_age: f64,
+    /// Joint draws for the probability that the graph is connected.
+    #[arg(long, default_value_t = 1000)]
+    pub draws: usize,
+    /// Seed of the draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Where to write every link at every horizon (CSV).
+    #[arg(long, short, default_value = "links.csv")]
+    pub out: PathBuf,
+    /// Output format of the summary.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+fn parse_path_loss(s: &str) -> Result<PathLoss, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("'{p}' is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    let [transmit_power, noise_power, snr_min, reference_loss, reference_distance, exponent, shadowing] =
+        v[..]
+    else {
+        return Err("expected TX_DBM,NOISE_DBM,SNR_DB,PL0_DB,D0_M,N,SIGMA_DB".into());
+    };
+    let p = PathLoss {
+        transmit_power,
+        noise_power,
+        snr_min,
+        reference_loss,
+        reference_distance,
+        exponent,
+        shadowing,
+    };
+    p.validate()?;
+    Ok(p)
+}
+
+/// Most tracks in one snapshot: the pairs grow as n², and each link's probability is a
+/// quadrature.
+const MAX_NODES: usize = 100_000;
+
+pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
+    let model = args.model.model()?;
+    let link = match (args.range, args.path_loss) {
+        (Some(r), None) => {
+            anyhow::ensure!(
+                r.is_finite() && r > 0.0 && r <= 1e7,
+                "--range must be within (0, 1e7] m, got {r}"
+            );
+            LinkModel::Disk { range: r }
+        }
+        (None, Some(p)) => LinkModel::PathLoss(p),
+        (None, None) => anyhow::bail!("give a link model: --range METRES or --path-loss …"),
+        (Some(_), Some(_)) => {
+            anyhow::bail!("--range and --path-loss are two link models: give one")
+        }
+    };
+    anyhow::ensure!(
+        model_reach(&link).is_finite() && model_reach(&link) <= 1e8,
+        "the path-loss settings give a range beyond 100,000 km"
+    );
+    anyhow::ensure!(
+        !args.horizon.is_empty(),
+        "--horizon needs at least one value"
+    );
+    for &h in &args.horizon {
+        anyhow::ensure!(
+            h.is_finite() && (0.0..=86_400.0).contains(&h),
+            "--horizon values must be 0 to 86400 s, got {h}"
+        );
+    }
+    anyhow::ensure!(
+        args.max_age.is_finite() && args.max_age >= 0.0,
+        "--max-age must be a non-negative number of seconds"
+    );
+    anyhow::ensure!(args.draws <= 1_000_000, "--draws must be at most 1,000,000");
+    jmpp_args::output::check_outputs(&args.input.files, &[("--out", args.out.as_path())])?;
+    let input = args.input.read_clean()?;
+    // Each track's last filtered state.
+    let last: Vec<Option<(f64, jmpp_core::filter::kalman::Gaussian)>> = input
+        .tracks
+        .par_iter()
+        .map(|t| {
+            let e = estimate_track(&model, &t.rows, false)?;
+            Ok(e.states.last().map(|&(i, g)| (t.rows[i].t, g)))
+        })
+        .collect::<Result<_, jmpp_core::filter::tracking::EstimationError>>()?;
+    let latest = last
+        .iter()
+        .flatten()
+        .map(|(t, _)| *t)
+        .fold(f64::NEG_INFINITY, f64::max);
+    anyhow::ensure!(latest.is_finite(), "no track has a filtered state");
+    let at = args.at.unwrap_or(latest);
+    anyhow::ensure!(at.is_finite(), "--at must be a finite time");
+    let nodes: Vec<(usize, f64, jmpp_core::filter::kalman::Gaussian)> = last
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.map(|(t, g)| (i, t, g)))
+        .filter(|&(_, t, _)| t <= at && at - t <= args.max_age)
+        .collect();
+    anyhow::ensure!(
+        nodes.len() <= MAX_NODES,
+        "{} tracks at the snapshot; at most {MAX_NODES}",
+        nodes.len()
+    );
+    let quadrature = LinkQuadrature::new();
+    let now: Vec<_> = nodes
+        .iter()
+        .map(|(_, t, g)| predict_to(&model, g, *t, at))
+        .collect();
+    let range_for_let = match link {
+        LinkModel::Disk { range } => range,
+        LinkModel::PathLoss(p) => p.range_at(0.0),
+    };
+    let mut graphs: Vec<(f64, PredictedGraph)> = Vec::new();
+    for (k, &h) in args.horizon.iter().enumerate() {
+        let forecasts: Vec<_> = nodes
+            .iter()
+            .map(|(_, t, g)| position_of(&predict_to(&model, g, *t, at + h)))
+            .collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+        rng.set_stream(k as u64);
+        graphs.push((
+            h,
+            predicted_graph(&forecasts, &link, &quadrature, args.draws, &mut rng),
+        ));
+    }
+    let id = |n: usize| input.tracks[nodes[n].0].id.as_str();
+    let let_of = |a: usize, b: usize| {
+        let dp = position_of(&now[a]).mean - position_of(&now[b]).mean;
+        let dv = velocity_of(&now[a]) - velocity_of(&now[b]);
+        link_expiration_time(&dp, &dv, range_for_let)
+    };
+    let mut out = create_file(&args.out)?;
+    writeln!(out, "horizon_s,a,b,probability,let_s")?;
+    for (h, g) in &graphs {
+        for l in &g.links {
+            writeln!(
+                out,
+                "{h},{},{},{:?},{}",
+                report_field(id(l.a)),
+                report_field(id(l.b)),
+                l.probability,
+                let_of(l.a, l.b)
+            )?;
+        }
+    }
+    out.finish()?;
+    let se = |p: f64, n: usize| (p * (1.0 - p) / n.max(1) as f64).sqrt();
+    match args.format {
+        Format::Json => print_json(&serde_json::json!({
+            "snapshot_time": at,
+            "nodes": nodes.iter().map(|&(i, t, _)| serde_json::json!({"track_id": input.tracks[i].id, "last_state_t": t})).collect::<Vec<_>>(),
+            "link_model": link,
+            "independence": "node predictions independent; shadowing independent per pair and horizon",
+            "horizons": graphs.iter().map(|(h, g)| serde_json::json!({
+                "horizon_s": h,
+                "links": g.links.iter().map(|l| serde_json::json!({"a": id(l.a), "b": id(l.b), "probability": l.probability, "let_s": let_of(l.a, l.b)})).collect::<Vec<_>>(),
+                "expected_links": g.links.iter().map(|l| l.probability).sum::<f64>(),
+                "expected_degree": g.expected_degree,
+                "components": g.components.iter().map(|c| c.iter().map(|&n| id(n)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                "p_connected": g.connected,
+                "p_connected_se": se(g.connected, g.draws),
+                "pairs_evaluated": g.pairs_evaluated,
+            })).collect::<Vec<_>>(),
+            "links_file": args.out,
+        })),
+        Format::Table => {
+            println!(
+                "{} nodes at t = {at} (tracks with a state within {} s); link model: {}",
+                nodes.len(),
+                args.max_age,
+                match link {
+                    LinkModel::Disk { range } => format!("disk of {range} m"),
+                    LinkModel::PathLoss(p) => format!(
+                        "path loss, median range {:.0} m, shadowing {} dB",
+                        p.range_at(0.0),
+                        p.shadowing
+                    ),
+                }
+            );
+            println!(
+                "{:>9} {:>7} {:>10} {:>11} {:>15}",
+                "horizon", "links", "E[links]", "components", "P(connected)"
+            );
+            for (h, g) in &graphs {
+                println!(
+                    "{:>7} s {:>7} {:>10.2} {:>11} {:>8.3} ± {:.3}",
+                    h,
+                    g.links.len(),
+                    g.links.iter().map(|l| l.probability).sum::<f64>(),
+                    g.components.len(),
+                    g.connected,
+                    se(g.connected, g.draws)
+                );
+            }
+            println!(
+                "every link at every horizon, with its LET: {}",
+                args.out.display()
+            );
+        }
+    }
+    Ok(())
+}
