@@ -12,7 +12,8 @@ use std::time::{Duration, Instant};
 const MAX_FAILURES: usize = 20;
 /// Most inputs the corpus grows to.
 const MAX_CORPUS: usize = 2000;
-/// A run slower than this is recorded as slow (with its input).
+/// A run slower than this is recorded as slow (with its input), but for `args`, whose runs are
+/// whole commands and fail only at their own time limit.
 const SLOW: Duration = Duration::from_secs(5);
 
 /// One failing input.
@@ -99,7 +100,10 @@ pub fn fuzz(
                 if outcomes.insert(outcome) && corpus.len() < MAX_CORPUS {
                     corpus.push(input.clone());
                 }
-                (took > SLOW).then(|| format!("slow: {:.1} s", took.as_secs_f64()))
+                // A command line may ask for real work (`reproduce table2` takes seconds):
+                // for `args` only the hang limit of the target counts.
+                (took > SLOW && target != Target::Args)
+                    .then(|| format!("slow: {:.1} s", took.as_secs_f64()))
             }
             Ok(Err(broken)) => Some(broken),
             Err(_) => Some(format!("panic: {}", message.lock().unwrap())),
