@@ -249,3 +249,23 @@ pub(crate) fn time(
         )
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A header line of 5,000 bytes without the needed columns is quoted short in the error
+    /// (it was echoed whole), and hex of 5,000 characters likewise.
+    #[test]
+    fn long_headers_and_hex_are_quoted_short() {
+        let text = format!("{}\n1,2\n", "h".repeat(5000));
+        let (_, headers) = open_csv(text.as_bytes(), Path::new("x.csv")).unwrap();
+        let e = column(&headers, "t", Path::new("x.csv"), "track_id,t").unwrap_err();
+        assert!(e.to_string().len() < 300, "{e}");
+        let mut out = Vec::new();
+        for hex in ["z".repeat(5000), "a".repeat(5001)] {
+            let e = crate::adsb::decode_hex(&hex, &mut out).unwrap_err();
+            assert!(e.len() < 300, "{e}");
+        }
+    }
+}

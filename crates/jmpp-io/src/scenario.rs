@@ -61,6 +61,17 @@ pub fn scenario_to_toml(scenario: &Scenario) -> String {
 mod tests {
     use super::*;
 
+    /// An unknown key of 5,000 characters is quoted short (the message echoed it whole).
+    #[test]
+    fn long_unknown_keys_are_quoted_short() {
+        let text = format!("{} = 1\n", "k".repeat(5000));
+        let e = parse_scenario(&text, Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 1000, "{} bytes: {e}", e.len());
+        assert!(e.contains("unknown field"), "{e}");
+    }
+
     #[test]
     fn paper_scenario_round_trips_through_toml() {
         let s = Scenario::paper();

@@ -791,4 +791,18 @@ mod tests {
             assert_eq!(report.rows, report.used + report.skipped_total());
         }
     }
+
+    /// A number too long to be finite is quoted short in the problem sample (the whole field
+    /// was echoed).
+    #[test]
+    fn long_non_finite_numbers_are_quoted_short() {
+        let text = format!("track_id,t,x,y,z\na,1{},1,2,3\n", "0".repeat(5000));
+        let mut d = StreamDecoder::new(None, &AdsbOptions::default(), false);
+        let mut out = Vec::new();
+        d.push(text.as_bytes(), &mut out);
+        d.finish(&mut out);
+        let sample = &d.samples()[0];
+        assert_eq!(sample.problem, Problem::NotFinite);
+        assert!(sample.message.len() < 300, "{}", sample.message);
+    }
 }
