@@ -557,6 +557,16 @@ fn args(ctx: &mut Context, input: &[u8]) -> Result<String, String> {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .map_err(|e| format!("cannot run {}: {e}", jmpp.display()))?;
+    // Standard error is drained while the command runs: an error that echoes a long
+    // argument can fill the pipe, and a child blocked on a full pipe is no hang of jmpp's.
+    let reader = child.stderr.take().map(|mut e| {
+        std::thread::spawn(move || {
+            use std::io::Read;
+            let mut bytes = Vec::new();
+            let _ = e.read_to_end(&mut bytes);
+            String::from_utf8_lossy(&bytes).into_owned()
+        })
+    });
     let start = Instant::now();
     let status = loop {
         if let Some(status) = child.try_wait().map_err(|e| e.to_string())? {
@@ -572,11 +582,7 @@ fn args(ctx: &mut Context, input: &[u8]) -> Result<String, String> {
         }
         std::thread::sleep(Duration::from_millis(2));
     };
-    let mut stderr = String::new();
-    if let Some(mut e) = child.stderr.take() {
-        use std::io::Read;
-        let _ = e.read_to_string(&mut stderr);
-    }
+    let stderr = reader.and_then(|r| r.join().ok()).unwrap_or_default();
     // Leave only the input behind for the next run.
     if let Ok(entries) = std::fs::read_dir(&ctx.dir) {
         for entry in entries.flatten() {
