@@ -257,16 +257,20 @@ impl CleanInput {
     }
 }
 
-/// Parse `LAT,LON[,ALT]`.
-pub fn parse_origin(s: &str) -> Result<Geodetic, String> {
-    let v: Vec<f64> = s
-        .split(',')
+/// Comma-separated numbers, as command-line values give them.
+pub fn parse_numbers(s: &str) -> Result<Vec<f64>, String> {
+    s.split(',')
         .map(|p| {
             p.trim()
                 .parse::<f64>()
                 .map_err(|_| format!("'{p}' is not a number"))
         })
-        .collect::<Result<_, _>>()?;
+        .collect()
+}
+
+/// Parse `LAT,LON[,ALT]`.
+pub fn parse_origin(s: &str) -> Result<Geodetic, String> {
+    let v = parse_numbers(s)?;
     let (lat, lon, alt) = match *v.as_slice() {
         [lat, lon] => (lat, lon, 0.0),
         [lat, lon, alt] => (lat, lon, alt),

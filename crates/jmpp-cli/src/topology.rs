@@ -58,14 +58,7 @@ pub struct TopologyArgs {
 }
 
 fn parse_path_loss(s: &str) -> Result<PathLoss, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|_| format!("'{p}' is not a number"))
-        })
-        .collect::<Result<_, _>>()?;
+    let v = crate::input::parse_numbers(s)?;
     let [transmit_power, noise_power, snr_min, reference_loss, reference_distance, exponent, shadowing] =
         v[..]
     else {

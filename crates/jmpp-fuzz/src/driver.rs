@@ -57,6 +57,7 @@ pub fn fuzz(
     let scratch = out.join(format!("{}.scratch", target.name()));
     let mut ctx = Context::new(&scratch, jmpp)?;
     let mut corpus = seeds(target);
+    let seed_count = corpus.len();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut input = Vec::new();
     let mut outcomes: HashSet<String> = HashSet::new();
@@ -78,7 +79,7 @@ pub fn fuzz(
     // The seeds themselves first, then mutations.
     let mut next_seed = 0;
     while start.elapsed().as_secs_f64() < seconds && report.failures.len() < MAX_FAILURES {
-        if next_seed < corpus.len() && report.execs < seeds(target).len() as u64 {
+        if next_seed < seed_count {
             input.clone_from(&corpus[next_seed]);
             next_seed += 1;
         } else {

@@ -331,27 +331,12 @@ pub fn run(target: Target, ctx: &mut Context, input: &[u8]) -> Result<String, St
 fn short(message: String) -> Result<String, String> {
     if message.len() > MAX_MESSAGE {
         Err(format!(
-            "an error message of {} bytes: {}…",
+            "an error message of {} bytes: {}",
             message.len(),
-            &message[..message.floor_char_boundary_compat(200)]
+            jmpp_io::stream::quote(&message)
         ))
     } else {
         Ok(message)
-    }
-}
-
-/// `str::floor_char_boundary` on stable.
-trait FloorCharBoundary {
-    fn floor_char_boundary_compat(&self, i: usize) -> usize;
-}
-
-impl FloorCharBoundary for String {
-    fn floor_char_boundary_compat(&self, mut i: usize) -> usize {
-        i = i.min(self.len());
-        while !self.is_char_boundary(i) {
-            i -= 1;
-        }
-        i
     }
 }
 

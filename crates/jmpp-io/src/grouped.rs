@@ -53,12 +53,9 @@ fn csv_kind(path: &Path) -> Result<Option<bool>, InputError> {
         return Ok(None);
     }
     let end = head.iter().position(|&b| b == b'\n').unwrap_or(head.len());
-    let header = String::from_utf8_lossy(&head[..end]);
-    let geodetic = header
-        .trim_end()
-        .split(',')
-        .any(|h| matches!(h.trim(), "lat" | "lon"));
-    Ok(Some(geodetic))
+    Ok(Some(crate::tracks::is_geodetic_header(
+        &String::from_utf8_lossy(&head[..end]),
+    )))
 }
 
 /// Pass every track of `paths` to `each(file_index, track)`, in the order

@@ -164,6 +164,15 @@ fn is_tlog(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("tlog"))
 }
 
+/// Whether a CSV header line (`first`) is that of a geodetic file: it has a `lat` or a `lon`
+/// column.
+pub(crate) fn is_geodetic_header(first: &str) -> bool {
+    first
+        .trim_end()
+        .split(',')
+        .any(|h| matches!(h.trim(), "lat" | "lon"))
+}
+
 /// A geodetic position as a measurement in `frame`: full with a height, horizontal-only
 /// without (the height then does not enter the filter).
 pub fn geodetic_measurement(frame: &EnuFrame, lat: f64, lon: f64, alt: Option<f64>) -> Measurement {
@@ -244,13 +253,9 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
         reader
             .read_line(&mut first)
             .map_err(|e| InputError::new(path, Some(1), None, Problem::Io, e.to_string()))?;
-        let header: Vec<String> = first
-            .trim_end()
-            .split(',')
-            .map(|h| h.trim().to_string())
-            .collect();
+        let geodetic = is_geodetic_header(&first);
         let chained = std::io::Cursor::new(first.into_bytes()).chain(reader);
-        if header.iter().any(|h| h == "lat") || header.iter().any(|h| h == "lon") {
+        if geodetic {
             let (raw, report) = read_geodetic(chained, path, options.bad_rows)?;
             set.files.push((path.clone(), report));
             per_file.push(FileTracks::geodetic(raw));

@@ -20,9 +20,9 @@
 //! ([`crate::topology::link_model::PathLoss::range_at`]), averaged over `X ~ N(0, σ²)`. The
 //! order is swapped: given the separation `ρ`, `P(up | ρ) = Φ(10 n log₁₀(R(0)/ρ) / σ)` is
 //! smooth, and its expectation over the Gaussian separation is a tensor Gauss–Hermite rule.
-//! Averaging the disk probability over `X` instead was rejected: as a function of `X` it is a
-//! step as sharp as the separation is certain. A 40-node Gauss–Hermite rule over `X` was 7
-//! standard errors off 10⁶ samples, and composite panels that got it right cost thousands of
+//! Averaging the disk probability over `X` instead is rejected: as a function of `X` it is a
+//! step as sharp as the separation is certain. A 40-node Gauss–Hermite rule over `X` is 7
+//! standard errors off 10⁶ samples, and composite panels that get it right cost thousands of
 //! disk integrals a pair.
 
 use crate::topology::link_model::LinkModel;
