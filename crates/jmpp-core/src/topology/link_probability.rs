@@ -10,8 +10,13 @@
 //! over the disk `c₁² + c₂² ≤ r²`. The substitutions `c₁ = r sin t₁` and
 //! `c₂ = √(r² − c₁²) sin t₂` take away the square-root edges (`w = √(r² − c₁²) cos t₂`), the
 //! ranges are cut to eight standard deviations about each mean, and each integral is a
-//! Gauss–Legendre rule, doubled from 16 to 256 nodes until two rules agree within 1e-9.
-//! Separations more than 9 σ_max from the sphere are 0 or 1 at once (a χ₃ tail below 1e-17).
+//! Gauss–Legendre rule, doubled from 16 to 256 nodes until two rules agree within 1e-9
+//! ([`LinkQuadrature::disk_reference`]). It needs a thousand normal distribution functions a
+//! pair, so [`LinkQuadrature::disk`] first answers 0 or 1 from tail bounds (within 1e-10), and
+//! where the spread across the line between the nodes is small against the range (the usual
+//! case: tens of metres against hundreds) integrates in the frame of the mean instead, the
+//! radial part exactly and the transverse part by a Gauss–Hermite rule of 16 to 80 nodes
+//! ([`LinkQuadrature::disk_radial`]); a test holds the two within 3e-7 on 3,000 random cases.
 //! A series (Ruben's, as in Farebrother's AS 204) was the other choice; its terms underflow
 //! for the large non-centralities of far nodes and it needs thousands of terms for elongated
 //! covariances, where the quadrature needs none of that.
@@ -23,7 +28,8 @@
 //! Averaging the disk probability over `X` instead is rejected: as a function of `X` it is a
 //! step as sharp as the separation is certain. A 40-node Gauss–Hermite rule over `X` is 7
 //! standard errors off 10⁶ samples, and composite panels that get it right cost thousands of
-//! disk integrals a pair.
+//! disk integrals a pair. Pairs whose bound `P(up | ‖μ‖ − 9 σᵤ) + Φ(−9)` is below 1e-10 are 0
+//! at once (`σᵤ` the separation's spread along the line between the means).
 
 use crate::topology::link_model::LinkModel;
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
@@ -34,8 +40,13 @@ use statrs::function::erf::erfc;
 pub struct LinkQuadrature {
     /// Gauss–Legendre rules on [−1, 1] with 16, 32, 64, 128, 256 nodes.
     legendre: Vec<Vec<(f64, f64)>>,
-    /// Gauss–Hermite rules for the standard normal with 8, 16, 32 nodes (weights sum to 1).
+    /// Gauss–Hermite rules for the standard normal with 4, 8, 16, 32 nodes (weights sum to 1).
     hermite: Vec<Vec<(f64, f64)>>,
+    /// Gauss–Hermite rules of the radial disk rule (transverse directions).
+    transverse: Vec<Vec<(f64, f64)>>,
+    /// Gauss–Hermite rules with 8, 16, 32, 64 nodes, for a split covariance whose rest is
+    /// one direction.
+    line: Vec<Vec<(f64, f64)>>,
 }
 
 impl Default for LinkQuadrature {
@@ -70,8 +81,27 @@ fn normal_density(x: f64) -> f64 {
     (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt()
 }
 
+/// Largest spread (in units of the isotropic part's) of a one-direction rest in the split
+/// rule: an altitude known far worse or better than the horizontal position.
+const LINE_SPREAD: f64 = 2.0;
+
+/// Nodes a direction of the radial disk rule's successive Gauss–Hermite rules.
+const TRANSVERSE_NODES: [usize; 3] = [4, 8, 16];
+
 /// Standard deviations beyond which a normal has no mass worth integrating.
 const CUT: f64 = 8.0;
+
+/// A probability bounded below this (or above one minus it) is reported as 0 (or 1).
+const TAIL: f64 = 1e-10;
+
+/// `P(χ²₃ > x) = 2 Φ(−√x) + √(2x/π) e^{−x/2}`; 1 for `x` not positive or NaN.
+fn chi3_survival(x: f64) -> f64 {
+    if x.is_nan() || x <= 0.0 {
+        return 1.0;
+    }
+    let r = x.sqrt();
+    2.0 * normal_cdf(-r) + (2.0 * x / std::f64::consts::PI).sqrt() * (-0.5 * x).exp()
+}
 
 impl LinkQuadrature {
     /// Make the rules.
@@ -80,11 +110,24 @@ impl LinkQuadrature {
             .iter()
             .map(|&n| golub_welsch(n, |k| k as f64 / ((4 * k * k - 1) as f64).sqrt(), 2.0))
             .collect();
-        let hermite = [8, 16, 32]
+        let hermite = [4, 8, 16, 32]
             .iter()
             .map(|&n| golub_welsch(n, |k| (k as f64).sqrt(), 1.0))
             .collect();
-        LinkQuadrature { legendre, hermite }
+        let transverse = TRANSVERSE_NODES
+            .iter()
+            .map(|&n| golub_welsch(n, |k| (k as f64).sqrt(), 1.0))
+            .collect();
+        let line = [8, 16, 32, 64]
+            .iter()
+            .map(|&n| golub_welsch(n, |k| (k as f64).sqrt(), 1.0))
+            .collect();
+        LinkQuadrature {
+            legendre,
+            hermite,
+            transverse,
+            line,
+        }
     }
 
     /// `P(link up)` under `model` for a separation `d ~ N(mean, cov)`.
@@ -100,19 +143,29 @@ impl LinkQuadrature {
                 if p.shadowing == 0.0 {
                     return self.disk(mean, cov, p.range_at(0.0));
                 }
-                // Given the separation ρ the link is up when the shadowing is at most the
-                // margin left at ρ: P(up | ρ) = Φ(x(ρ) / σ) with x(ρ) = 10 n log₁₀(R(0) / ρ),
-                // smooth in ρ (on the scale of ρ itself), so its expectation over the
-                // Gaussian separation is a tensor Gauss–Hermite rule in the eigenbasis,
-                // 8 then 16 then 32 nodes a direction until two agree within 1e-8.
-                let frame = Frame::new(mean, cov);
                 let r0 = p.range_at(0.0);
+                // Given the separation ρ the link is up when the shadowing is at most the
+                // margin left at ρ: P(up | ρ) = Φ(x(ρ) / σ) with x(ρ) = 10 n log₁₀(R(0) / ρ).
                 let up = |rho: f64| {
                     if rho <= 0.0 {
                         return 1.0;
                     }
                     normal_cdf(10.0 * p.exponent * (r0 / rho).log10() / p.shadowing)
                 };
+                // ρ ≥ u·d = ‖μ‖ + u·e, so P ≤ P(up | ‖μ‖ − 9 σᵤ) + Φ(−9): far pairs are 0.
+                let distance = mean.norm();
+                if distance > 0.0 {
+                    let u = mean / distance;
+                    let su = u.dot(&(cov * u)).max(0.0).sqrt();
+                    let near = distance - 9.0 * su;
+                    if near > 0.0 && up(near) < TAIL {
+                        return 0.0;
+                    }
+                }
+                // P(up | ρ) is smooth in ρ (on the scale of ρ itself), so its expectation over
+                // the Gaussian separation is a tensor Gauss–Hermite rule in the eigenbasis,
+                // 4, 8, 16 then 32 nodes a direction until two agree within 1e-8.
+                let frame = Frame::new(mean, cov);
                 let mut previous = f64::NAN;
                 for rule in &self.hermite {
                     let mut total = 0.0;
@@ -138,8 +191,216 @@ impl LinkQuadrature {
         }
     }
 
-    /// `P(‖d‖ ≤ range)` for `d ~ N(mean, cov)`.
+    /// A bound on `P(link up)` from the spread `σᵤ` of the separation along the line between
+    /// the means, with no quadrature: for the disk `Φ((r − ‖μ‖)/σᵤ)` (`‖d‖ ≤ r` implies
+    /// `u·d ≤ r`); for path loss `P(up | ‖μ‖ − 4.9 σᵤ) + Φ(−4.9)` (the separation is at least
+    /// `u·d`). 1 when the means coincide.
+    pub fn upper_bound(&self, model: &LinkModel, mean: &Vector3<f64>, cov: &Matrix3<f64>) -> f64 {
+        let distance = mean.norm();
+        if distance == 0.0 || distance.is_nan() {
+            return 1.0;
+        }
+        let u = mean / distance;
+        let su = u.dot(&(cov * u)).max(0.0).sqrt();
+        match model {
+            LinkModel::Disk { range } => normal_cdf((range - distance) / su),
+            LinkModel::PathLoss(p) => {
+                let near = distance - 4.9 * su;
+                let up = if near <= 0.0 || p.shadowing == 0.0 {
+                    1.0
+                } else {
+                    normal_cdf(10.0 * p.exponent * (p.range_at(0.0) / near).log10() / p.shadowing)
+                };
+                (up + normal_cdf(-4.9)).min(1.0)
+            }
+        }
+    }
+
+    /// `P(‖d‖ ≤ range)` for `d ~ N(mean, cov)`: 0 or 1 at once where a tail bound puts it
+    /// within 1e-10,
+    /// then the radial rule ([`Self::disk_radial`]) where the transverse spread is small
+    /// against the range and it converges, else the disk rule ([`Self::disk_reference`]).
     pub fn disk(&self, mean: &Vector3<f64>, cov: &Matrix3<f64>, range: f64) -> f64 {
+        if range.is_nan() || range <= 0.0 {
+            return 0.0;
+        }
+        let distance = mean.norm();
+        // ‖d‖ > r implies ‖e‖ > r − ‖μ‖, and ‖e‖² ≤ tr(Σ) χ²₃.
+        let trace = cov.trace().max(0.0);
+        if distance < range && chi3_survival((range - distance).powi(2) / trace) < TAIL {
+            return 1.0;
+        }
+        if distance > 0.0 {
+            // ‖d‖ ≤ r implies u·d ≤ r for u = μ/‖μ‖: P ≤ Φ((r − ‖μ‖)/σᵤ).
+            let u = mean / distance;
+            let su = u.dot(&(cov * u)).max(0.0).sqrt();
+            if normal_cdf((range - distance) / su) < TAIL {
+                return 0.0;
+            }
+            if let Some(p) = self.disk_split(mean, cov, range) {
+                return p;
+            }
+            if let Some(p) = self.disk_radial(distance, &u, cov, range) {
+                return p;
+            }
+        }
+        self.disk_reference(mean, cov, range)
+    }
+
+    /// `P(‖d‖ ≤ r)` with the covariance split as `Σ = λ₁ I + (Σ − λ₁ I)`, `λ₁` its least
+    /// eigenvalue: given the part `e` of the rest (rank ≤ 2, in the eigenvectors of the larger
+    /// eigenvalues), `‖d‖` is the distance of an isotropic 3D normal around `μ + e`, whose
+    /// distribution function is closed ([`isotropic_disk`]); `e` is integrated by a
+    /// Gauss–Hermite rule until two successive rules agree within 1e-7: 4 to 32 nodes a
+    /// direction when the rest is two directions with spreads within `σ₁ = √λ₁`, 8 to 64 when
+    /// it is one direction with a spread within `2 σ₁` (two equal eigenvalues: a horizontal
+    /// position known alike in x and y, an altitude known otherwise). An isotropic covariance
+    /// needs one evaluation. A rest direction with a spread below `1e-4 σ₁` (a variance off by
+    /// 1e-8 of `λ₁`, the rounding of equal eigenvalues) is left out. `None` for a more
+    /// elongated covariance.
+    pub fn disk_split(&self, mean: &Vector3<f64>, cov: &Matrix3<f64>, r: f64) -> Option<f64> {
+        let eig = SymmetricEigen::new(0.5 * (cov + cov.transpose()));
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let least = eig.eigenvalues[order[0]];
+        if least.is_nan() || least <= 0.0 {
+            return None;
+        }
+        let sigma = least.sqrt();
+        let rest: Vec<(Vector3<f64>, f64)> = order[1..]
+            .iter()
+            .map(|&i| {
+                let sd = (eig.eigenvalues[i] - least).max(0.0).sqrt();
+                (eig.eigenvectors.column(i).into_owned() * sd, sd)
+            })
+            .filter(|&(_, sd)| sd > 1e-4 * sigma)
+            .collect();
+        let limit = if rest.len() == 1 { LINE_SPREAD } else { 1.0 };
+        if rest.iter().any(|&(_, sd)| sd > limit * sigma) {
+            return None;
+        }
+        match rest.as_slice() {
+            [] => Some(isotropic_disk(mean.norm(), sigma, r)),
+            [(a, _)] => {
+                let mut previous = f64::NAN;
+                for rule in &self.line {
+                    let total: f64 = rule
+                        .iter()
+                        .map(|&(z, w)| w * isotropic_disk((mean + a * z).norm(), sigma, r))
+                        .sum();
+                    if (total - previous).abs() <= 1e-7 {
+                        return Some(total.clamp(0.0, 1.0));
+                    }
+                    previous = total;
+                }
+                None
+            }
+            [(a, _), (b, _), ..] => {
+                let mut previous = f64::NAN;
+                for rule in &self.hermite {
+                    let mut total = 0.0;
+                    for &(z1, w1) in rule {
+                        let c = mean + a * z1;
+                        let inner: f64 = rule
+                            .iter()
+                            .map(|&(z2, w2)| w2 * isotropic_disk((c + b * z2).norm(), sigma, r))
+                            .sum();
+                        total += w1 * inner;
+                    }
+                    if (total - previous).abs() <= 1e-7 {
+                        return Some(total.clamp(0.0, 1.0));
+                    }
+                    previous = total;
+                }
+                None
+            }
+        }
+    }
+
+    /// `P(‖d‖ ≤ r)` in the frame of the mean: `d = (‖μ‖ + e_u) u + e_t` with `e_t` the
+    /// transverse part, so that `‖d‖ ≤ r ⟺ −w ≤ ‖μ‖ + e_u ≤ w`, `w = √(r² − ‖e_t‖²)`, and
+    /// given `e_t` the radial `e_u` is normal (its conditional mean and spread from `Σ`):
+    ///
+    /// `P = E[Φ((w − ‖μ‖ − k·e_t)/s) − Φ((−w − ‖μ‖ − k·e_t)/s)]` over `e_t ~ N(0, Σ_tt)`.
+    ///
+    /// With the transverse spread within `r / 8`, the radial part not mostly explained
+    /// by the transverse (`Σ_uu ≤ 30 s²`) and the sphere's curvature across the transverse
+    /// spread (`8² tr Σ_tt / 2r`) within `16 s`, the integrand is smooth and a tensor Gauss–Hermite rule over
+    /// `e_t` (4, 8, 16 nodes a direction until two agree within 1e-7) costs tens of normal
+    /// distribution functions, against the thousand of the disk rule; `None` where it does not
+    /// apply or converge.
+    pub fn disk_radial(
+        &self,
+        distance: f64,
+        u: &Vector3<f64>,
+        cov: &Matrix3<f64>,
+        r: f64,
+    ) -> Option<f64> {
+        // An orthonormal basis (u, v₁, v₂).
+        let helper = if u.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let v1 = u.cross(&helper).normalize();
+        let v2 = u.cross(&v1);
+        let suu = u.dot(&(cov * u));
+        let su1 = u.dot(&(cov * v1));
+        let su2 = u.dot(&(cov * v2));
+        let floor = 1e-12 * (cov.trace().max(0.0) + distance * distance) + 1e-300;
+        let s11 = v1.dot(&(cov * v1)).max(0.0) + floor;
+        let s12 = v1.dot(&(cov * v2));
+        let s22 = v2.dot(&(cov * v2)).max(0.0) + floor;
+        if CUT * (s11 + s22).sqrt() > r {
+            return None;
+        }
+        // Σ_tt = L Lᵀ; k = Σ_ut Σ_tt⁻¹; s² = Σ_uu − k Σ_tu.
+        let l11 = s11.sqrt();
+        let l21 = s12 / l11;
+        let l22 = (s22 - l21 * l21).max(floor).sqrt();
+        let det = s11 * s22 - s12 * s12;
+        if det <= 0.0 {
+            return None;
+        }
+        let k1 = (su1 * s22 - su2 * s12) / det;
+        let k2 = (su2 * s11 - su1 * s12) / det;
+        let s = (suu - k1 * su1 - k2 * su2).max(floor).sqrt();
+        // The integrand in standard coordinates is Φ of an argument whose slope is
+        // √(Σ_uu − s²)/s and whose curvature across the rule is ~ CUT² tr Σ_tt / (2 r s): a
+        // rule symmetric about the mean cannot resolve a step, so both are kept moderate.
+        if suu.max(0.0) > 30.0 * s * s || CUT * CUT * (s11 + s22) > 32.0 * r * s {
+            return None;
+        }
+        let mut previous = f64::NAN;
+        for rule in &self.transverse {
+            let mut total = 0.0;
+            for &(z1, w1) in rule {
+                let e1 = l11 * z1;
+                let mut inner = 0.0;
+                for &(z2, w2) in rule {
+                    let e2 = l21 * z1 + l22 * z2;
+                    let w = (r * r - e1 * e1 - e2 * e2).max(0.0).sqrt();
+                    let centre = distance + k1 * e1 + k2 * e2;
+                    let low = (-w - centre) / s;
+                    let mut g = normal_cdf((w - centre) / s);
+                    if low > -40.0 {
+                        g -= normal_cdf(low);
+                    }
+                    inner += w2 * g;
+                }
+                total += w1 * inner;
+            }
+            if (total - previous).abs() <= 1e-7 {
+                return Some(total.clamp(0.0, 1.0));
+            }
+            previous = total;
+        }
+        None
+    }
+
+    /// `P(‖d‖ ≤ range)` for `d ~ N(mean, cov)` by the disk rule of the module text, for any
+    /// mean and covariance; agrees with 10⁶ samples (tests).
+    pub fn disk_reference(&self, mean: &Vector3<f64>, cov: &Matrix3<f64>, range: f64) -> f64 {
         self.disk_in(&Frame::new(mean, cov), range)
     }
 
@@ -195,6 +456,20 @@ impl LinkQuadrature {
         }
         total * 0.5 * (b1 - a1)
     }
+}
+
+/// `P(‖d‖ ≤ r)` for `d ~ N(μ, σ² I₃)` with `‖μ‖ = m`, closed:
+/// `Φ((r − m)/σ) − Φ((−r − m)/σ) − (σ/m) [φ((r − m)/σ) − φ((r + m)/σ)]` (the distribution
+/// function of a non-central χ₃), with its limit `2Φ(r/σ) − 1 − 2(r/σ) φ(r/σ)` as `m → 0`.
+pub fn isotropic_disk(m: f64, sigma: f64, r: f64) -> f64 {
+    let (a, b) = ((r - m) / sigma, (r + m) / sigma);
+    let p = if m < 1e-6 * sigma {
+        let x = r / sigma;
+        2.0 * normal_cdf(x) - 1.0 - 2.0 * x * normal_density(x)
+    } else {
+        normal_cdf(a) - normal_cdf(-b) - sigma / m * (normal_density(a) - normal_density(b))
+    };
+    p.clamp(0.0, 1.0)
 }
 
 /// The angles `t` with `c = radius · sin t` within `CUT` standard deviations of `mean`.
@@ -336,6 +611,86 @@ mod tests {
             assert!(
                 (got - mc).abs() <= 4.5 * se,
                 "{mean:?}: {got} against {mc} ± {se}"
+            );
+        }
+    }
+
+    /// The fast path agrees with the disk rule within 3e-7 on 3,000 random separations:
+    /// distances from inside to twice the range, spreads from 0.1 % to 30 % of the range,
+    /// elongated and rotated; and it answers most of them.
+    #[test]
+    fn radial_rule_agrees_with_the_disk_rule() {
+        use rand::Rng;
+        let q = LinkQuadrature::new();
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let mut radial = 0;
+        let mut worst = 0.0f64;
+        for _ in 0..3000 {
+            let r: f64 = rng.gen_range(10.0..5000.0);
+            let direction = Vector3::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
+            let mean = direction.normalize() * r * rng.gen_range(0.2..2.0);
+            let rot = nalgebra::Rotation3::from_euler_angles(
+                rng.gen_range(-3.0..3.0),
+                rng.gen_range(-3.0..3.0),
+                rng.gen_range(-3.0..3.0),
+            );
+            let sd = Vector3::from_fn(|_, _| r * 10f64.powf(rng.gen_range(-3.0..-0.5)));
+            let cov = rot * Matrix3::from_diagonal(&sd.component_mul(&sd)) * rot.transpose();
+            let fast = q.disk(&mean, &cov, r);
+            let reference = q.disk_reference(&mean, &cov, r);
+            let u = mean.normalize();
+            if q.disk_radial(mean.norm(), &u, &cov, r).is_some() {
+                radial += 1;
+            }
+            worst = worst.max((fast - reference).abs());
+            assert!(
+                (fast - reference).abs() <= 3e-7,
+                "μ {mean:?} Σ {cov:?} r {r}: {fast} against {reference}"
+            );
+        }
+        assert!(radial > 750, "{radial} of 3000 by the radial rule");
+        eprintln!("{radial} of 3000 by the radial rule; largest difference {worst:.1e}");
+    }
+
+    /// The split rule agrees with the disk rule within 3e-7 on 2,000 random separations whose
+    /// covariance eigenvalues are within a factor 2 of each other (the predictions of an
+    /// isotropic motion model), or two equal and the third up to 5 times them
+    /// (an altitude known otherwise), and answers every one.
+    #[test]
+    fn split_rule_agrees_with_the_disk_rule() {
+        use rand::Rng;
+        let q = LinkQuadrature::new();
+        let mut rng = ChaCha8Rng::seed_from_u64(22);
+        for case in 0..2000 {
+            let r: f64 = rng.gen_range(10.0..5000.0);
+            let direction = Vector3::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
+            let mean = direction.normalize() * r * rng.gen_range(0.0..2.0);
+            let rot = nalgebra::Rotation3::from_euler_angles(
+                rng.gen_range(-3.0..3.0),
+                rng.gen_range(-3.0..3.0),
+                rng.gen_range(-3.0..3.0),
+            );
+            let least = (r * 10f64.powf(rng.gen_range(-3.0..-0.3))).powi(2);
+            let eigen = if case % 4 == 0 {
+                Vector3::repeat(least)
+            } else if case % 4 == 1 {
+                // One direction apart (an altitude), spread up to twice the rest's.
+                Vector3::new(least, least, least * rng.gen_range(1.0..5.0))
+            } else {
+                Vector3::new(
+                    least,
+                    least * rng.gen_range(1.0..2.0),
+                    least * rng.gen_range(1.0..2.0),
+                )
+            };
+            let cov = rot * Matrix3::from_diagonal(&eigen) * rot.transpose();
+            let Some(split) = q.disk_split(&mean, &cov, r) else {
+                panic!("case {case}: μ {mean:?} eigenvalues {eigen:?} r {r}: not answered")
+            };
+            let reference = q.disk_reference(&mean, &cov, r);
+            assert!(
+                (split - reference).abs() <= 3e-7,
+                "μ {mean:?} Σ {cov:?} r {r}: {split} against {reference}"
             );
         }
     }

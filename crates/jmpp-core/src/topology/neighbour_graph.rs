@@ -3,17 +3,21 @@
 //! components of the most likely graph (the links with `P ≥ ½`), and the probability that
 //! the whole graph is connected.
 //!
-//! **Pruning.** Nodes are put in a grid of cubes of side `reach`, the farthest a link can
-//! span at ±9 σ: the range (for path loss, at 8 σ of favourable shadowing) plus 9 times the
-//! largest separation spread of any pair. Only nodes in the same or adjacent cubes are
-//! paired. A pair farther apart than `reach` has a separation more than 9 of its own standard
-//! deviations beyond the range, so `P < 1e-17` (the χ₃ tail): pruning loses no pair with
-//! `P > 1e-6` (a test checks it against all pairs).
+//! **Pruning.** A pair whose means are farther apart than `reach + 4.9 (σ_a + σ_b)` is not
+//! computed, `reach` the farthest a link spans ([`model_reach`]) and `σ` each node's largest
+//! spread: its separation spread along the line between the means is at most `σ_a + σ_b`,
+//! so it is more than 4.9 standard deviations beyond `reach` and `P < 1e-6` (for the disk
+//! `P ≤ Φ(−4.9) < 4.8e-7`; for path loss `P ≤ 2 Φ(−4.9)`). A grid finds the pairs
+//! ([`candidate_pairs`]), a cheap bound ([`LinkQuadrature::upper_bound`]) drops more before
+//! any quadrature, and a test checks against all pairs that none with `P > 1e-6` is lost.
 //!
 //! **Connectivity** is not a function of the link probabilities alone (links that share a
 //! node are dependent), so it is estimated by drawing node positions (nodes independent, as
 //! in the link probabilities) and shadowing (pairs independent), seeded, and counting the
-//! draws whose graph is connected; its standard error is `√(p(1 − p)/draws)`.
+//! draws whose graph is connected; its standard error is `√(p(1 − p)/draws)`. Links with
+//! `P ≥ 1 − 1e-9` are taken as up in every draw (their nodes drawn as one group), and no draw
+//! is made when the answer is fixed: 0 when even the listed links cannot connect the graph,
+//! 1 when the certain ones do.
 
 use crate::topology::link_model::LinkModel;
 use crate::topology::link_probability::LinkQuadrature;
@@ -64,53 +68,90 @@ pub struct PredictedGraph {
 pub const MIN_LINK_PROBABILITY: f64 = 1e-6;
 
 /// The farthest a link can span under `model` (m): the range, or for path loss the range at
-/// 8 σ of favourable shadowing.
+/// 4.9 σ of favourable shadowing, beyond which `P(up | ρ) = Φ(−4.9) < 5e-7`.
 pub fn model_reach(model: &LinkModel) -> f64 {
     match model {
         LinkModel::Disk { range } => *range,
-        LinkModel::PathLoss(p) => p.range_at(-8.0 * p.shadowing),
+        LinkModel::PathLoss(p) => p.range_at(-4.9 * p.shadowing),
     }
 }
 
-/// Candidate pairs `(a, b)`, `a < b`, of nodes within `reach` of each other by their means
-/// (a superset: adjacent grid cubes).
+/// A node's largest position spread: the square root of the largest eigenvalue of `Σ`.
+fn spread_bound(cov: &Matrix3<f64>) -> f64 {
+    (0.5 * (cov + cov.transpose()))
+        .symmetric_eigenvalues()
+        .max()
+        .max(0.0)
+        .sqrt()
+}
+
+/// Standard deviations of the separation beyond the reach at which a pair is not computed:
+/// `Φ(−4.9) < 4.8e-7`.
+pub const PRUNE_SDS: f64 = 4.9;
+
+/// Pairs `(a, b)`, `a < b`, whose means are within `reach + 4.9 (σ_a + σ_b)` of each other,
+/// `σ` each node's largest spread: every pair outside has a separation more than 4.9 of its
+/// own standard deviations (along the line between the means) beyond `reach`.
+///
+/// Nodes with a spread up to the 90th percentile go in a grid of cubes of side
+/// `reach + 9.8 σ₉₀`, where such a pair lies in the same or adjacent cubes; each of the
+/// others is checked against every node.
 pub fn candidate_pairs(nodes: &[NodeForecast], reach: f64) -> Vec<(usize, usize)> {
+    let spreads: Vec<f64> = nodes.iter().map(|n| spread_bound(&n.cov)).collect();
+    let mut sorted = spreads.clone();
+    sorted.sort_by(f64::total_cmp);
+    let typical = sorted.get(sorted.len() * 9 / 10).copied().unwrap_or(0.0);
+    let side = (reach + 2.0 * PRUNE_SDS * typical).max(f64::MIN_POSITIVE);
     let cell = |p: &Vector3<f64>| {
         [
-            (p.x / reach).floor() as i64,
-            (p.y / reach).floor() as i64,
-            (p.z / reach).floor() as i64,
+            (p.x / side).floor() as i64,
+            (p.y / side).floor() as i64,
+            (p.z / side).floor() as i64,
         ]
     };
+    let near = |a: usize, b: usize| {
+        (nodes[a].mean - nodes[b].mean).norm() <= reach + PRUNE_SDS * (spreads[a] + spreads[b])
+    };
     let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let mut wide = Vec::new();
     for (i, n) in nodes.iter().enumerate() {
-        grid.entry(cell(&n.mean)).or_default().push(i);
+        if spreads[i] <= typical {
+            grid.entry(cell(&n.mean)).or_default().push(i);
+        } else {
+            wide.push(i);
+        }
     }
     let mut pairs = Vec::new();
     for (i, n) in nodes.iter().enumerate() {
+        if spreads[i] > typical {
+            continue;
+        }
         let c = cell(&n.mean);
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
                     if let Some(others) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        for &j in others {
-                            if j > i && (nodes[j].mean - n.mean).norm() <= reach {
-                                pairs.push((i, j));
-                            }
-                        }
+                        pairs.extend(
+                            others
+                                .iter()
+                                .filter(|&&j| j > i && near(i, j))
+                                .map(|&j| (i, j)),
+                        );
                     }
                 }
             }
         }
     }
+    for &w in &wide {
+        for (j, &spread) in spreads.iter().enumerate() {
+            // A wide node meets every node; two wide nodes meet once.
+            if j != w && (spread <= typical || j > w) && near(w, j) {
+                pairs.push((w.min(j), w.max(j)));
+            }
+        }
+    }
     pairs.sort_unstable();
     pairs
-}
-
-/// The largest standard deviation of a covariance (the square root of its largest
-/// eigenvalue, bounded above by the trace).
-fn largest_sd(cov: &Matrix3<f64>) -> f64 {
-    cov.symmetric_eigenvalues().max().max(0.0).sqrt()
 }
 
 /// The predicted graph of `nodes` under `model`; `draws` joint draws from `rng` for the
@@ -122,15 +163,15 @@ pub fn predicted_graph(
     draws: usize,
     rng: &mut impl Rng,
 ) -> PredictedGraph {
-    let spread = nodes.iter().map(|n| largest_sd(&n.cov)).fold(0.0, f64::max);
-    // A pair's separation spread is at most √2 times the largest node spread.
-    let reach = model_reach(model) + 9.0 * std::f64::consts::SQRT_2 * spread;
-    let pairs = candidate_pairs(nodes, reach.max(f64::MIN_POSITIVE));
+    let pairs = candidate_pairs(nodes, model_reach(model));
     let mut links = Vec::new();
     let mut expected_degree = vec![0.0; nodes.len()];
     for &(a, b) in &pairs {
         let mean = nodes[a].mean - nodes[b].mean;
         let cov = nodes[a].cov + nodes[b].cov;
+        if quadrature.upper_bound(model, &mean, &cov) <= MIN_LINK_PROBABILITY {
+            continue;
+        }
         let p = quadrature.link_probability(model, &mean, &cov);
         if p > MIN_LINK_PROBABILITY {
             links.push(PredictedLink {
@@ -187,8 +228,13 @@ pub fn components(n: usize, edges: &[(usize, usize)]) -> Vec<Vec<usize>> {
     out
 }
 
+/// A link at least this likely is taken as up in every draw of the connectivity estimate.
+pub const CERTAIN_LINK: f64 = 1.0 - 1e-9;
+
 /// `P(connected)` by joint draws of positions and shadowing over the listed links (a link not
-/// listed has `P ≤ 1e-6` and is taken as down).
+/// listed has `P ≤ 1e-6` and is taken as down; a link with `P ≥ 1 − 1e-9` as up, so the
+/// nodes it joins are drawn as one). Without a draw: 0 when the listed links cannot connect
+/// the graph (every draw would say so), 1 when the certain links alone connect it.
 fn connected_probability(
     nodes: &[NodeForecast],
     model: &LinkModel,
@@ -199,8 +245,36 @@ fn connected_probability(
     if nodes.len() <= 1 {
         return 1.0;
     }
+    let n = nodes.len();
+    let mut possible: Vec<usize> = (0..n).collect();
+    let mut possible_groups = n;
+    let mut certain: Vec<usize> = (0..n).collect();
+    let mut certain_groups = n;
+    for l in links {
+        possible_groups -= join(&mut possible, l.a, l.b);
+        if l.probability >= CERTAIN_LINK {
+            certain_groups -= join(&mut certain, l.a, l.b);
+        }
+    }
+    if possible_groups > 1 {
+        return 0.0;
+    }
+    if certain_groups == 1 {
+        return 1.0;
+    }
     if draws == 0 {
         return f64::NAN;
+    }
+    // The uncertain links, between groups of certainly linked nodes, and the nodes they touch.
+    let group: Vec<usize> = (0..n).map(|i| root(&mut certain, i)).collect();
+    let uncertain: Vec<&PredictedLink> = links
+        .iter()
+        .filter(|l| l.probability < CERTAIN_LINK && group[l.a] != group[l.b])
+        .collect();
+    let mut touched = vec![false; n];
+    for l in &uncertain {
+        touched[l.a] = true;
+        touched[l.b] = true;
     }
     let factors: Vec<Matrix3<f64>> = nodes
         .iter()
@@ -211,17 +285,19 @@ fn connected_probability(
             })
         })
         .collect();
-    let mut positions = vec![Vector3::zeros(); nodes.len()];
-    let mut up = Vec::with_capacity(links.len());
+    let mut positions = vec![Vector3::zeros(); n];
+    let mut parent: Vec<usize> = Vec::with_capacity(n);
     let mut connected = 0usize;
     for _ in 0..draws {
-        for (p, (n, l)) in positions.iter_mut().zip(nodes.iter().zip(&factors)) {
+        for i in (0..n).filter(|&i| touched[i]) {
             let z = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
-            *p = n.mean + l * z;
+            positions[i] = nodes[i].mean + factors[i] * z;
         }
-        up.clear();
-        for link in links {
-            let distance = (positions[link.a] - positions[link.b]).norm();
+        parent.clear();
+        parent.extend_from_slice(&group);
+        let mut groups = certain_groups;
+        for link in &uncertain {
+            let distance_squared = (positions[link.a] - positions[link.b]).norm_squared();
             let range = match model {
                 LinkModel::Disk { range } => *range,
                 LinkModel::PathLoss(p) => {
@@ -229,15 +305,28 @@ fn connected_probability(
                     p.range_at(p.shadowing * x)
                 }
             };
-            if distance <= range {
-                up.push((link.a, link.b));
+            if distance_squared <= range * range {
+                groups -= join(&mut parent, link.a, link.b);
+                if groups == 1 {
+                    break;
+                }
             }
         }
-        if components(nodes.len(), &up).len() == 1 {
+        if groups == 1 {
             connected += 1;
         }
     }
     connected as f64 / draws as f64
+}
+
+/// Join the groups of `a` and `b`; 1 when they were two.
+fn join(parent: &mut [usize], a: usize, b: usize) -> usize {
+    let (ra, rb) = (root(parent, a), root(parent, b));
+    if ra == rb {
+        return 0;
+    }
+    parent[ra.max(rb)] = ra.min(rb);
+    1
 }
 
 #[cfg(test)]
@@ -265,39 +354,54 @@ mod tests {
     }
 
     /// The grid loses no pair with P > 1e-6: every pair computed without pruning that has
-    /// such a probability is listed, with the same probability.
+    /// such a probability is listed, with the same probability; under the disk and under
+    /// path loss, with a fifth of the nodes far less certain than the rest.
     #[test]
     fn pruning_loses_no_likely_pair() {
-        let nodes = swarm(150, 3);
-        let model = LinkModel::Disk { range: 300.0 };
+        let mut nodes = swarm(150, 3);
+        for n in nodes.iter_mut().step_by(5) {
+            n.cov *= 60.0;
+        }
         let q = LinkQuadrature::new();
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let g = predicted_graph(&nodes, &model, &q, 10, &mut rng);
-        let mut all = 0;
-        for a in 0..nodes.len() {
-            for b in a + 1..nodes.len() {
-                let p = q.disk(
-                    &(nodes[a].mean - nodes[b].mean),
-                    &(nodes[a].cov + nodes[b].cov),
-                    300.0,
-                );
-                if p > MIN_LINK_PROBABILITY {
-                    all += 1;
-                    let l = g
-                        .links
-                        .iter()
-                        .find(|l| (l.a, l.b) == (a, b))
-                        .expect("listed");
-                    assert_eq!(l.probability, p);
+        let path_loss = LinkModel::PathLoss(crate::topology::link_model::PathLoss {
+            transmit_power: 20.0,
+            noise_power: -95.0,
+            snr_min: 10.0,
+            reference_loss: 40.0,
+            reference_distance: 1.0,
+            exponent: 3.5,
+            shadowing: 4.0,
+        });
+        for model in [LinkModel::Disk { range: 300.0 }, path_loss] {
+            let mut rng = ChaCha8Rng::seed_from_u64(1);
+            let g = predicted_graph(&nodes, &model, &q, 10, &mut rng);
+            let mut all = 0;
+            for a in 0..nodes.len() {
+                for b in a + 1..nodes.len() {
+                    let p = q.link_probability(
+                        &model,
+                        &(nodes[a].mean - nodes[b].mean),
+                        &(nodes[a].cov + nodes[b].cov),
+                    );
+                    if p > MIN_LINK_PROBABILITY {
+                        all += 1;
+                        let l = g
+                            .links
+                            .iter()
+                            .find(|l| (l.a, l.b) == (a, b))
+                            .expect("listed");
+                        assert_eq!(l.probability, p);
+                    }
                 }
             }
+            assert_eq!(all, g.links.len());
+            assert!(all > 100, "{model:?}: {all} links");
+            assert!(
+                g.pairs_evaluated < nodes.len() * (nodes.len() - 1) / 2 / 2,
+                "{model:?}: {}",
+                g.pairs_evaluated
+            );
         }
-        assert_eq!(all, g.links.len());
-        assert!(
-            g.pairs_evaluated < nodes.len() * (nodes.len() - 1) / 2 / 4,
-            "{}",
-            g.pairs_evaluated
-        );
     }
 
     /// Three nodes 100 m apart in a line with a 150 m range: the joint draws find the
