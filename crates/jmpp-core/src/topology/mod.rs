@@ -10,9 +10,15 @@
 //!   separation is `d ~ N(μᵢ − μⱼ, Σᵢ + Σⱼ)`; computed by quadrature, not by sampling.
 //! * [`link_expiration`]: the link expiration time of Su, Lee & Gerla (2001), the classical
 //!   baseline that ignores uncertainty and manoeuvres.
+//! * [`link_lifetime`]: the residual lifetime of a link that is up, by sampling both nodes'
+//!   trajectories from the motion model: survival, median and 90 % interval.
+//! * [`neighbour_graph`]: every link of a snapshot at a horizon, degrees, components, and
+//!   the probability that the graph is connected; [`forecast`]: each node's predictive
+//!   position at a horizon.
 
 pub mod forecast;
 pub mod link_expiration;
+pub mod link_lifetime;
 pub mod link_model;
 pub mod link_probability;
 pub mod neighbour_graph;
