@@ -4,7 +4,7 @@
 //! it reproduces: [`fig7`] (state estimation), [`fig8`] (prediction against the observation
 //! rate), [`table2`] and [`table3`] (classification, with the baselines), [`fig9`] (against
 //! the measurement noise), [`fig10`] and [`fig11`] (online learning of hyper-parameters and of
-//! new classes); [`classes`] is the labelled-set experiment behind Tables 2–3 and Fig. 9. Beside
+//! new classes), and [`topology`] (predicted links against the truth, the paper's purpose); [`classes`] is the labelled-set experiment behind Tables 2–3 and Fig. 9. Beside
 //! them: the [`demo`] that tours the pipeline on the Table 1 scenario, and the filter
 //! throughput [`bench`](mod@bench). `jmpp reproduce`, `jmpp demo` and `jmpp bench` call this crate; no
 //! product command (`simulate`, `track`, `profile`) depends on it, so a change made for a
@@ -21,6 +21,7 @@ pub mod fig8;
 pub mod fig9;
 pub mod table2;
 pub mod table3;
+pub mod topology;
 
 use clap::{Args, Subcommand};
 
@@ -111,6 +112,8 @@ pub enum Target {
     Fig10(fig10::Fig10Args),
     /// Fig. 11: probability of recognising a new class after n objects of it.
     Fig11(fig11::Fig11Args),
+    /// Predicted link states and lifetimes on simulated swarms, against LET and "persists".
+    Topology(topology::TopologyArgs),
 }
 
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
@@ -122,5 +125,6 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Target::Fig9(a) => fig9::run(a),
         Target::Fig10(a) => fig10::run(a),
         Target::Fig11(a) => fig11::run(a),
+        Target::Topology(a) => topology::run(a),
     }
 }

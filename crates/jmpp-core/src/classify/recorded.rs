@@ -81,6 +81,7 @@ pub fn calibration_scenario_at(
             name: name.clone(),
             objects: crate::classify::registry::TRAINING_OBJECTS_PER_CLASS,
             prior: *prior,
+            formation: false,
         })
         .collect();
     Ok(scenario)

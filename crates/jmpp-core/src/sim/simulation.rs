@@ -45,6 +45,11 @@ pub struct ClassSpec {
     pub objects: usize,
     /// Hyper-parameters `Ψ_c`.
     pub prior: ClassPrior,
+    /// The class flies in formation: its objects share one motion profile, one start heading
+    /// and one sequence of input pulses (a leader's commands), each with its own start
+    /// position and process noise, so their relative positions drift only by the noise.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub formation: bool,
 }
 
 /// The most rows (objects × steps) a scenario may simulate: each takes about 100 bytes
@@ -80,6 +85,12 @@ pub struct Scenario {
     /// Reading of the Gamma prior.
     #[serde(default)]
     pub gamma: GammaParameterisation,
+    /// A bounded area: objects reflect off the walls of `[-b, b]` per axis (horizontal, and
+    /// vertical in 3D), the velocity component across the wall reversed. The motion model
+    /// knows no walls, so predictions across a reflection are off, as they would be for a
+    /// swarm kept in an area.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound: Option<f64>,
 }
 
 /// Errors in a scenario.
@@ -115,6 +126,7 @@ impl Scenario {
                 name: format!("class {}", i + 1),
                 objects: 100,
                 prior,
+                formation: false,
             })
             .collect();
         Scenario {
@@ -130,6 +142,7 @@ impl Scenario {
             observation_rate: 1.0,
             dimensions: Dimensions::Spatial,
             gamma: GammaParameterisation::ShapeScale,
+            bound: None,
         }
     }
 
@@ -174,6 +187,14 @@ impl Scenario {
         }
         if !(0.0..=1.0).contains(&self.observation_rate) {
             return bad("observation_rate", "must be in [0, 1]");
+        }
+        if let Some(b) = self.bound {
+            if !(b.is_finite() && b > 0.0 && b <= 1e8) {
+                return bad("bound", &format!("must be within (0, 1e8] m, got {b}"));
+            }
+            if self.start_half_width > b {
+                return bad("start_half_width", "must be within the bound");
+            }
         }
         for (i, c) in self.classes.iter().enumerate() {
             c.prior
@@ -224,14 +245,26 @@ pub fn simulate(scenario: &Scenario, seed: u64) -> Result<Vec<SimulatedTrack>, S
         .collect())
 }
 
-/// Simulate one object of class `class` with its own random stream.
+/// The random stream a formation class draws its profile, start heading and pulses from.
+fn formation_stream(seed: u64, class: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream((1 << 40) + class as u64);
+    rng
+}
+
+/// Simulate one object of class `class` with its own random stream (a formation class's
+/// profile, heading and pulses from the class's stream).
 pub fn simulate_track(scenario: &Scenario, class: usize, id: usize, seed: u64) -> SimulatedTrack {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(2 * id as u64);
-    let profile = scenario.classes[class]
-        .prior
-        .sample(scenario.gamma, &mut rng);
-    simulate_with_profile(scenario, class, id, seed, profile, rng)
+    let spec = &scenario.classes[class];
+    if spec.formation {
+        let mut shared = formation_stream(seed, class);
+        let profile = spec.prior.sample(scenario.gamma, &mut shared);
+        return simulate_with_profile(scenario, class, id, seed, profile, rng, Some(shared));
+    }
+    let profile = spec.prior.sample(scenario.gamma, &mut rng);
+    simulate_with_profile(scenario, class, id, seed, profile, rng, None)
 }
 
 /// Simulate one object with a given motion profile (e.g. rate 0 everywhere for a pulse-free
@@ -245,7 +278,22 @@ pub fn simulate_track_with_profile(
 ) -> SimulatedTrack {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(2 * id as u64);
-    simulate_with_profile(scenario, class, id, seed, profile, rng)
+    let shared = scenario.classes[class]
+        .formation
+        .then(|| formation_stream(seed, class));
+    simulate_with_profile(scenario, class, id, seed, profile, rng, shared)
+}
+
+/// Draw from the formation's stream when there is one, else from the object's own.
+fn input_draw<T>(
+    shared: &mut Option<ChaCha8Rng>,
+    own: &mut ChaCha8Rng,
+    draw: impl FnOnce(&mut ChaCha8Rng) -> T,
+) -> T {
+    match shared {
+        Some(s) => draw(s),
+        None => draw(own),
+    }
 }
 
 fn simulate_with_profile(
@@ -255,6 +303,7 @@ fn simulate_with_profile(
     seed: u64,
     profile: MotionProfile,
     mut rng: ChaCha8Rng,
+    mut shared: Option<ChaCha8Rng>,
 ) -> SimulatedTrack {
     let mut rng_obs = ChaCha8Rng::seed_from_u64(seed);
     rng_obs.set_stream(2 * id as u64 + 1);
@@ -267,7 +316,7 @@ fn simulate_with_profile(
         scenario.measurement_noise.sqrt(),
     );
     let h = scenario.start_half_width;
-    let heading0 = rng.gen::<f64>() * std::f64::consts::TAU;
+    let heading0 = input_draw(&mut shared, &mut rng, |r| r.gen::<f64>()) * std::f64::consts::TAU;
     let mut x = StateVector::zeros();
     x[0] = rng.gen_range(-h..=h);
     x[1] = rng.gen_range(-h..=h);
@@ -297,10 +346,12 @@ fn simulate_with_profile(
         // Input: spike-and-slab pulses on speed, heading and vertical speed (eq. 3).
         let speed = x[3].hypot(x[4]);
         let heading = x[4].atan2(x[3]);
-        let new_speed = speed + profile.speed.sample_pulse(&mut rng) * dt;
-        let new_heading = heading + profile.heading.sample_pulse(&mut rng) * dt;
+        let new_speed =
+            speed + input_draw(&mut shared, &mut rng, |r| profile.speed.sample_pulse(r)) * dt;
+        let new_heading =
+            heading + input_draw(&mut shared, &mut rng, |r| profile.heading.sample_pulse(r)) * dt;
         let dvz = if spatial {
-            profile.vertical.sample_pulse(&mut rng) * dt
+            input_draw(&mut shared, &mut rng, |r| profile.vertical.sample_pulse(r)) * dt
         } else {
             0.0
         };
@@ -317,6 +368,15 @@ fn simulate_with_profile(
         for i in 0..axes {
             next[i] += sq_p * rng.sample::<f64, _>(StandardNormal);
             next[i + 3] += sq_v * rng.sample::<f64, _>(StandardNormal);
+        }
+        if let Some(b) = scenario.bound {
+            for i in 0..axes {
+                // Reflect off a wall; a step longer than the box ends on the wall.
+                if next[i].abs() > b {
+                    next[i] = (2.0 * b * next[i].signum() - next[i]).clamp(-b, b);
+                    next[i + 3] = -next[i + 3];
+                }
+            }
         }
         x = next;
     }
@@ -447,5 +507,52 @@ mod tests {
             s.validate().unwrap_err().to_string(),
             "classes[1].prior: beta.a must be from 1e-100 to 1e100, got -1"
         );
+    }
+
+    /// A formation's objects keep their relative positions up to the process noise (their
+    /// spread grows like a random walk, not like the spread of free objects), share one
+    /// profile, and a bounded area keeps every true position within its walls.
+    #[test]
+    fn formations_hold_together_and_bounds_hold() {
+        let mut s = Scenario::paper();
+        s.steps = 200;
+        for c in &mut s.classes {
+            c.objects = 5;
+        }
+        s.classes[1].formation = true;
+        s.bound = Some(300.0);
+        let tracks = simulate(&s, 9).unwrap();
+        for t in &tracks {
+            assert!(t.truth.iter().all(|x| (0..3).all(|i| x[i].abs() <= 300.0)));
+        }
+        let spread = |class: usize, k: usize| {
+            let members: Vec<_> = tracks.iter().filter(|t| t.class == class).collect();
+            let first = members[0].truth[k];
+            members[1..]
+                .iter()
+                .map(|t| ((t.truth[k] - first).fixed_rows::<3>(0)).norm())
+                .fold(0.0, f64::max)
+        };
+        // Starts within ±100 m (at most 350 m apart); the same class flying free, without
+        // walls, spreads farther in 100 s.
+        let formation = tracks.iter().filter(|t| t.class == 1).collect::<Vec<_>>();
+        assert!(formation.windows(2).all(|w| w[0].profile == w[1].profile));
+        let mut free = s.clone();
+        free.bound = None;
+        free.classes[1].formation = false;
+        let free_tracks = simulate(&free, 9).unwrap();
+        let free_spread = {
+            let members: Vec<_> = free_tracks.iter().filter(|t| t.class == 1).collect();
+            let first = members[0].truth[100];
+            members[1..]
+                .iter()
+                .map(|t| ((t.truth[100] - first).fixed_rows::<3>(0)).norm())
+                .fold(0.0, f64::max)
+        };
+        assert!(spread(1, 100) < 600.0, "{}", spread(1, 100));
+        assert!(free_spread > spread(1, 100), "{free_spread}");
+        let mut bad = s.clone();
+        bad.bound = Some(50.0);
+        assert!(bad.validate().is_err());
     }
 }
