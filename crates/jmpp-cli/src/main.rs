@@ -6,6 +6,7 @@
 mod discover;
 mod input;
 mod live;
+mod mobility;
 mod online_profile;
 mod profile;
 mod simulate;
@@ -38,6 +39,8 @@ enum Command {
     /// The predicted neighbour graph of the tracks: link probabilities at each horizon, LET,
     /// components and the probability of staying connected.
     Topology(topology::TopologyArgs),
+    /// Write tracks as a mobility trace for network simulators: ns-2 (ns-3) or BonnMotion.
+    Mobility(mobility::MobilityArgs),
     /// Reproduce a figure or table of the paper.
     Reproduce(jmpp_paper::ReproduceArgs),
     /// Measure filter throughput.
@@ -66,6 +69,7 @@ fn main() {
         Command::Profile(a) => profile::run(a),
         Command::Live(a) => live::run(a),
         Command::Topology(a) => topology::run(a),
+        Command::Mobility(a) => mobility::run(a),
         Command::Reproduce(a) => jmpp_paper::run(a),
         Command::Bench(a) => jmpp_paper::bench::run(a),
     };

@@ -33,6 +33,7 @@ pub mod grouped;
 pub mod library;
 #[cfg(feature = "mavlink")]
 pub mod mavlink;
+pub mod mobility_trace;
 pub mod observations;
 pub mod read_report;
 pub mod scenario;
