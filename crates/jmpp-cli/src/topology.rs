@@ -1,15 +1,19 @@
 //! `jmpp topology`: the predicted neighbour graph of the tracks at a snapshot time, at each
 //! horizon: links with their probability under a link model, the link expiration time (LET)
 //! beside each, expected degrees, components and the probability that the graph stays
-//! connected.
+//! connected; and for each link up at the snapshot its residual lifetime (median and 90%
+//! interval from trajectories sampled by the class-blind model) beside its LET.
 
 use crate::input::InputArgs;
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
-use jmpp_core::filter::tracking::estimate_track;
+use jmpp_core::filter::tracking::{estimate_track, predictor_for};
 use jmpp_core::topology::forecast::{position_of, predict_to, velocity_of};
 use jmpp_core::topology::link_expiration::link_expiration_time;
+use jmpp_core::topology::link_lifetime::{
+    link_lifetime, sample_paths, LifetimeSettings, LinkLifetime, SampledPaths,
+};
 use jmpp_core::topology::link_model::{LinkModel, PathLoss};
 use jmpp_core::topology::link_probability::LinkQuadrature;
 use jmpp_core::topology::neighbour_graph::{model_reach, predicted_graph, PredictedGraph};
@@ -50,6 +54,16 @@ pub struct TopologyArgs {
     /// Where to write every link at every horizon (CSV).
     #[arg(long, short, default_value = "links.csv")]
     pub out: PathBuf,
+    /// Where to write the residual lifetime of every link up at the snapshot (CSV): median,
+    /// 90% interval and LET.
+    #[arg(long, default_value = "lifetimes.csv")]
+    pub lifetimes: PathBuf,
+    /// Trajectories sampled per node for the lifetimes (0: no lifetimes).
+    #[arg(long, default_value_t = 300)]
+    pub lifetime_samples: usize,
+    /// Longest lifetime resolved (s); longer ones are reported as beyond it.
+    #[arg(long, default_value_t = 60.0)]
+    pub lifetime_horizon: f64,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -116,7 +130,25 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
         "--max-age must be a non-negative number of seconds"
     );
     anyhow::ensure!(args.draws <= 1_000_000, "--draws must be at most 1,000,000");
-    jmpp_args::output::check_outputs(&args.input.files, &[("--out", args.out.as_path())])?;
+    let lifetime = LifetimeSettings {
+        samples: args.lifetime_samples.max(10),
+        step: 1.0,
+        horizon: args.lifetime_horizon,
+    };
+    lifetime
+        .validate()
+        .map_err(|e| anyhow::anyhow!("--lifetime-samples / --lifetime-horizon: {e}"))?;
+    anyhow::ensure!(
+        args.lifetime_samples == 0 || args.lifetime_samples >= 10,
+        "--lifetime-samples must be 0 (none) or at least 10"
+    );
+    jmpp_args::output::check_outputs(
+        &args.input.files,
+        &[
+            ("--out", args.out.as_path()),
+            ("--lifetimes", args.lifetimes.as_path()),
+        ],
+    )?;
     let input = args.input.read_clean()?;
     // Each track's last filtered state.
     let last: Vec<Option<(f64, jmpp_core::filter::kalman::Gaussian)>> = input
@@ -174,6 +206,60 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
         let dv = velocity_of(&now[a]) - velocity_of(&now[b]);
         link_expiration_time(&dp, &dv, range_for_let)
     };
+    // Lifetimes of the links up now (P ≥ ½ at the snapshot), by sampled trajectories of the
+    // class-blind model.
+    let live_links: Vec<(usize, usize, f64, LinkLifetime)> = if args.lifetime_samples > 0 {
+        let present: Vec<_> = now.iter().map(position_of).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+        rng.set_stream(u64::MAX);
+        let graph = predicted_graph(&present, &link, &quadrature, 0, &mut rng);
+        let live: Vec<(usize, usize, f64)> = graph
+            .links
+            .iter()
+            .filter(|l| l.probability >= 0.5)
+            .map(|l| (l.a, l.b, l.probability))
+            .collect();
+        let mut needed = vec![false; nodes.len()];
+        for &(a, b, _) in &live {
+            needed[a] = true;
+            needed[b] = true;
+        }
+        let predictor = predictor_for(&model);
+        let paths: Vec<Option<SampledPaths>> = needed
+            .par_iter()
+            .enumerate()
+            .map(|(i, &need)| {
+                need.then(|| {
+                    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+                    rng.set_stream(1 << 32 | i as u64);
+                    sample_paths(&predictor, &now[i], &lifetime, &mut rng)
+                })
+            })
+            .collect();
+        live.into_iter()
+            .filter_map(|(a, b, p)| {
+                let (pa, pb) = (paths[a].as_ref()?, paths[b].as_ref()?);
+                link_lifetime(pa, pb, range_for_let, &lifetime).map(|l| (a, b, p, l))
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut out = create_file(&args.lifetimes)?;
+    writeln!(out, "a,b,p_up_now,median_s,low_5_s,high_95_s,let_s")?;
+    for (a, b, p, l) in &live_links {
+        writeln!(
+            out,
+            "{},{},{p:?},{},{},{},{}",
+            report_field(id(*a)),
+            report_field(id(*b)),
+            l.median,
+            l.interval.0,
+            l.interval.1,
+            let_of(*a, *b)
+        )?;
+    }
+    out.finish()?;
     let mut out = create_file(&args.out)?;
     writeln!(out, "horizon_s,a,b,probability,let_s")?;
     for (h, g) in &graphs {
@@ -207,6 +293,13 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
                 "pairs_evaluated": g.pairs_evaluated,
             })).collect::<Vec<_>>(),
             "links_file": args.out,
+            "lifetimes": {
+                "model": "class-blind trajectories, sampled",
+                "samples": args.lifetime_samples,
+                "horizon_s": args.lifetime_horizon,
+                "links": live_links.iter().map(|(a, b, p, l)| serde_json::json!({"a": id(*a), "b": id(*b), "p_up_now": p, "median_s": finite(l.median), "interval_s": [finite(l.interval.0), finite(l.interval.1)], "let_s": finite(let_of(*a, *b))})).collect::<Vec<_>>(),
+                "file": args.lifetimes,
+            },
         })),
         Format::Table => {
             println!(
@@ -237,11 +330,28 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
                     se(g.connected, g.draws)
                 );
             }
+            if !live_links.is_empty() {
+                let mut medians: Vec<f64> = live_links.iter().map(|l| l.3.median).collect();
+                medians.sort_by(f64::total_cmp);
+                println!(
+                    "{} links up now; median residual lifetime {} s (of their medians; beyond {} s is inf)",
+                    live_links.len(),
+                    medians[medians.len() / 2],
+                    args.lifetime_horizon
+                );
+            }
             println!(
-                "every link at every horizon, with its LET: {}",
-                args.out.display()
+                "every link at every horizon, with its LET: {}; lifetimes: {}",
+                args.out.display(),
+                args.lifetimes.display()
             );
         }
     }
     Ok(())
+}
+
+/// A number for JSON: infinite values (a lifetime beyond the horizon, a LET that never ends)
+/// as null.
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
 }

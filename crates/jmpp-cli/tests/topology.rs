@@ -78,6 +78,23 @@ fn two_parting_nodes_and_a_far_one() {
     let first = links.lines().nth(1).unwrap();
     let let_s: f64 = first.rsplit(',').next().unwrap().parse().unwrap();
     assert!((let_s - 20.0).abs() < 1.0, "{first}");
+    // The one link up now: its 90% interval holds the LET of 20 s; its median is shorter (the
+    // first exit of noisy paths comes before the straight line's), yet over 10 s.
+    let live = v["lifetimes"]["links"].as_array().unwrap();
+    assert_eq!(live.len(), 1, "{live:?}");
+    let median = live[0]["median_s"].as_f64().unwrap();
+    let interval: Vec<f64> = live[0]["interval_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!((10.0..=21.0).contains(&median), "{live:?}");
+    assert!(interval[0] <= median && median <= interval[1] && interval[0] < interval[1]);
+    assert!(interval[0] < 20.0 && 20.0 < interval[1], "{live:?}");
+    let file = std::fs::read_to_string(dir.path().join("lifetimes.csv")).unwrap();
+    assert_eq!(file.lines().count(), 2, "{file}");
+    assert!(file.lines().nth(1).unwrap().starts_with("a,b,"));
 }
 
 /// A link model is required, and one only; bad horizons and ranges are refused.
@@ -99,6 +116,17 @@ fn settings_are_checked() {
             "give one",
         ),
         (&["topology", "o.csv", "--range=-1"], "--range must be"),
+        (
+            &[
+                "topology",
+                "o.csv",
+                "--range",
+                "10",
+                "--lifetime-samples",
+                "3",
+            ],
+            "--lifetime-samples",
+        ),
         (
             &["topology", "o.csv", "--range", "10", "--horizon", "1e9"],
             "--horizon values",
