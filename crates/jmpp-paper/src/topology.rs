@@ -44,7 +44,11 @@ use std::io::Write;
 use std::path::PathBuf;
 
 /// The shipped scenarios.
-pub const SCENARIOS: [(&str, &str); 3] = [
+pub const SCENARIOS: [(&str, &str); 4] = [
+    (
+        "topology-open.toml",
+        include_str!("../../../scenarios/topology-open.toml"),
+    ),
     (
         "topology-swarm.toml",
         include_str!("../../../scenarios/topology-swarm.toml"),
@@ -75,7 +79,7 @@ const CLASS_MOMENTS_SEED_OFFSET: u64 = 3_000_017;
 /// Arguments of `jmpp reproduce topology`.
 #[derive(Args, Debug)]
 pub struct TopologyArgs {
-    /// Scenario files (default: the three shipped `scenarios/topology-*.toml`).
+    /// Scenario files (default: the four shipped `scenarios/topology-*.toml`).
     #[arg(long)]
     pub scenario: Vec<PathBuf>,
     /// Disk range (m).
@@ -555,15 +559,17 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
                         r.links[4][hi].brier()
                     );
                 }
-                println!(
-                    "  worst reliability bin (≥ 100 pairs), class-aware: {}",
-                    HORIZONS
-                        .iter()
-                        .enumerate()
-                        .map(|(hi, h)| format!("{h} s {:.3}", r.links[0][hi].worst_bin()))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                );
+                for (m, method) in METHODS.iter().enumerate().take(2) {
+                    println!(
+                        "  worst reliability bin (≥ 100 pairs), {method}: {}",
+                        HORIZONS
+                            .iter()
+                            .enumerate()
+                            .map(|(hi, h)| format!("{h} s {:.3}", r.links[m][hi].worst_bin()))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                }
                 println!("  lifetimes of {} live links:", r.lifetimes[0].links);
                 for (m, s) in r.lifetimes.iter().enumerate() {
                     println!(
