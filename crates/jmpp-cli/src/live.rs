@@ -22,7 +22,7 @@ use jmpp_core::sim::simulation::Scenario;
 use jmpp_engine::event::{ClassEvent, EventBody};
 use jmpp_engine::{
     CentreSettings, DiscoverySettings, Engine, EngineSettings, EngineState, Event,
-    PredictionSettings,
+    PredictionSettings, TopologySettings,
 };
 use jmpp_io::csv_text::report_field;
 use jmpp_io::feeds::{spawn_stdin, spawn_tcp, FeedMessage, FeedOptions};
@@ -101,6 +101,16 @@ pub struct LiveArgs {
     /// A `stats` event every this many seconds of event time (always one at the end).
     #[arg(long)]
     pub stats_every: Option<f64>,
+    /// Topology events under a disk of this range (m): `link_up`, `link_down` and
+    /// `link_break_predicted` between live tracks.
+    #[arg(long)]
+    pub topology_range: Option<f64>,
+    /// Seconds of event time between topology rounds.
+    #[arg(long, default_value_t = 1.0)]
+    pub topology_every: f64,
+    /// Look-ahead of `link_break_predicted` (s).
+    #[arg(long, default_value_t = 10.0)]
+    pub topology_horizon: f64,
     /// Where the events go, one JSON document a line (`-`: standard output).
     #[arg(long, short, default_value = "-")]
     pub out: PathBuf,
@@ -536,6 +546,11 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
         profiling,
         library,
         centres,
+        topology: args.topology_range.map(|range| TopologySettings {
+            link: jmpp_core::topology::link_model::LinkModel::Disk { range },
+            every: args.topology_every,
+            horizon: args.topology_horizon,
+        }),
         discovery: args.discover.then_some(DiscoverySettings {
             recognition: RecognitionSettings {
                 criterion: Criterion::BicWithBackground,

@@ -142,3 +142,49 @@ fn settings_are_checked() {
         assert!(err.contains(message), "{args:?}: {err}");
     }
 }
+
+/// `jmpp live --topology-range`: a pair parting at 10 m/s from 10 m apart comes up, is
+/// predicted to break, and goes down near t = 29, as events among the states.
+#[test]
+fn live_topology_events() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from("track_id,t,x,y,z\n");
+    for k in 0..60 {
+        let t = k as f64;
+        csv += &format!("a,{t},{},0,100\n", -5.0 - 5.0 * t);
+        csv += &format!("b,{t},{},0,100\n", 5.0 + 5.0 * t);
+    }
+    std::fs::write(dir.path().join("obs.csv"), csv).unwrap();
+    let out = jmpp(
+        &[
+            "live",
+            "obs.csv",
+            "--horizon",
+            "0",
+            "--topology-range",
+            "300",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let kinds: Vec<(String, f64)> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v["kind"].as_str().unwrap().starts_with("link"))
+        .map(|v| {
+            (
+                v["kind"].as_str().unwrap().to_string(),
+                v["t"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(kinds.first().unwrap().0, "link_up", "{kinds:?}");
+    assert!(kinds.iter().any(|k| k.0 == "link_break_predicted"));
+    let (kind, t) = kinds.last().unwrap();
+    assert!(kind == "link_down" && (t - 29.0).abs() <= 1.5, "{kinds:?}");
+}

@@ -70,6 +70,9 @@ fn main() {
                 EventBody::ClassDeath(_) => "class_death",
                 EventBody::TrackEnd(_) => "track_end",
                 EventBody::Stats(_) => "stats",
+                EventBody::LinkUp(_) => "link_up",
+                EventBody::LinkBreakPredicted(_) => "link_break_predicted",
+                EventBody::LinkDown(_) => "link_down",
             };
             *kinds.entry(kind).or_default() += 1;
         }

@@ -17,7 +17,7 @@
 //! `docs/design.md` says how their class libraries would merge.
 
 use crate::event::{
-    ClassBy, ClassChange, ClassEvent, EndReason, Estimate, Event, EventBody, Prediction,
+    ClassBy, ClassChange, ClassEvent, EndReason, Estimate, Event, EventBody, LinkEvent, Prediction,
     PredictionEvent, ProfileEvent, StateEvent, Stats, TrackEnd, TrackName, SCHEMA_VERSION,
 };
 use crate::settings::EngineSettings;
@@ -30,6 +30,9 @@ use jmpp_core::filter::tracking::{predict_ahead, TrackFilter};
 use jmpp_core::model::observation::Observation;
 use jmpp_core::profile::acceleration::EstimationNoise;
 use jmpp_core::profile::online::TrackProfile;
+use jmpp_core::topology::forecast::position_of;
+use jmpp_core::topology::link_probability::LinkQuadrature;
+use jmpp_core::topology::neighbour_graph::{predicted_graph, NodeForecast};
 use serde::{Deserialize, Serialize};
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap};
@@ -112,6 +115,12 @@ pub struct EngineState<S> {
     /// Noise calibrations of rate-invariant profiles by (interval key, no altitude).
     #[serde(default)]
     calibrations: Vec<((u64, bool), EstimationNoise)>,
+    /// The next topology round.
+    #[serde(default)]
+    next_topology: Option<f64>,
+    /// Links up at the last topology round, sorted, with whether their break was predicted.
+    #[serde(default)]
+    links: Vec<(TrackName, TrackName, bool)>,
 }
 
 impl<S> EngineState<S> {
@@ -135,6 +144,11 @@ pub struct Engine<F: Filter> {
     library: Option<LibraryPosterior>,
     /// Scratch for predictions.
     predicted: Vec<Gaussian>,
+}
+
+/// Tracks in name order: source, then id.
+fn order(a: &TrackName, b: &TrackName) -> Ordering {
+    a.source.cmp(&b.source).then_with(|| a.track.cmp(&b.track))
 }
 
 /// The next multiple of `every` after `t`.
@@ -168,6 +182,8 @@ where
             recognizer,
             recognizer_events: 0,
             calibrations: Vec::new(),
+            next_topology: None,
+            links: Vec::new(),
         };
         Ok(Self::from_state(filter, state))
     }
@@ -615,6 +631,16 @@ where
                 self.state.next_round = Some(next_multiple(watermark, every));
             }
         }
+        if let Some(every) = self.state.settings.topology.map(|t| t.every) {
+            let next = *self
+                .state
+                .next_topology
+                .get_or_insert_with(|| next_multiple(watermark, every));
+            if watermark >= next {
+                self.topology_round(watermark, out);
+                self.state.next_topology = Some(next_multiple(watermark, every));
+            }
+        }
         if let Some(every) = self.state.settings.stats_every {
             let next = *self
                 .state
@@ -625,6 +651,132 @@ where
                 self.emit(watermark, EventBody::Stats(stats), out);
                 self.state.next_stats = Some(next_multiple(watermark, every));
             }
+        }
+    }
+
+    /// One topology round at the watermark `t` (see [`crate::TopologySettings`]).
+    fn topology_round(&mut self, t: f64, out: &mut Vec<Event>) {
+        let Some(settings) = self.state.settings.topology else {
+            return;
+        };
+        // Live tracks with an estimate, by name, each predicted to `t` and `t + horizon`.
+        let mut nodes: Vec<(TrackName, F::State)> = self
+            .state
+            .slots
+            .iter()
+            .flatten()
+            .filter_map(|track| {
+                let (at, s) = track.filter.estimate()?;
+                let mut s = *s;
+                if t > at {
+                    self.filter.predict(&mut s, t - at);
+                }
+                Some((track.name.clone(), s))
+            })
+            .collect();
+        nodes.sort_by(|a, b| order(&a.0, &b.0));
+        let ahead = |s: &F::State, dt: f64| {
+            let mut s = *s;
+            self.filter.predict(&mut s, dt);
+            position_of(&self.filter.gaussian(&s))
+        };
+        let now: Vec<NodeForecast> = nodes
+            .iter()
+            .map(|(_, s)| position_of(&self.filter.gaussian(s)))
+            .collect();
+        let later: Vec<NodeForecast> = nodes
+            .iter()
+            .map(|(_, s)| ahead(s, settings.horizon))
+            .collect();
+        let quadrature = LinkQuadrature::new();
+        let mut no_draws = rand::rngs::mock::StepRng::new(0, 0);
+        let graph = predicted_graph(&now, &settings.link, &quadrature, 0, &mut no_draws);
+        let up: Vec<(usize, usize, f64)> = graph
+            .links
+            .iter()
+            .filter(|l| l.probability >= 0.5)
+            .map(|l| (l.a, l.b, l.probability))
+            .collect();
+        let was: HashMap<(&TrackName, &TrackName), bool> = self
+            .state
+            .links
+            .iter()
+            .map(|(a, b, broken)| ((a, b), *broken))
+            .collect();
+        let mut events = Vec::new();
+        let mut links = Vec::with_capacity(up.len());
+        let mut still = std::collections::HashSet::new();
+        for &(a, b, p) in &up {
+            let (na, nb) = (&nodes[a].0, &nodes[b].0);
+            let event = |probability_at_horizon, break_in_s| LinkEvent {
+                a: na.clone(),
+                b: nb.clone(),
+                probability: p,
+                probability_at_horizon,
+                break_in_s,
+            };
+            let predicted = was.get(&(na, nb)).copied();
+            if predicted.is_none() {
+                events.push(EventBody::LinkUp(event(None, None)));
+            } else {
+                still.insert((na.clone(), nb.clone()));
+            }
+            let probability_at = |dt: f64| {
+                let (fa, fb) = (ahead(&nodes[a].1, dt), ahead(&nodes[b].1, dt));
+                quadrature.link_probability(
+                    &settings.link,
+                    &(fa.mean - fb.mean),
+                    &(fa.cov + fb.cov),
+                )
+            };
+            let (fa, fb) = (&later[a], &later[b]);
+            let p_h = quadrature.link_probability(
+                &settings.link,
+                &(fa.mean - fb.mean),
+                &(fa.cov + fb.cov),
+            );
+            let mut broken = predicted.unwrap_or(false);
+            if p_h < 0.5 && !broken {
+                // P(up) is ≥ ½ now and < ½ at the horizon: bisect for where it falls to ½.
+                let (mut lo, mut hi) = (0.0, settings.horizon);
+                for _ in 0..12 {
+                    let mid = 0.5 * (lo + hi);
+                    if probability_at(mid) >= 0.5 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                events.push(EventBody::LinkBreakPredicted(event(
+                    Some(p_h),
+                    Some(0.5 * (lo + hi)),
+                )));
+                broken = true;
+            } else if p_h >= 0.5 {
+                broken = false;
+            }
+            links.push((na.clone(), nb.clone(), broken));
+        }
+        for (a, b, _) in &self.state.links {
+            if !still.contains(&(a.clone(), b.clone())) {
+                let p = nodes
+                    .binary_search_by(|n| order(&n.0, a))
+                    .ok()
+                    .zip(nodes.binary_search_by(|n| order(&n.0, b)).ok())
+                    .and_then(|(i, j)| graph.links.iter().find(|l| (l.a, l.b) == (i, j)))
+                    .map_or(0.0, |l| l.probability);
+                events.push(EventBody::LinkDown(LinkEvent {
+                    a: a.clone(),
+                    b: b.clone(),
+                    probability: p,
+                    probability_at_horizon: None,
+                    break_in_s: None,
+                }));
+            }
+        }
+        self.state.links = links;
+        for e in events {
+            self.emit(t, e, out);
         }
     }
 

@@ -45,12 +45,18 @@ pub enum EventBody {
     ClassDeath(ClassChange),
     /// A track ended.
     TrackEnd(TrackEnd),
+    /// A link's probability now reached ½.
+    LinkUp(LinkEvent),
+    /// A link up now is predicted to break within the topology horizon.
+    LinkBreakPredicted(LinkEvent),
+    /// A link's probability now fell below ½, or one of its tracks ended.
+    LinkDown(LinkEvent),
     /// Counters.
     Stats(Stats),
 }
 
 /// A track as events name it.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct TrackName {
     /// The source it came from.
     pub source: Arc<str>,
@@ -183,6 +189,23 @@ pub enum EndReason {
     Gap,
     /// The input ended.
     EndOfInput,
+}
+
+/// A link between two live tracks (`a` before `b` by source, then id).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LinkEvent {
+    /// One end.
+    pub a: TrackName,
+    /// The other end.
+    pub b: TrackName,
+    /// `P(link up)` at the event time (0 when a track ended).
+    pub probability: f64,
+    /// `link_break_predicted`: `P(link up)` at the horizon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probability_at_horizon: Option<f64>,
+    /// `link_break_predicted`: seconds from the event time until `P(link up)` falls to ½.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub break_in_s: Option<f64>,
 }
 
 /// A track's end.

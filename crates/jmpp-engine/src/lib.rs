@@ -33,4 +33,6 @@ pub mod settings;
 
 pub use engine::{Engine, EngineState};
 pub use event::{Event, EventBody, Stats, SCHEMA_VERSION};
-pub use settings::{CentreSettings, DiscoverySettings, EngineSettings, PredictionSettings};
+pub use settings::{
+    CentreSettings, DiscoverySettings, EngineSettings, PredictionSettings, TopologySettings,
+};

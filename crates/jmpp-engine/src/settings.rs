@@ -40,6 +40,27 @@ pub struct EngineSettings {
     /// Absent in checkpoints that predate it.
     #[serde(default)]
     pub centres: Option<CentreSettings>,
+    /// Topology events between live tracks; `None`: none. Absent in checkpoints that
+    /// predate it.
+    #[serde(default)]
+    pub topology: Option<TopologySettings>,
+}
+
+/// Topology events: every `every` seconds of event time, each live track's state predicted
+/// to the watermark and to `horizon` after it (the engine's filter, class-blind), and the
+/// link probabilities between them under `link`
+/// ([`jmpp_core::topology::neighbour_graph::predicted_graph`]). A link is up while its
+/// probability now is at least ½: `link_up` when it becomes so, `link_down` when it stops
+/// (or a track ends), and `link_break_predicted` once for an up link whose probability at the
+/// horizon is below ½, with the time at which it falls to ½.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TopologySettings {
+    /// When a link is up.
+    pub link: jmpp_core::topology::link_model::LinkModel,
+    /// Seconds of event time between topology rounds.
+    pub every: f64,
+    /// Look-ahead of the break prediction (s).
+    pub horizon: f64,
 }
 
 /// Classification by a discovered library's class centres, as `jmpp profile --classes
@@ -101,6 +122,7 @@ impl EngineSettings {
             library: None,
             discovery: None,
             centres: None,
+            topology: None,
         }
     }
 
@@ -136,6 +158,18 @@ impl EngineSettings {
         }
         if let Some(s) = self.stats_every {
             positive("the stats interval", s)?;
+        }
+        if let Some(t) = &self.topology {
+            positive("the topology interval", t.every)?;
+            positive("the topology horizon", t.horizon)?;
+            match t.link {
+                jmpp_core::topology::link_model::LinkModel::Disk { range } => {
+                    if !(range.is_finite() && range > 0.0) {
+                        return Err(format!("the link range must be positive, got {range}"));
+                    }
+                }
+                jmpp_core::topology::link_model::LinkModel::PathLoss(p) => p.validate()?,
+            }
         }
         if let Some(p) = &self.profiling {
             positive("the segment duration", p.segment_duration)?;

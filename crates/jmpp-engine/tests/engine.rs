@@ -262,3 +262,101 @@ fn non_finite_observations_are_counted() {
     let s = engine.stats();
     assert_eq!((s.observations, s.non_finite, s.states), (3, 2, 1));
 }
+
+/// Two tracks 10 m apart at t = 0, parting at 10 m/s along x, and a third 50 km away, under a
+/// 300 m disk: the link comes up at the first round and no link reaches the far track; its
+/// break is predicted before it happens, for about the time the distance reaches the range
+/// (t = 29); it goes down at 29 ± 1.5 s; a resumed checkpoint gives the same events.
+#[test]
+fn a_parting_pair_comes_up_is_predicted_to_break_and_goes_down() {
+    let model = LinearModel::paper(1.0);
+    let filter = AxisKalman::new(model).unwrap();
+    let settings = EngineSettings {
+        topology: Some(jmpp_engine::TopologySettings {
+            link: jmpp_core::topology::link_model::LinkModel::Disk { range: 300.0 },
+            every: 1.0,
+            horizon: 10.0,
+        }),
+        ..EngineSettings::new(model)
+    };
+    let tracks: Vec<Track> = ["a", "b", "far"]
+        .iter()
+        .map(|id| Track {
+            id: id.to_string(),
+            rows: Vec::new(),
+            attributes: Vec::new(),
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for k in 0..60 {
+        let t = k as f64;
+        for (i, x) in [-5.0 - 5.0 * t, 5.0 + 5.0 * t, 50_000.0]
+            .into_iter()
+            .enumerate()
+        {
+            rows.push((
+                i,
+                Observation {
+                    t,
+                    measurement: Some(Measurement::full(x, 0.0, 100.0)),
+                },
+            ));
+        }
+    }
+    let mut engine = Engine::new(filter, settings.clone()).unwrap();
+    let events = run(&mut engine, &tracks, &rows);
+    let links: Vec<(f64, &EventBody)> = events
+        .iter()
+        .filter(|e| {
+            matches!(
+                e.body,
+                EventBody::LinkUp(_) | EventBody::LinkDown(_) | EventBody::LinkBreakPredicted(_)
+            )
+        })
+        .map(|e| (e.t, &e.body))
+        .collect();
+    for (_, body) in &links {
+        let (EventBody::LinkUp(l) | EventBody::LinkDown(l) | EventBody::LinkBreakPredicted(l)) =
+            body
+        else {
+            unreachable!()
+        };
+        assert_eq!((&*l.a.track, &*l.b.track), ("a", "b"));
+    }
+    assert!(
+        matches!(links[0], (t, EventBody::LinkUp(_)) if t <= 1.0),
+        "{links:?}"
+    );
+    let (down, _) = *links.last().unwrap();
+    assert!(matches!(links.last().unwrap().1, EventBody::LinkDown(_)));
+    assert!((down - 29.0).abs() <= 1.5, "down at {down}");
+    let last_break = links
+        .iter()
+        .rev()
+        .find_map(|(t, b)| match b {
+            EventBody::LinkBreakPredicted(l) => Some(t + l.break_in_s.unwrap()),
+            _ => None,
+        })
+        .expect("a predicted break");
+    assert!(
+        (last_break - 29.0).abs() <= 2.0,
+        "predicted for {last_break}"
+    );
+    // Resume from a checkpoint halfway: the same events after it.
+    let mut first = Engine::new(filter, settings).unwrap();
+    let mut out = Vec::new();
+    let half = rows.len() / 2;
+    for (i, r) in &rows[..half] {
+        first.push("sim", &tracks[*i].id, r, &mut out);
+    }
+    let state = serde_json::to_string(&first.state()).unwrap();
+    let mut resumed: Engine<AxisKalman> =
+        Engine::from_state(filter, serde_json::from_str(&state).unwrap());
+    let mut rest = Vec::new();
+    for (i, r) in &rows[half..] {
+        resumed.push("sim", &tracks[*i].id, r, &mut rest);
+    }
+    resumed.finish(&mut rest);
+    out.extend(rest);
+    assert_eq!(out, events);
+}

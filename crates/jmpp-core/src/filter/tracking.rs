@@ -49,6 +49,11 @@ impl<S: Copy> TrackFilter<S> {
         self.state.is_some()
     }
 
+    /// The latest estimate and the time of the row it is for.
+    pub fn estimate(&self) -> Option<(f64, &S)> {
+        self.state.as_ref().map(|s| (self.last_t, s))
+    }
+
     /// Feed one row; the estimate after it, when there is one.
     #[inline]
     pub fn push<F: Filter<State = S>>(&mut self, filter: &F, row: &Observation) -> Option<&S> {
