@@ -22,6 +22,7 @@ pub mod fig9;
 pub mod table2;
 pub mod table3;
 pub mod topology;
+pub mod topology_real;
 
 use clap::{Args, Subcommand};
 
@@ -114,6 +115,8 @@ pub enum Target {
     Fig11(fig11::Fig11Args),
     /// Predicted link states and lifetimes on simulated swarms, against LET and "persists".
     Topology(topology::TopologyArgs),
+    /// Predicted link states against a recording's positions, against LET and "persists".
+    TopologyReal(topology_real::TopologyRealArgs),
 }
 
 pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
@@ -126,5 +129,6 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Target::Fig10(a) => fig10::run(a),
         Target::Fig11(a) => fig11::run(a),
         Target::Topology(a) => topology::run(a),
+        Target::TopologyReal(a) => topology_real::run(a),
     }
 }

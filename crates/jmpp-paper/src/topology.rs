@@ -113,7 +113,8 @@ pub struct LinkScore {
 }
 
 impl LinkScore {
-    fn add(&mut self, p: f64, up: bool) {
+    /// Score a prediction `p` of a link that is `up` or not.
+    pub fn add(&mut self, p: f64, up: bool) {
         let y = if up { 1.0 } else { 0.0 };
         self.pairs += 1;
         self.up += up as usize;
@@ -126,7 +127,8 @@ impl LinkScore {
         self.bins[b].2 += up as usize;
     }
 
-    fn merge(&mut self, o: &LinkScore) {
+    /// Add another's counts.
+    pub fn merge(&mut self, o: &LinkScore) {
         self.pairs += o.pairs;
         self.up += o.up;
         self.brier_sum += o.brier_sum;
@@ -136,6 +138,16 @@ impl LinkScore {
             a.1 += b.1;
             a.2 += b.2;
         }
+    }
+
+    /// The scores of one constant answer, the fraction up, over `n` pairs of which `up` are.
+    pub fn constant(n: usize, up: usize) -> LinkScore {
+        let rate = up as f64 / n.max(1) as f64;
+        let mut s = LinkScore::default();
+        for k in 0..n {
+            s.add(rate, k < up);
+        }
+        s
     }
 
     /// Mean Brier score.
@@ -396,15 +408,7 @@ pub fn compute(
     // The base rate: the fraction up over all scored pair-instants, as one constant answer.
     let blind: Vec<(usize, usize)> = links[1].iter().map(|s| (s.pairs, s.up)).collect();
     for (base, (n, up)) in links[4].iter_mut().zip(blind) {
-        let rate = up as f64 / n.max(1) as f64;
-        let mut s = LinkScore::default();
-        for _ in 0..up {
-            s.add(rate, true);
-        }
-        for _ in 0..n - up {
-            s.add(rate, false);
-        }
-        *base = s;
+        *base = LinkScore::constant(n, up);
     }
     Ok(ScenarioResult {
         scenario: scenario.name.clone(),
