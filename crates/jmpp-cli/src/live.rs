@@ -115,7 +115,8 @@ pub struct LiveArgs {
     #[arg(long, short, default_value = "-")]
     pub out: PathBuf,
     /// Also write CSV files per event kind into this directory: states.csv and
-    /// predictions.csv (the layouts of `jmpp track`), classes.csv, track_ends.csv.
+    /// predictions.csv (the layouts of `jmpp track`), classes.csv, track_ends.csv, and
+    /// links.csv with `--topology-range`.
     #[arg(long)]
     pub csv_dir: Option<PathBuf>,
     /// Write the engine's whole state to this file (atomically) every --checkpoint-every
@@ -184,6 +185,7 @@ struct Sinks {
     predictions: Option<std::io::BufWriter<std::fs::File>>,
     classes: Option<std::io::BufWriter<std::fs::File>>,
     ends: Option<std::io::BufWriter<std::fs::File>>,
+    links: Option<std::io::BufWriter<std::fs::File>>,
     /// Class names of the library, for classes.csv.
     names: Vec<String>,
     /// Class names of a discovered library, for classes.csv.
@@ -230,6 +232,7 @@ impl Sinks {
             predictions: None,
             classes: None,
             ends: None,
+            links: None,
             names,
             centre_names,
             events: 0,
@@ -253,6 +256,13 @@ impl Sinks {
                 "track_ends.csv",
                 "t,source,track_id,reason,rows,states",
             )?);
+            if args.topology_range.is_some() {
+                sinks.links = Some(create(
+                    dir,
+                    "links.csv",
+                    "t,kind,source_a,track_a,source_b,track_b,probability,probability_at_horizon,break_in_s",
+                )?);
+            }
         }
         Ok(sinks)
     }
@@ -300,6 +310,28 @@ impl Sinks {
                     )?;
                 }
             }
+            EventBody::LinkUp(l) | EventBody::LinkBreakPredicted(l) | EventBody::LinkDown(l) => {
+                if let Some(w) = &mut self.links {
+                    let kind = match &e.body {
+                        EventBody::LinkUp(_) => "link_up",
+                        EventBody::LinkBreakPredicted(_) => "link_break_predicted",
+                        _ => "link_down",
+                    };
+                    let optional = |x: Option<f64>| x.map_or(String::new(), |x| x.to_string());
+                    writeln!(
+                        w,
+                        "{},{kind},{},{},{},{},{},{},{}",
+                        e.t,
+                        report_field(&l.a.source),
+                        report_field(&l.a.track),
+                        report_field(&l.b.source),
+                        report_field(&l.b.track),
+                        l.probability,
+                        optional(l.probability_at_horizon),
+                        optional(l.break_in_s)
+                    )?;
+                }
+            }
             _ => {}
         }
         Ok(())
@@ -312,6 +344,7 @@ impl Sinks {
             &mut self.predictions,
             &mut self.classes,
             &mut self.ends,
+            &mut self.links,
         ]
         .into_iter()
         .flatten()

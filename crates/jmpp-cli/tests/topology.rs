@@ -163,6 +163,8 @@ fn live_topology_events() {
             "0",
             "--topology-range",
             "300",
+            "--csv-dir",
+            "live",
         ],
         dir.path(),
     );
@@ -187,4 +189,15 @@ fn live_topology_events() {
     assert!(kinds.iter().any(|k| k.0 == "link_break_predicted"));
     let (kind, t) = kinds.last().unwrap();
     assert!(kind == "link_down" && (t - 29.0).abs() <= 1.5, "{kinds:?}");
+    // The same events, a row each, in live/links.csv.
+    let rows = std::fs::read_to_string(dir.path().join("live/links.csv")).unwrap();
+    let csv_kinds: Vec<&str> = rows
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(
+        csv_kinds,
+        kinds.iter().map(|k| k.0.as_str()).collect::<Vec<_>>()
+    );
 }
