@@ -144,11 +144,25 @@ pub struct Engine<F: Filter> {
     library: Option<LibraryPosterior>,
     /// Scratch for predictions.
     predicted: Vec<Gaussian>,
+    /// Quadrature rules of the topology rounds, made once (a 256-node Gauss–Legendre rule
+    /// is an eigendecomposition).
+    quadrature: Option<LinkQuadrature>,
 }
 
 /// Tracks in name order: source, then id.
 fn order(a: &TrackName, b: &TrackName) -> Ordering {
     a.source.cmp(&b.source).then_with(|| a.track.cmp(&b.track))
+}
+
+/// Whether a periodic task scheduled at `next` (first the multiple of `every` after the
+/// first watermark) is due at `watermark`; when it is, `next` moves to the multiple after.
+fn due(next: &mut Option<f64>, watermark: f64, every: f64) -> bool {
+    let at = *next.get_or_insert_with(|| next_multiple(watermark, every));
+    if watermark < at {
+        return false;
+    }
+    *next = Some(next_multiple(watermark, every));
+    true
 }
 
 /// The next multiple of `every` after `t`.
@@ -211,6 +225,7 @@ where
             index,
             library,
             predicted: Vec::new(),
+            quadrature: None,
         }
     }
 
@@ -601,15 +616,12 @@ where
         }))
     }
 
-    /// The watermark moved to `watermark`: sweep silent tracks, run discovery, emit stats.
+    /// The watermark moved to `watermark`: sweep silent tracks, run discovery and topology
+    /// rounds, emit stats.
     fn advance(&mut self, watermark: f64, out: &mut Vec<Event>) {
         let timeout = self.state.settings.idle_timeout;
         let sweep_every = timeout / 4.0;
-        let next = *self
-            .state
-            .next_sweep
-            .get_or_insert_with(|| next_multiple(watermark, sweep_every));
-        if watermark >= next {
+        if due(&mut self.state.next_sweep, watermark, sweep_every) {
             for slot in 0..self.state.slots.len() {
                 let idle = self.state.slots[slot]
                     .as_ref()
@@ -619,37 +631,21 @@ where
                     self.end(slot, watermark, EndReason::Idle, out);
                 }
             }
-            self.state.next_sweep = Some(next_multiple(watermark, sweep_every));
         }
         if let Some(every) = self.state.settings.discovery.map(|d| d.every) {
-            let next = *self
-                .state
-                .next_round
-                .get_or_insert_with(|| next_multiple(watermark, every));
-            if watermark >= next {
+            if due(&mut self.state.next_round, watermark, every) {
                 self.discovery_round(watermark, out);
-                self.state.next_round = Some(next_multiple(watermark, every));
             }
         }
         if let Some(every) = self.state.settings.topology.map(|t| t.every) {
-            let next = *self
-                .state
-                .next_topology
-                .get_or_insert_with(|| next_multiple(watermark, every));
-            if watermark >= next {
+            if due(&mut self.state.next_topology, watermark, every) {
                 self.topology_round(watermark, out);
-                self.state.next_topology = Some(next_multiple(watermark, every));
             }
         }
         if let Some(every) = self.state.settings.stats_every {
-            let next = *self
-                .state
-                .next_stats
-                .get_or_insert_with(|| next_multiple(watermark, every));
-            if watermark >= next {
+            if due(&mut self.state.next_stats, watermark, every) {
                 let stats = self.stats();
                 self.emit(watermark, EventBody::Stats(stats), out);
-                self.state.next_stats = Some(next_multiple(watermark, every));
             }
         }
     }
@@ -688,9 +684,9 @@ where
             .iter()
             .map(|(_, s)| ahead(s, settings.horizon))
             .collect();
-        let quadrature = LinkQuadrature::new();
+        let quadrature = &*self.quadrature.get_or_insert_with(LinkQuadrature::new);
         let mut no_draws = rand::rngs::mock::StepRng::new(0, 0);
-        let graph = predicted_graph(&now, &settings.link, &quadrature, 0, &mut no_draws);
+        let graph = predicted_graph(&now, &settings.link, quadrature, 0, &mut no_draws);
         let up: Vec<(usize, usize, f64)> = graph
             .links
             .iter()

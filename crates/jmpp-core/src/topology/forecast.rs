@@ -1,8 +1,8 @@
 //! Each node's predictive position at a horizon, class-blind: its last filtered state
 //! predicted forward by the motion model with the folded input (Step 1's time update,
 //! [`crate::filter::tracking::predictor_for`]), from its own time to the snapshot time plus
-//! the horizon. The class-aware form (the class's input statistics in the time update,
-//! [`crate::predict::class_aware`]) is not wired in yet.
+//! the horizon. A class-aware forecast predicts with a class's filter instead
+//! ([`crate::predict::class_aware::ProfileAwareKalman`], as `jmpp reproduce topology` does).
 
 use crate::filter::kalman::{Filter, Gaussian};
 use crate::filter::tracking::predictor_for;

@@ -279,42 +279,32 @@ impl LinkQuadrature {
         if rest.iter().any(|&(_, sd)| sd > limit * sigma) {
             return None;
         }
-        match rest.as_slice() {
-            [] => Some(isotropic_disk(mean.norm(), sigma, r)),
-            [(a, _)] => {
-                let mut previous = f64::NAN;
-                for rule in &self.line {
-                    let total: f64 = rule
-                        .iter()
-                        .map(|&(z, w)| w * isotropic_disk((mean + a * z).norm(), sigma, r))
-                        .sum();
-                    if (total - previous).abs() <= 1e-7 {
-                        return Some(total.clamp(0.0, 1.0));
-                    }
-                    previous = total;
-                }
-                None
+        // One rest direction: its own rule, the other a single point at 0; two: a tensor rule.
+        let (rules, a, b) = match rest.as_slice() {
+            [] => return Some(isotropic_disk(mean.norm(), sigma, r)),
+            [(a, _)] => (&self.line, *a, None),
+            [(a, _), (b, _), ..] => (&self.hermite, *a, Some(*b)),
+        };
+        let centre = [(0.0, 1.0)];
+        let b_axis = b.unwrap_or_else(Vector3::zeros);
+        let mut previous = f64::NAN;
+        for rule in rules {
+            let across: &[(f64, f64)] = if b.is_some() { rule } else { &centre };
+            let mut total = 0.0;
+            for &(z1, w1) in rule {
+                let c = mean + a * z1;
+                let inner: f64 = across
+                    .iter()
+                    .map(|&(z2, w2)| w2 * isotropic_disk((c + b_axis * z2).norm(), sigma, r))
+                    .sum();
+                total += w1 * inner;
             }
-            [(a, _), (b, _), ..] => {
-                let mut previous = f64::NAN;
-                for rule in &self.hermite {
-                    let mut total = 0.0;
-                    for &(z1, w1) in rule {
-                        let c = mean + a * z1;
-                        let inner: f64 = rule
-                            .iter()
-                            .map(|&(z2, w2)| w2 * isotropic_disk((c + b * z2).norm(), sigma, r))
-                            .sum();
-                        total += w1 * inner;
-                    }
-                    if (total - previous).abs() <= 1e-7 {
-                        return Some(total.clamp(0.0, 1.0));
-                    }
-                    previous = total;
-                }
-                None
+            if (total - previous).abs() <= 1e-7 {
+                return Some(total.clamp(0.0, 1.0));
             }
+            previous = total;
         }
+        None
     }
 
     /// `P(‖d‖ ≤ r)` in the frame of the mean: `d = (‖μ‖ + e_u) u + e_t` with `e_t` the
@@ -537,6 +527,15 @@ mod tests {
         (p, (p * (1.0 - p) / n as f64).sqrt().max(1.0 / n as f64))
     }
 
+    fn random_rotation(rng: &mut ChaCha8Rng) -> nalgebra::Rotation3<f64> {
+        use rand::Rng;
+        nalgebra::Rotation3::from_euler_angles(
+            rng.gen_range(-3.0..3.0),
+            rng.gen_range(-3.0..3.0),
+            rng.gen_range(-3.0..3.0),
+        )
+    }
+
     fn cases() -> Vec<(Vector3<f64>, Matrix3<f64>, f64)> {
         let rot = nalgebra::Rotation3::from_euler_angles(0.3, -0.7, 1.1);
         let elongated =
@@ -629,11 +628,7 @@ mod tests {
             let r: f64 = rng.gen_range(10.0..5000.0);
             let direction = Vector3::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
             let mean = direction.normalize() * r * rng.gen_range(0.2..2.0);
-            let rot = nalgebra::Rotation3::from_euler_angles(
-                rng.gen_range(-3.0..3.0),
-                rng.gen_range(-3.0..3.0),
-                rng.gen_range(-3.0..3.0),
-            );
+            let rot = random_rotation(&mut rng);
             let sd = Vector3::from_fn(|_, _| r * 10f64.powf(rng.gen_range(-3.0..-0.5)));
             let cov = rot * Matrix3::from_diagonal(&sd.component_mul(&sd)) * rot.transpose();
             let fast = q.disk(&mean, &cov, r);
@@ -665,11 +660,7 @@ mod tests {
             let r: f64 = rng.gen_range(10.0..5000.0);
             let direction = Vector3::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
             let mean = direction.normalize() * r * rng.gen_range(0.0..2.0);
-            let rot = nalgebra::Rotation3::from_euler_angles(
-                rng.gen_range(-3.0..3.0),
-                rng.gen_range(-3.0..3.0),
-                rng.gen_range(-3.0..3.0),
-            );
+            let rot = random_rotation(&mut rng);
             let least = (r * 10f64.powf(rng.gen_range(-3.0..-0.3))).powi(2);
             let eigen = if case % 4 == 0 {
                 Vector3::repeat(least)
