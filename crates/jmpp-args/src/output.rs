@@ -57,15 +57,43 @@ pub struct OutputFile {
 }
 
 impl OutputFile {
-    /// Flush, and put the file in place.
+    /// Flush, and put the file in place. A CSV file that replaces one of another layout (its
+    /// header differs) is said on standard error, so that a run never silently overwrites a
+    /// file of another kind.
     pub fn finish(mut self) -> anyhow::Result<()> {
         let out = self.out.take().expect("an unfinished file");
         let write_error =
             |e: std::io::Error| anyhow::anyhow!("writing {}: {e}", self.path.display());
         drop(out.into_inner().map_err(|e| write_error(e.into_error()))?);
+        if let Some(old) = replaced_layout(&self.path, &self.temp) {
+            eprintln!(
+                "jmpp: replaced {}, which held another layout (its header was \"{old}\")",
+                self.path.display()
+            );
+        }
         std::fs::rename(&self.temp, &self.path)
             .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", self.path.display()))
     }
+}
+
+/// The header of the CSV file at `path` when the file `new` is to replace it and starts with
+/// another header (first lines compared, up to 200 characters of the old one shown).
+fn replaced_layout(path: &Path, new: &Path) -> Option<String> {
+    use std::io::{BufRead, Read};
+    if path.extension().and_then(|e| e.to_str()) != Some("csv") {
+        return None;
+    }
+    let first_line = |p: &Path| -> Option<String> {
+        let f = std::fs::File::open(p).ok()?;
+        let mut line = Vec::new();
+        std::io::BufReader::new(f)
+            .take(64 * 1024)
+            .read_until(b'\n', &mut line)
+            .ok()?;
+        Some(String::from_utf8_lossy(&line).trim_end().to_string())
+    };
+    let old = first_line(path)?;
+    (old != first_line(new)?).then(|| old.chars().take(200).collect())
 }
 
 impl std::io::Write for OutputFile {
@@ -127,6 +155,26 @@ pub fn check_outputs(
         }
     }
     Ok(())
+}
+
+pub use indicatif::ProgressBar;
+
+/// A spinner with the elapsed time on a terminal, for work of unknown length (hidden when
+/// standard error is not a terminal). Finish it (`finish_and_clear`) before printing a
+/// summary.
+pub fn working(message: &str) -> ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new_spinner().with_finish(indicatif::ProgressFinish::AndClear);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {msg} {elapsed}")
+            .expect("valid template"),
+    );
+    bar.set_message(message.to_string());
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    bar
 }
 
 /// A progress bar on a terminal, hidden when standard error is not one.

@@ -4,6 +4,7 @@
 //! over tracks with at least `--min-points` rows); and `jmpp profile --classes LIB.json` with
 //! a discovered library ([`jmpp_core::discover::batch::classify_by_centres`]).
 
+use crate::wording::counted;
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::discover::batch::{
@@ -45,6 +46,8 @@ pub struct DiscoverArgs {
     pub scatter: Option<PathBuf>,
     /// Summary format.
     pub format: Format,
+    /// The spinner to finish before the summary.
+    pub busy: jmpp_args::output::ProgressBar,
     /// A saved library to start from: its classes keep their names, clusters of this data
     /// that match none of them are new classes.
     pub start: Option<(ClassLibrary, DiscoveryRecord)>,
@@ -242,10 +245,15 @@ pub fn run(
     }
 
     let skipped = tracks.len() - used.len();
+    settings.busy.finish_and_clear();
     match settings.format {
         Format::Json => print_json(&serde_json::json!({
             "tracks": json_tracks,
             "tracks_too_short": skipped,
+            "files": {
+                "profiles": settings.out, "class_library": settings.save_classes,
+                "map": settings.map, "scatter": settings.scatter,
+            },
             "gate": settings.gate.map(|g| serde_json::json!({
                 "tail": g.tail, "rejected": gated.rejected, "restarts": gated.restarts,
             })),
@@ -268,19 +276,20 @@ pub fn run(
         })),
         Format::Table => {
             println!(
-                "{} tracks profiled ({} too short, under {} samples); {} classes discovered (BIC):",
-                used.len(),
+                "{} profiled ({} too short, under {} samples); {} discovered (BIC):",
+                counted(used.len(), "track", "tracks"),
                 skipped,
                 settings.min_samples,
-                classes
+                counted(classes, "class", "classes")
             );
             for c in 0..classes {
                 let m: Vec<String> = members[c].iter().map(|(l, n)| format!("{l} {n}")).collect();
                 let new = settings.start.is_some() && origin[c].is_none();
                 println!(
-                    "  {:<14} {:>4} tracks  {}{}",
+                    "  {:<14} {:>4} {}  {}{}",
                     names[c],
                     sizes[c],
+                    if sizes[c] == 1 { "track " } else { "tracks" },
                     m.join(", "),
                     if new { "  (new class)" } else { "" }
                 );
@@ -315,6 +324,15 @@ pub fn run(
                 );
             }
             println!("per-track profiles: {}", settings.out.display());
+            for (what, path) in [
+                ("class library", &settings.save_classes),
+                ("map", &settings.map),
+                ("profile scatter", &settings.scatter),
+            ] {
+                if let Some(p) = path {
+                    println!("{what}: {}", p.display());
+                }
+            }
         }
     }
     Ok(())
@@ -335,6 +353,7 @@ pub fn run_classify(
     min_samples: usize,
     out: &std::path::Path,
     format: Format,
+    busy: &jmpp_args::output::ProgressBar,
 ) -> anyhow::Result<()> {
     let classes = classify_by_centres(
         tracks,
@@ -397,6 +416,7 @@ pub fn run_classify(
         }));
     }
     csv.finish()?;
+    busy.finish_and_clear();
     match format {
         Format::Json => print_json(&serde_json::json!({
             "rule": "nearest discovery centre",

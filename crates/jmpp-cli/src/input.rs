@@ -97,10 +97,29 @@ pub struct CleanInput {
 }
 
 impl InputArgs {
+    /// A spinner while a `tcp://` source is listened to (on a terminal): which feeds, for how
+    /// long, and the time so far. Hidden when no source is live.
+    fn listening(&self) -> jmpp_args::output::ProgressBar {
+        let live: Vec<String> = self
+            .files
+            .iter()
+            .filter_map(|p| p.to_str().filter(|p| p.starts_with("tcp://")))
+            .map(str::to_string)
+            .collect();
+        match (live.is_empty(), self.listen) {
+            (false, Some(seconds)) => jmpp_args::output::working(&format!(
+                "listening to {} for {seconds} s (or until the feed closes)",
+                live.join(", ")
+            )),
+            _ => jmpp_args::output::ProgressBar::hidden(),
+        }
+    }
+
     /// Read every input, report skipped rows on stderr, and clean every track.
     pub fn read_clean(&self) -> anyhow::Result<CleanInput> {
         anyhow::ensure!(!self.files.is_empty(), "no input files given");
         let settings = cleaning_settings(self.max_gap, self.keep_repeated)?;
+        let listening = self.listening();
         let set = read_tracks(
             &self.files,
             &ReadOptions {
@@ -110,6 +129,7 @@ impl InputArgs {
                 listen: self.listen,
             },
         )?;
+        listening.finish_and_clear();
         report_reads(&set.files, self.skip_bad);
         let mut report = ReadReport::default();
         for (_, r) in &set.files {
@@ -158,12 +178,14 @@ impl InputArgs {
             listen: self.listen,
         };
         let mut cleaning = CleaningReport::default();
+        let listening = self.listening();
         let grouped = jmpp_io::grouped::for_each_track(&self.files, &options, |file, t| {
             for piece in clean_pieces(t, &settings, &mut cleaning) {
                 each(file, piece)?;
             }
             Ok::<_, anyhow::Error>(())
         })?;
+        listening.finish_and_clear();
         let jmpp_io::grouped::Grouped::Done { files, origin } = grouped else {
             return Ok(None);
         };

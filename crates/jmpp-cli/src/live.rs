@@ -558,7 +558,7 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
             Inputs::Files { tracks, .. } if !tracks.is_empty() => {
                 calibration_scenario_for(tracks, &model, &template)?
             }
-            _ => calibration_scenario_at(&model, &template, args.interval, false)?,
+            _ => calibration_scenario_at(&model, &template, args.interval, 1.0, false)?,
         };
         let noise = calibrate(&scenario, &model, false, args.seed);
         Some(online_settings(noise, args.segment, scenario.dt))

@@ -12,6 +12,7 @@ mod profile;
 mod simulate;
 mod topology;
 mod track;
+mod wording;
 
 use clap::{Parser, Subcommand};
 

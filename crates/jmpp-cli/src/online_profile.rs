@@ -38,6 +38,7 @@ pub fn run(
     how: &Replay,
     out: &Path,
     format: Format,
+    busy: &jmpp_args::output::ProgressBar,
 ) -> anyhow::Result<()> {
     let (library, segment_duration) = (how.library, how.segment_duration);
     let settings = EngineSettings {
@@ -109,6 +110,7 @@ pub fn run(
         }
     }
     let unclassified = tracks.len() - seen.len();
+    busy.finish_and_clear();
     match format {
         Format::Json => print_json(&serde_json::json!({
             "segment_duration": segment_duration,

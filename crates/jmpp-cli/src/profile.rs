@@ -3,13 +3,14 @@
 
 use crate::input::InputArgs;
 use crate::online_profile::Replay;
+use crate::wording::counted;
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::recorded::{
-    calibration_scenario_for, classify_tracks, Classified, RecordedClassifier, TrackSampling,
+    calibration_scenario_for, classify_tracks, Classified, RecordedClassifier, RecordedMethod,
+    TrackSampling,
 };
-use jmpp_core::classify::registry::Method;
 use jmpp_core::classify::scorer::{argmax, ClassLibrary};
 use jmpp_core::model::observation::Track;
 use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
@@ -31,36 +32,73 @@ pub struct ProfileArgs {
     pub discover: bool,
     /// With --discover: a column (e.g. `label`) of known classes to score the discovered ones
     /// against (members per class, purity, adjusted Rand index); never used to learn.
-    #[arg(long, requires = "discover")]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        requires = "discover"
+    )]
     pub truth_column: Option<String>,
     /// With --discover: innovation gate of the filter, rejecting measurements whose normalised
     /// innovation squared is beyond the chi-square quantile of this upper-tail probability
     /// (e.g. 0.001; filtered as missing, counted); off by default.
-    #[arg(long, requires = "discover")]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        requires = "discover"
+    )]
     pub gate: Option<f64>,
     /// With --discover and --truth-column: also score over the tracks whose label is one of
     /// these (comma-separated), e.g. the kinds a study is about.
-    #[arg(long, requires = "truth_column", value_delimiter = ',')]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        requires = "truth_column",
+        value_delimiter = ','
+    )]
     pub score_labels: Vec<String>,
     /// With --discover: tracks with at least this many rows are scored against the truth column.
-    #[arg(long, default_value_t = 100)]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        default_value_t = 100
+    )]
     pub min_points: usize,
     /// With --discover, or a discovered library: tracks with fewer acceleration samples are not
     /// profiled (counted).
-    #[arg(long, default_value_t = 10)]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        default_value_t = 10
+    )]
     pub min_samples: usize,
     /// With --discover: the largest number of classes searched.
-    #[arg(long, default_value_t = 8)]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        default_value_t = 8
+    )]
     pub max_classes: usize,
     /// With --discover: write the learned classes as a class library JSON (load it with
     /// --classes to classify new data).
-    #[arg(long, requires = "discover")]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        requires = "discover"
+    )]
     pub save_classes: Option<PathBuf>,
     /// With --discover: SVG of the tracks on the ENU map coloured by class.
-    #[arg(long, requires = "discover")]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        requires = "discover"
+    )]
     pub map: Option<PathBuf>,
     /// With --discover: SVG of the profile features coloured by class.
-    #[arg(long, requires = "discover")]
+    #[arg(
+        long,
+        help_heading = "Discovery (with --discover)",
+        requires = "discover"
+    )]
     pub scatter: Option<PathBuf>,
     /// Replay the rows in the order they arrived (by time, tracks interleaved) through the
     /// online profiler with segments of this many seconds; at every segment's end each track's
@@ -75,8 +113,15 @@ pub struct ProfileArgs {
     /// surface); --method does not apply to it.
     #[arg(long, default_value = "paper")]
     pub classes: String,
-    /// Classifier.
-    #[arg(long, default_value = "jmpp-ensemble", value_parser = clap::builder::PossibleValuesParser::new(Method::NAMES))]
+    /// Classifier. `jmpp-rate-aware` (the default) learns from objects simulated at the
+    /// data's interval and observation rate, reading EM profiles of smoothed states and the
+    /// likelihoods of a filter bank of each class; it keeps its accuracy when rows are missing
+    /// (0.94 at r = 0.8 and 0.5, against 0.86 and 0.66 for `jmpp-ensemble`). The others are
+    /// Step 3's scorers on the EM profile of filtered states: `jmpp` the paper's eqs. (7)–(8)
+    /// on the heading channel, `jmpp-all-channels` on every channel, `jmpp-marginal` the
+    /// class-marginal likelihood of the heading changes, `jmpp-qda` QDA trained on simulated
+    /// objects, `jmpp-ensemble` the product of the last two.
+    #[arg(long, default_value = "jmpp-rate-aware", value_parser = clap::builder::PossibleValuesParser::new(RecordedMethod::NAMES))]
     pub method: String,
     /// Per-track profiles and posteriors CSV.
     #[arg(long, short, default_value = "profiles.csv")]
@@ -139,11 +184,16 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
         }
     }
     jmpp_args::output::check_outputs(&args.input.files, &outputs)?;
+    let busy = jmpp_args::output::working(if args.discover {
+        "profile: discovering classes"
+    } else {
+        "profile: calibrating and classifying"
+    });
     // With a per-step library, files grouped by track are profiled one track at a time.
     if !args.discover
         && record.is_none()
         && args.online.is_none()
-        && profile_by_track(&args, &model, &library)?.is_some()
+        && profile_by_track(&args, &model, &library, &busy)?.is_some()
     {
         return Ok(());
     }
@@ -169,6 +219,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             args.min_samples,
             &args.out,
             args.format,
+            &busy,
         );
     }
     if args.discover {
@@ -198,6 +249,7 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
                 map: args.map,
                 scatter: args.scatter,
                 format: args.format,
+                busy,
                 start,
             },
         );
@@ -216,16 +268,23 @@ pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
             segment_duration: seconds,
             dt: scenario.dt,
         };
-        return crate::online_profile::run(&input.tracks, &files, &how, &args.out, args.format);
+        return crate::online_profile::run(
+            &input.tracks,
+            &files,
+            &how,
+            &args.out,
+            args.format,
+            &busy,
+        );
     }
-    let method = Method::from_name(&args.method).expect("clap checks the method's name");
+    let method = RecordedMethod::from_name(&args.method).expect("clap checks the method's name");
     let Classified {
         scenario,
         noise,
         objects,
         posteriors,
     } = classify_tracks(&input.tracks, &model, &library, method, args.seed)?;
-    let mut writer = ProfileWriter::new(&args.out, &library)?;
+    let mut writer = ProfileWriter::new(&args.out, &library, busy)?;
     for (((file, t), o), p) in files
         .iter()
         .zip(&input.tracks)
@@ -244,6 +303,7 @@ fn profile_by_track(
     args: &ProfileArgs,
     model: &jmpp_core::model::linear::LinearModel,
     library: &ClassLibrary,
+    busy: &jmpp_args::output::ProgressBar,
 ) -> anyhow::Result<Option<()>> {
     let mut sampling = TrackSampling::default();
     let Some(first) = args.input.for_each_clean_track(true, |_, t| {
@@ -254,7 +314,7 @@ fn profile_by_track(
         return Ok(None);
     };
     anyhow::ensure!(!sampling.is_empty(), "no tracks in the input");
-    let method = Method::from_name(&args.method).expect("clap checks the method's name");
+    let method = RecordedMethod::from_name(&args.method).expect("clap checks the method's name");
     let classifier = RecordedClassifier::new(
         sampling.scenario(model, library)?,
         model,
@@ -267,17 +327,13 @@ fn profile_by_track(
         .iter()
         .map(|(p, _)| p.display().to_string())
         .collect();
-    let mut writer = ProfileWriter::new(&args.out, library)?;
+    let mut writer = ProfileWriter::new(&args.out, library, busy.clone())?;
     let mut batch: Vec<(usize, Track)> = Vec::new();
     let mut batch_rows = 0usize;
     let flush = |batch: &mut Vec<(usize, Track)>, writer: &mut ProfileWriter| {
-        let (objects, posteriors) = classifier.classify(
-            model,
-            batch
-                .iter()
-                .map(|(_, t)| t.rows.as_slice())
-                .collect::<Vec<_>>(),
-        )?;
+        let rows: Vec<&[jmpp_core::model::observation::Observation]> =
+            batch.iter().map(|(_, t)| t.rows.as_slice()).collect();
+        let (objects, posteriors) = classifier.classify(model, &rows)?;
         for (((f, t), o), p) in batch.iter().zip(&objects).zip(&posteriors) {
             writer.push(&names[*f], t, o, p)?;
         }
@@ -312,10 +368,15 @@ struct ProfileWriter {
     unclassified: usize,
     tracks: usize,
     json_tracks: Vec<serde_json::Value>,
+    busy: jmpp_args::output::ProgressBar,
 }
 
 impl ProfileWriter {
-    fn new(path: &std::path::Path, library: &ClassLibrary) -> anyhow::Result<Self> {
+    fn new(
+        path: &std::path::Path,
+        library: &ClassLibrary,
+        busy: jmpp_args::output::ProgressBar,
+    ) -> anyhow::Result<Self> {
         let mut out = create_file(path)?;
         write!(out, "file,track_id,samples,class")?;
         for n in &library.names {
@@ -332,6 +393,7 @@ impl ProfileWriter {
             unclassified: 0,
             tracks: 0,
             json_tracks: Vec::new(),
+            busy,
         })
     }
 
@@ -393,21 +455,25 @@ impl ProfileWriter {
         noise: &jmpp_core::profile::acceleration::EstimationNoise,
     ) -> anyhow::Result<()> {
         self.out.finish()?;
+        self.busy.finish_and_clear();
         let planar = scenario.dimensions == Dimensions::Planar;
         match args.format {
             Format::Json => print_json(&serde_json::json!({
                 "method": args.method,
+                "interval_s": scenario.dt,
+                "observation_rate": scenario.observation_rate,
                 "classes": library.names,
                 "estimation_noise": noise,
                 "tracks": self.json_tracks,
             })),
             Format::Table => {
                 println!(
-                    "{} tracks profiled with {} under {} classes (dt {} s, {}):",
-                    self.tracks,
+                    "{} profiled with {} under {} (dt {} s, observation rate {:.2}, {}):",
+                    counted(self.tracks, "track", "tracks"),
                     args.method,
-                    library.len(),
+                    counted(library.len(), "class", "classes"),
                     scenario.dt,
+                    scenario.observation_rate,
                     if planar { "2D" } else { "3D" }
                 );
                 for (n, c) in library.names.iter().zip(&self.counts) {

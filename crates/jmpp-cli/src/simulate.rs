@@ -1,9 +1,10 @@
 //! `jmpp simulate`: the generative model of section III into observation and truth files.
 
+use crate::wording::counted;
 use clap::Args;
 use jmpp_args::output::{print_json, Format};
 use jmpp_core::sim::simulation::simulate;
-use jmpp_io::scenario::{load_scenario, scenario_to_toml};
+use jmpp_io::scenario::{load_scenario, scenario_to_commented_toml};
 use jmpp_io::states::write_simulation;
 use std::path::PathBuf;
 
@@ -49,7 +50,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     }
     scenario.validate()?;
     if args.print_scenario {
-        print!("{}", scenario_to_toml(&scenario));
+        print!("{}", scenario_to_commented_toml(&scenario));
         return Ok(());
     }
     let tracks = simulate(&scenario, args.seed)?;
@@ -81,7 +82,11 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         Format::Table => {
             println!("scenario      {} (seed {})", scenario.name, args.seed);
             for c in &scenario.classes {
-                println!("  class       {:<12} {} objects", c.name, c.objects);
+                println!(
+                    "  class       {:<12} {}",
+                    c.name,
+                    counted(c.objects, "object", "objects")
+                );
             }
             println!(
                 "rows          {rows} ({present} observed, r = {})",
@@ -89,7 +94,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             );
             println!("observations  {}", args.out.display());
             println!(
-                "truth         {} , {}",
+                "truth         {}, {}",
                 args.truth.display(),
                 args.profiles.display()
             );

@@ -131,60 +131,64 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             "process_noise": process_noise_json(&model),
             "states": states,
             "states_file": args.out,
+            "smoothed": args.smooth,
             "predictions": prediction_rows,
+            "predictions_file": (args.horizon > 0).then_some(&args.predictions),
+            "inputs_file": args.inputs,
         })),
         Format::Table => {
-            println!("tracks                         {tracks}");
-            println!(
-                "rows read / used               {} / {}",
-                report.rows, report.used
+            let row = |label: &str, value: &dyn std::fmt::Display| println!("{label:<31}{value}");
+            row("tracks", &tracks);
+            row(
+                "rows read / used",
+                &format!("{} / {}", report.rows, report.used),
             );
             for (k, v) in &skipped {
-                println!("rows skipped ({k:<17}) {v}");
+                row(&format!("rows skipped ({k})"), v);
             }
             if let Some(o) = input.origin {
-                println!(
-                    "ENU origin                     {:.6}, {:.6}, {:.1} m",
-                    o.lat, o.lon, o.alt
+                row(
+                    "ENU origin",
+                    &format!("{:.6}, {:.6}, {:.1} m", o.lat, o.lon, o.alt),
                 );
             }
-            println!(
-                "dropped: exact duplicates      {}",
-                cleaning.exact_duplicates
-            );
-            println!(
-                "dropped: duplicate times       {}",
-                cleaning.duplicate_times
-            );
-            println!(
-                "repeated positions ({})  {}",
+            row("dropped: exact duplicates", &cleaning.exact_duplicates);
+            row("dropped: duplicate times", &cleaning.duplicate_times);
+            row(
                 if args.input.keep_repeated {
-                    "kept   "
+                    "repeated positions (kept)"
                 } else {
-                    "missing"
+                    "repeated positions (missing)"
                 },
-                cleaning.repeated_positions
+                &cleaning.repeated_positions,
             );
-            println!(
-                "splits at gaps > {:<6} s      {}",
-                args.input.max_gap, cleaning.gap_splits
+            row(
+                &format!("splits at gaps > {} s", args.input.max_gap),
+                &cleaning.gap_splits,
             );
             if gate.is_some() {
-                println!(
-                    "gated outliers / restarts      {} / {}",
-                    gated.rejected, gated.restarts
+                row(
+                    "gated outliers / restarts",
+                    &format!("{} / {}", gated.rejected, gated.restarts),
                 );
             }
-            println!("rows before first measurement  {unestimated}");
-            println!(
-                "states written                 {states} -> {}",
-                args.out.display()
+            row("rows before first measurement", &unestimated);
+            row(
+                if args.smooth {
+                    "smoothed states written"
+                } else {
+                    "states written"
+                },
+                &format!("{states} -> {}", args.out.display()),
             );
             if args.horizon > 0 {
-                println!(
-                    "predictions written            {prediction_rows} -> {}",
-                    args.predictions.display()
+                row(
+                    "predictions written",
+                    &format!("{prediction_rows} -> {}", args.predictions.display()),
                 );
+            }
+            if let Some(p) = &args.inputs {
+                row("input estimates written", &format!("-> {}", p.display()));
             }
         }
     }

@@ -536,6 +536,35 @@ fn outputs_never_overwrite_inputs_or_each_other() {
     assert_eq!(std::fs::read(&obs).unwrap(), before);
 }
 
+/// A CSV output that replaces a file of another layout says so (here `profile --online`
+/// onto the per-track `profiles.csv` of a batch run); rewriting the same layout says nothing.
+#[test]
+fn replacing_a_file_of_another_layout_is_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = jmpp(&["simulate", "--steps", "100", "--seed", "2"], dir.path());
+    assert!(sim.status.success());
+    let batch = ["profile", "observations.csv", "--method", "jmpp"];
+    assert!(jmpp(&batch, dir.path()).status.success());
+    let again = jmpp(&batch, dir.path());
+    assert!(again.status.success());
+    assert!(
+        !String::from_utf8_lossy(&again.stderr).contains("replaced"),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    let online = jmpp(
+        &["profile", "observations.csv", "--online", "50"],
+        dir.path(),
+    );
+    assert!(online.status.success());
+    let stderr = String::from_utf8_lossy(&online.stderr);
+    assert!(
+        stderr.contains("replaced profiles.csv, which held another layout")
+            && stderr.contains("file,track_id,samples,class"),
+        "{stderr}"
+    );
+}
+
 /// An output replaces a symlink at its path instead of writing through it into the file the
 /// link points to.
 #[cfg(unix)]

@@ -650,18 +650,16 @@ fn a_discovered_library_classifies_a_replay_as_the_batch_command() {
 /// (`../shared/data/real/drone.csv`, not part of the repository, and its source states no
 /// licence, so no converted copy is shipped) written as a `.tlog` of GLOBAL_POSITION_INT
 /// messages (1e-7 degrees and millimetres, the log's own resolution), replayed by `jmpp live`:
-/// the same states as `jmpp track` on the CSV. Skips, with a printed reason, without the
-/// development set.
+/// the same states as `jmpp track` on the CSV. Reported as ignored, with the reason, without
+/// the development set.
 #[test]
+#[cfg_attr(
+    not(shared_real_data),
+    ignore = "../shared/data/real was absent when the tests were built (development data, not in the repo)"
+)]
 fn a_real_flight_converted_to_a_tlog_gives_the_csv_states() {
     let csv_path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/data/real/drone.csv");
-    if !csv_path.exists() {
-        eprintln!(
-            "skipped: ../shared/data/real/drone.csv is absent (development data, not in the repo)"
-        );
-        return;
-    }
     use jmpp_io::mavlink::{global_position, write_tlog_record};
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

@@ -1,6 +1,7 @@
 //! The development set of recorded tracks in `../shared/data/real/` (not part of the
-//! repository): every row of every file is used or counted under a named reason. Skips, with a
-//! printed reason, where the folder is absent (as on a user's machine).
+//! repository): every row of every file is used or counted under a named reason. Reported as
+//! ignored, with the reason, where the folder was absent when the tests were built (as on a
+//! user's machine; `build.rs` looks).
 
 mod common;
 use common::{jmpp, stdout_json};
@@ -21,11 +22,12 @@ fn dev_files() -> Option<Vec<PathBuf>> {
 }
 
 #[test]
+#[cfg_attr(
+    not(shared_real_data),
+    ignore = "../shared/data/real was absent when the tests were built (development data, not in the repo)"
+)]
 fn every_dev_set_row_is_used_or_counted() {
-    let Some(files) = dev_files() else {
-        eprintln!("skipped: ../shared/data/real is absent (development data, not in the repo)");
-        return;
-    };
+    let files = dev_files().expect("the development set (cfg(shared_real_data) said it is there)");
     let dir = tempfile::tempdir().unwrap();
     for file in &files {
         let out = jmpp(

@@ -66,7 +66,7 @@ fn fig10_reports_every_segment_of_every_length() {
 #[test]
 fn fig11_reports_detection_curve_and_false_births_for_every_criterion() {
     let dir = tempfile::tempdir().unwrap();
-    for criterion in ["default", "bic-background", "bic", "paper"] {
+    for criterion in ["class-mixture", "bic-background", "bic", "paper"] {
         let v = json(&jmpp(
             &[
                 "reproduce",
@@ -223,7 +223,7 @@ fn fig11_default_births_a_class_of_the_new_objects() {
         ],
         dir.path(),
     ));
-    assert_eq!(v["criterion"], "default");
+    assert_eq!(v["criterion"], "class-mixture");
     assert_eq!(v["heading_density"], "angular");
     assert_eq!(v["false_birth_rate"], 0.0);
     assert_eq!(v["p_detect"][59], 1.0, "{v}");

@@ -49,6 +49,11 @@ fn overlong_line(path: &Path, line: u64) -> InputError {
     )
 }
 
+/// What jmpp reads, for errors on a file it cannot.
+pub const READABLE: &str = "jmpp reads observation CSV (track_id,t,x,y,z in a local \
+     East-North-Up frame), geodetic CSV (track_id,t,lat,lon[,alt_m], WGS-84), ADS-B as SBS-1, \
+     AVR or Beast, and MAVLink .tlog logs, each gzipped or not, told apart by content";
+
 /// The index of column `name`; `expected` describes the format in the error.
 pub(crate) fn column(
     headers: &csv::StringRecord,
@@ -66,7 +71,7 @@ pub(crate) fn column(
                 Some(name),
                 Problem::MissingColumn,
                 format!(
-                    "missing column '{name}' (header is '{}'; expected {expected})",
+                    "missing column '{name}' (header is '{}'; expected {expected}). {READABLE}",
                     crate::byte_lines::quote(&headers.iter().collect::<Vec<_>>().join(","))
                 ),
             )

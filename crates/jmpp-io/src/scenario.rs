@@ -52,9 +52,65 @@ pub fn read_scenario(path: &Path) -> Result<Scenario, InputError> {
     parse_scenario(&text, path)
 }
 
-/// The scenario as TOML text (what `jmpp simulate --print-scenario` shows).
+/// The scenario as TOML text.
 pub fn scenario_to_toml(scenario: &Scenario) -> String {
     toml::to_string(scenario).expect("scenario serialises")
+}
+
+/// What each key of a scenario file means, for [`scenario_to_commented_toml`]: `(key, top
+/// level?, comment)`. Keys of a class prior repeat per channel; they are explained once.
+const KEY_COMMENTS: [(&str, bool, &str); 18] = [
+    ("name", true, "name for reports"),
+    ("steps", true, "steps per track"),
+    ("dt", true, "time step (s)"),
+    ("process_noise_position", true, "process noise Q: variance per position axis per step (m²; the paper's R)"),
+    ("process_noise_velocity", true, "process noise Q: variance per velocity axis per step ((m/s)²)"),
+    ("measurement_noise", true, "measurement noise R: variance per axis (m²; the paper's Q)"),
+    ("initial_speed", true, "initial speed (m/s); the heading is uniform in [0, 2π)"),
+    ("start_half_width", true, "start positions uniform in [-h, h] per axis (m)"),
+    ("observation_rate", true, "probability r that a step's observation is present"),
+    ("dimensions", true, "\"3d\", or \"2d\" for horizontal movers"),
+    ("gamma", true, "how a prior's gamma = [α, β] reads: \"shape_scale\" (mean αβ) or \"shape_rate\" (mean α/β)"),
+    ("bound", true, "optional: objects reflect off the walls of [-b, b] per axis (m)"),
+    ("objects", false, "objects of this class"),
+    ("formation", false, "optional: the class's objects share one profile, heading and pulse sequence"),
+    ("beta", false, "Beta(a, b) prior of the pulse probability λ per step"),
+    ("gamma", false, "Gamma prior of the pulse precision 1/σ² (read as the top-level gamma says)"),
+    ("mean", false, "class mean μ_c of the pulse mean"),
+    ("shrinkage", false, "n: the pulse mean is Normal(μ_c, σ²/n) given σ²"),
+];
+
+/// [`scenario_to_toml`] with a comment on what each key means (what `jmpp simulate
+/// --print-scenario` shows, a template to edit).
+pub fn scenario_to_commented_toml(scenario: &Scenario) -> String {
+    let mut out = String::from(
+        "# A jmpp scenario (jmpp simulate --scenario FILE). Every setting below is required\n\
+         # unless marked optional; units are SI. Each [[classes]] block is one class: its name,\n\
+         # its object count and its prior Ψ_c on the three channels of the input pulses\n\
+         # (speed in m/s per step, heading in rad per step, vertical in m/s per step).\n",
+    );
+    let mut explained = [false; KEY_COMMENTS.len()];
+    let mut top = true;
+    for line in scenario_to_toml(scenario).lines() {
+        if line.starts_with('[') {
+            top = false;
+        }
+        let key = line.split(" = ").next().unwrap_or("");
+        let found = KEY_COMMENTS
+            .iter()
+            .position(|(k, level, _)| *k == key && *level == top);
+        match found {
+            Some(i) if !explained[i] => {
+                explained[i] = true;
+                out.push_str(&format!("{line:<28} # {}\n", KEY_COMMENTS[i].2));
+            }
+            _ => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -70,6 +126,24 @@ mod tests {
             .to_string();
         assert!(e.len() < 1000, "{} bytes: {e}", e.len());
         assert!(e.contains("unknown field"), "{e}");
+    }
+
+    /// The commented template parses back to the same scenario, and explains every top-level
+    /// key and every key of a class once.
+    #[test]
+    fn commented_template_round_trips_and_explains_every_key() {
+        let s = Scenario::paper();
+        let text = scenario_to_commented_toml(&s);
+        assert_eq!(parse_scenario(&text, Path::new("p.toml")).unwrap(), s);
+        for line in scenario_to_toml(&s).lines() {
+            if let Some((key, _)) = line.split_once(" = ") {
+                assert!(
+                    text.lines()
+                        .any(|l| l.starts_with(key) && l.contains(" # ")),
+                    "{key} has no comment"
+                );
+            }
+        }
     }
 
     #[test]

@@ -138,9 +138,11 @@ pub fn all_methods(
     scenario: &Scenario,
     model: &LinearModel,
     seed: u64,
+    bar: &jmpp_args::output::ProgressBar,
 ) -> anyhow::Result<Vec<MethodResult>> {
     let noise = calibrate(scenario, model, false, seed);
     let test = labelled_set(scenario, model, &noise, seed)?;
+    bar.inc(1);
     let mut training = scenario.clone();
     for c in &mut training.classes {
         c.objects = TRAINING_OBJECTS_PER_CLASS;
@@ -151,7 +153,14 @@ pub fn all_methods(
         &noise,
         seed.wrapping_add(TRAINING_SEED_OFFSET),
     )?;
+    bar.inc(1);
     let mut methods = jmpp_methods(scenario, &test, &train, seed);
+    bar.inc(1);
     methods.extend(baseline_methods(scenario, &test, &train, seed));
+    bar.inc(1);
     Ok(methods)
 }
+
+/// The steps [`all_methods`] ticks its progress bar by: the test set, the training set, the
+/// jmpp methods, the baselines.
+pub const ALL_METHODS_STEPS: u64 = 4;

@@ -794,29 +794,32 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
         })),
         Format::Table => {
             println!(
-                "Fig. 10 (seeds {seeds:?}): MSE ratio |Ψ − Ψ'|²/|Ψ|² of the learned hyper-parameters"
+                "Fig. 10 (seeds {seeds:?}): MSE ratio |Ψ − Ψ'|²/|Ψ|² of the learned hyper-parameters, \
+                 median over seeds (a seed's ratio can be huge when a class is lost; the CSV and \
+                 JSON have every seed)"
             );
             println!(
-                "{:>4} {:>9} {:>10} {:>16} {:>14} {:>12} {:>8}",
+                "{:>4} {:>9} {:>10} {:>16} {:>14} {:>12} {:>8} {:>6}",
                 "L",
                 "segments",
                 "mse ratio",
                 "true membership",
                 "true profiles",
                 "true states",
-                "classes"
+                "classes",
+                "ARI"
             );
             for c in &cells {
                 println!(
                     "{:>4} {:>9} {:>10.4} {:>16.4} {:>14.4} {:>12.4} {:>8.1} {:>6.3}",
                     c.segment_length,
                     c.segments,
-                    crate::mean_std(&c.mse).0,
-                    crate::mean_std(&c.mse_true).0,
-                    crate::mean_std(&c.mse_floor).0,
-                    crate::mean_std(&c.mse_states).0,
-                    crate::mean_std(&c.classes).0,
-                    crate::mean_std(&c.ari).0
+                    median(&c.mse),
+                    median(&c.mse_true),
+                    median(&c.mse_floor),
+                    median(&c.mse_states),
+                    median(&c.classes),
+                    median(&c.ari)
                 );
             }
             println!(

@@ -37,7 +37,7 @@ pub enum CriterionArg {
     /// likelihood-ratio test with the current classes held beats the BIC's price of its 5
     /// parameters (`jmpp_core::discover::class_mixture`); no free scale. Heading law: angular unless
     /// `--heading-density` says otherwise.
-    Default,
+    ClassMixture,
     /// BIC over full-covariance Gaussian mixtures with a uniform background component, on
     /// posterior-mean heading profiles (`jmpp_core::profile::posterior`); no free scale.
     BicBackground,
@@ -66,7 +66,7 @@ pub struct Fig11Args {
     #[arg(long, default_value_t = 100)]
     pub repetitions: usize,
     /// Cluster-count criterion.
-    #[arg(long, value_enum, default_value_t = CriterionArg::Default)]
+    #[arg(long, value_enum, default_value_t = CriterionArg::ClassMixture)]
     pub criterion: CriterionArg,
     /// Diagnostic: cluster the true profiles Θ_i of the simulated objects instead of their
     /// estimates (the criterion's ceiling when Steps 1–2 are exact). Point-profile criteria
@@ -210,20 +210,20 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         ..LinearModel::paper(10.0)
     };
     let noise = calibrate(&scenario, &model, false, args.seed);
-    let mixture = args.criterion == CriterionArg::Default && !args.oracle;
+    let mixture = args.criterion == CriterionArg::ClassMixture && !args.oracle;
     anyhow::ensure!(
         !(mixture && args.true_profiles),
         "--true-profiles needs a criterion on point profiles (bic-background, bic, paper): the default clusters grid likelihoods"
     );
     let source = match (args.true_profiles, args.criterion) {
         (true, _) => ProfileSource::Truth,
-        (false, CriterionArg::Default | CriterionArg::BicBackground) => {
+        (false, CriterionArg::ClassMixture | CriterionArg::BicBackground) => {
             ProfileSource::PosteriorMean
         }
         (false, _) => ProfileSource::Em,
     };
     let criterion = match args.criterion {
-        CriterionArg::Default | CriterionArg::BicBackground => Criterion::BicWithBackground,
+        CriterionArg::ClassMixture | CriterionArg::BicBackground => Criterion::BicWithBackground,
         CriterionArg::Bic => Criterion::Bic,
         CriterionArg::Paper => Criterion::PAPER,
     };
@@ -322,7 +322,7 @@ pub fn run(args: Fig11Args) -> anyhow::Result<()> {
         .collect();
     let false_birth = counts.iter().filter(|c| c[0] >= target).count() as f64 / reps;
     let name = match args.criterion {
-        CriterionArg::Default => "default",
+        CriterionArg::ClassMixture => "class-mixture",
         CriterionArg::BicBackground => "bic-background",
         CriterionArg::Bic => "bic",
         CriterionArg::Paper => "paper",
@@ -454,12 +454,13 @@ fn report(args: &Fig11Args, curve: Curve, extra: serde_json::Value) -> anyhow::R
 /// The heading law: `--heading-density`, else angular for the default criterion (not with
 /// `--oracle`) and Gaussian for the others.
 fn heading_density(args: &Fig11Args) -> HeadingDensityArg {
-    args.heading_density
-        .unwrap_or(if args.criterion == CriterionArg::Default && !args.oracle {
+    args.heading_density.unwrap_or(
+        if args.criterion == CriterionArg::ClassMixture && !args.oracle {
             HeadingDensityArg::Angular
         } else {
             HeadingDensityArg::Gaussian
-        })
+        },
+    )
 }
 
 /// Every simulated track's class and grid likelihood of its heading changes (Steps 1–2), in

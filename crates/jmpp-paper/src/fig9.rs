@@ -38,7 +38,12 @@ pub fn run(args: Fig9Args) -> anyhow::Result<()> {
             ..LinearModel::paper(10.0)
         };
         for &seed in &seeds {
-            for m in all_methods(&scenario, &model, seed)? {
+            for m in all_methods(
+                &scenario,
+                &model,
+                seed,
+                &jmpp_args::output::ProgressBar::hidden(),
+            )? {
                 match rows
                     .iter_mut()
                     .find(|(n, name, _)| *n == sd && *name == m.name)

@@ -15,7 +15,9 @@ use std::io::Write;
 pub struct Table2Args {
     #[command(flatten)]
     pub seeds: SeedArgs,
-    /// Method whose confusion matrix is shown (any of `reproduce table3`'s).
+    /// Method whose confusion matrix is shown (any of `reproduce table3`'s). The default is
+    /// the paper's pipeline, the one its Table 2 shows; `jmpp profile` defaults to
+    /// `jmpp-rate-aware`, the product's classifier.
     #[arg(long, default_value = "jmpp")]
     pub method: String,
     #[command(flatten)]
@@ -29,8 +31,12 @@ pub fn run(args: Table2Args) -> anyhow::Result<()> {
     let mut total = vec![vec![0usize; classes]; classes];
     let mut csrs = Vec::new();
     let seeds = args.seeds.list();
+    let bar = jmpp_args::output::progress(
+        seeds.len() as u64 * crate::classes::ALL_METHODS_STEPS,
+        "table2",
+    );
     for &seed in &seeds {
-        let methods = all_methods(&scenario, &model, seed)?;
+        let methods = all_methods(&scenario, &model, seed, &bar)?;
         let m = methods
             .iter()
             .find(|m| m.name == args.method)
@@ -43,6 +49,7 @@ pub fn run(args: Table2Args) -> anyhow::Result<()> {
         csrs.push(m.confusion.csr());
     }
     let (mean, std) = mean_std(&csrs);
+    bar.finish_and_clear();
     create_dir(&args.output.out)?;
     let mut csv = create_file(&args.output.out.join("table2.csv"))?;
     writeln!(csv, "predicted,actual,count")?;

@@ -35,10 +35,14 @@ pub fn run(args: Table3Args) -> anyhow::Result<()> {
     let scenario = Scenario::paper();
     let model = LinearModel::paper(10.0);
     let seeds = args.seeds.list();
+    let bar = jmpp_args::output::progress(
+        seeds.len() as u64 * crate::classes::ALL_METHODS_STEPS,
+        "table3",
+    );
     let mut names: Vec<String> = Vec::new();
     let mut per_method: Vec<Vec<f64>> = Vec::new();
     for &seed in &seeds {
-        for m in all_methods(&scenario, &model, seed)? {
+        for m in all_methods(&scenario, &model, seed, &bar)? {
             let i = match names.iter().position(|n| *n == m.name) {
                 Some(i) => i,
                 None => {
@@ -50,6 +54,7 @@ pub fn run(args: Table3Args) -> anyhow::Result<()> {
             per_method[i].push(m.confusion.csr());
         }
     }
+    bar.finish_and_clear();
     create_dir(&args.output.out)?;
     let mut csv = create_file(&args.output.out.join("table3.csv"))?;
     writeln!(csv, "method,seed,csr")?;

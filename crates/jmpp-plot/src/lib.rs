@@ -46,7 +46,8 @@ pub struct Chart<'a> {
     pub log_y: bool,
     /// Equal scales on both axes (maps, trajectories).
     pub equal_aspect: bool,
-    /// Leave room for the legend right of the data instead of drawing it over them.
+    /// Draw the legend in a panel right of the plot instead of over the data (the axes then
+    /// span the data alone).
     pub legend_outside: bool,
 }
 
@@ -107,12 +108,16 @@ fn draw(
     let all = || series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1) = range(all().map(|p| p.0), false);
     let (mut y0, mut y1) = range(all().map(|p| p.1), chart.log_y);
-    if chart.legend_outside {
-        x1 += (x1 - x0) * 0.45;
-    }
+    let (root, legend) = if chart.legend_outside {
+        let (plot, legend) = root.split_horizontally(w - LEGEND_WIDTH);
+        (plot, Some(legend))
+    } else {
+        (root, None)
+    };
+    let plot_width = root.dim_in_pixel().0;
     if chart.equal_aspect {
-        // Plot area is roughly (w - 90) × (h - 100); widen the narrower range to match.
-        let (pw, ph) = ((w - 90) as f64, (h - 100) as f64);
+        // Plot area is roughly (width - 90) × (h - 100); widen the narrower range to match.
+        let (pw, ph) = ((plot_width - 90) as f64, (h - 100) as f64);
         let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
         let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
         (x0, x1) = (cx - scale * pw / 2.0, cx + scale * pw / 2.0);
@@ -176,15 +181,13 @@ fn draw(
                     }
                 });
             }
-            ctx.configure_series_labels()
-                .position(if chart.legend_outside {
-                    SeriesLabelPosition::MiddleRight
-                } else {
-                    SeriesLabelPosition::UpperRight
-                })
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()?;
+            if legend.is_none() {
+                ctx.configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .draw()?;
+            }
         }};
     }
     if chart.log_y {
@@ -192,7 +195,44 @@ fn draw(
     } else {
         body!(builder.build_cartesian_2d(x0..x1, y0..y1)?);
     }
+    if let Some(area) = legend {
+        draw_legend(&area, series)?;
+    }
     root.present()?;
+    Ok(())
+}
+
+/// Width of the legend panel of [`Chart::legend_outside`] (px).
+const LEGEND_WIDTH: u32 = 250;
+
+/// The legend as a column of samples and names, in its own panel.
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    series: &[Series],
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>>
+where
+    DB::ErrorType: 'static,
+{
+    let font = ("sans-serif", 12).into_font().color(&BLACK);
+    let named = series.iter().filter(|s| !s.name.is_empty());
+    for (i, s) in named.enumerate() {
+        let y = 50 + 17 * i as i32;
+        let c = PALETTE[s.colour % PALETTE.len()];
+        let line = |a: i32, b: i32| PathElement::new(vec![(a, y), (b, y)], c.stroke_width(2));
+        match s.style {
+            Style::Line => area.draw(&line(5, 25))?,
+            Style::Dashed => {
+                area.draw(&line(5, 12))?;
+                area.draw(&line(18, 25))?;
+            }
+            Style::Points => area.draw(&Circle::new((15, y), 3, c.filled()))?,
+            Style::LinePoints => {
+                area.draw(&line(5, 25))?;
+                area.draw(&Circle::new((15, y), 3, c.filled()))?;
+            }
+        }
+        area.draw(&Text::new(s.name.clone(), (32, y - 6), font.clone()))?;
+    }
     Ok(())
 }
 

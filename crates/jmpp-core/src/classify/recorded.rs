@@ -4,17 +4,23 @@
 //! [`crate::sim::calibration`]); each track is filtered, its accelerations extracted and its
 //! profile fitted (Steps 1–2), and the chosen [`Method`] gives its class posterior (Step 3).
 
-use crate::classify::registry::{build_scorer, channels, training_set, Method, TrainingError};
-use crate::classify::scorer::{posterior, ClassLibrary, ObjectEvidence};
+use crate::classify::rate_aware::RateAwareClassifier;
+use crate::classify::registry::{
+    build_scorer, channels, training_set, Method, TrainingError, TRAINING_SEED_OFFSET,
+};
+use crate::classify::scorer::{posterior, ClassLibrary, ClassScorer, ObjectEvidence};
 use crate::filter::tracking::EstimationError;
 use crate::model::linear::LinearModel;
 use crate::model::observation::{median_interval, Track};
 use crate::numeric::median::median_high;
+use crate::predict::class_aware::{FilterBank, InputMoments};
 use crate::profile::acceleration::EstimationNoise;
 use crate::profile::batch::evidence_for_tracks;
 use crate::profile::fit::FitOptions;
 use crate::sim::calibration::{calibrate, scenario_for_model, UnsimulatedNoise};
-use crate::sim::simulation::{ClassSpec, Dimensions, Scenario};
+use crate::sim::simulation::{simulate, ClassSpec, Dimensions, Scenario};
+use rand::SeedableRng;
+use rayon::prelude::*;
 
 /// Why tracks could not be classified.
 #[derive(Debug, thiserror::Error)]
@@ -41,25 +47,32 @@ pub enum RecordedError {
 
 /// The calibration scenario for `tracks` under `library`: the paper's movers with the model's
 /// noises, at the tracks' typical interval (the higher median over tracks of each track's
-/// median interval), planar when every track is horizontal-only, with the library's classes (300
+/// median interval) and their observation rate (the share of rows with a measurement, over
+/// all tracks), planar when every track is horizontal-only, with the library's classes (300
 /// objects each, for a training set).
+///
+/// The rate matters: a scorer trained on fully observed movers reads the profiles of tracks
+/// with rows missing as another class's (at r = 0.8, 90 of 100 of the paper's class 3 became
+/// class 2), while one trained at the data's rate keeps its accuracy (Fig. 8's rate-aware
+/// estimate rests on the same idea).
 pub fn calibration_scenario_for(
     tracks: &[Track],
     model: &LinearModel,
     library: &ClassLibrary,
 ) -> Result<Scenario, RecordedError> {
-    let mut steps: Vec<f64> = tracks.iter().map(|t| median_interval(&t.rows)).collect();
-    let dt = median_high(&mut steps).ok_or(RecordedError::NoTracks)?;
-    let planar = tracks.iter().all(|t| t.is_horizontal_only());
-    calibration_scenario_at(model, library, dt, planar)
+    let mut sampling = TrackSampling::default();
+    tracks.iter().for_each(|t| sampling.add(t));
+    sampling.scenario(model, library)
 }
 
 /// The calibration scenario of [`calibration_scenario_for`] for data not yet seen: sampled
-/// every `dt` seconds, planar or not as given (what a live stream's settings say).
+/// every `dt` seconds with a measurement at a share `observation_rate` of the steps, planar or
+/// not as given (what a live stream's settings say).
 pub fn calibration_scenario_at(
     model: &LinearModel,
     library: &ClassLibrary,
     dt: f64,
+    observation_rate: f64,
     planar: bool,
 ) -> Result<Scenario, RecordedError> {
     if !(1e-3..=3600.0).contains(&dt) {
@@ -67,6 +80,7 @@ pub fn calibration_scenario_at(
     }
     let mut scenario = scenario_for_model(model)?;
     scenario.dt = dt;
+    scenario.observation_rate = observation_rate;
     scenario.dimensions = if planar {
         Dimensions::Planar
     } else {
@@ -106,6 +120,8 @@ pub struct Classified {
 #[derive(Clone, Debug)]
 pub struct TrackSampling {
     intervals: Vec<f64>,
+    rows: usize,
+    measured: usize,
     planar: bool,
 }
 
@@ -113,6 +129,8 @@ impl Default for TrackSampling {
     fn default() -> Self {
         TrackSampling {
             intervals: Vec::new(),
+            rows: 0,
+            measured: 0,
             planar: true,
         }
     }
@@ -122,7 +140,22 @@ impl TrackSampling {
     /// Count one track.
     pub fn add(&mut self, track: &Track) {
         self.intervals.push(median_interval(&track.rows));
+        self.rows += track.rows.len();
+        self.measured += track
+            .rows
+            .iter()
+            .filter(|r| r.measurement.is_some())
+            .count();
         self.planar &= track.is_horizontal_only();
+    }
+
+    /// The share of the rows counted that carry a measurement (1 when no row was counted).
+    pub fn observation_rate(&self) -> f64 {
+        if self.rows == 0 {
+            1.0
+        } else {
+            self.measured as f64 / self.rows as f64
+        }
     }
 
     /// Tracks counted.
@@ -142,8 +175,63 @@ impl TrackSampling {
         library: &ClassLibrary,
     ) -> Result<Scenario, RecordedError> {
         let dt = median_high(&mut self.intervals.clone()).ok_or(RecordedError::NoTracks)?;
-        calibration_scenario_at(model, library, dt, self.planar)
+        calibration_scenario_at(model, library, dt, self.observation_rate(), self.planar)
     }
+}
+
+/// How `jmpp profile --classes` scores a track: one of Step 3's [`Method`]s on the track's
+/// EM profile, or the rate-aware estimate ([`RateAwareClassifier`]: EM profiles of smoothed
+/// states and the class-aware filter bank's likelihoods, learned on simulated objects at the
+/// data's observation rate).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RecordedMethod {
+    /// A Step 3 scorer on the EM profile.
+    Profile(Method),
+    /// The rate-aware estimate.
+    RateAware,
+}
+
+impl RecordedMethod {
+    /// The rate-aware estimate's name.
+    pub const RATE_AWARE: &'static str = "jmpp-rate-aware";
+    /// Every name, [`Method::NAMES`] then [`Self::RATE_AWARE`].
+    pub const NAMES: [&'static str; 6] = [
+        Method::NAMES[0],
+        Method::NAMES[1],
+        Method::NAMES[2],
+        Method::NAMES[3],
+        Method::NAMES[4],
+        Self::RATE_AWARE,
+    ];
+
+    /// The method called `name`, if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        if name == Self::RATE_AWARE {
+            Some(RecordedMethod::RateAware)
+        } else {
+            Method::from_name(name).map(RecordedMethod::Profile)
+        }
+    }
+
+    /// The method's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RecordedMethod::Profile(m) => m.name(),
+            RecordedMethod::RateAware => Self::RATE_AWARE,
+        }
+    }
+}
+
+/// Profiles drawn per class for the rate-aware estimate's filter bank (as Fig. 8's).
+pub const RATE_AWARE_DRAWS: usize = 32;
+/// Simulated objects per class the rate-aware estimate learns from (as Fig. 8's).
+pub const RATE_AWARE_OBJECTS_PER_CLASS: usize = 100;
+/// Seed offset of the rate-aware estimate's profile draws.
+const RATE_AWARE_DRAWS_SEED_OFFSET: u64 = 2_000_003;
+
+enum Scoring {
+    Profile(Box<dyn ClassScorer>),
+    RateAware(Box<RateAwareClassifier>),
 }
 
 /// Step 3 for recorded tracks, set up once (noise calibrated, scorer built and trained) and
@@ -154,7 +242,7 @@ pub struct RecordedClassifier {
     pub scenario: Scenario,
     /// The calibrated estimation noise.
     pub noise: EstimationNoise,
-    scorer: Box<dyn crate::classify::scorer::ClassScorer>,
+    scoring: Scoring,
 }
 
 impl RecordedClassifier {
@@ -165,45 +253,99 @@ impl RecordedClassifier {
         scenario: Scenario,
         model: &LinearModel,
         library: &ClassLibrary,
-        method: Method,
+        method: RecordedMethod,
         seed: u64,
     ) -> Result<Self, RecordedError> {
         let noise = calibrate(&scenario, model, false, seed);
-        let train = if method.needs_training() {
-            Some(training_set(&scenario, model, &noise, seed)?)
-        } else {
-            None
+        let scoring = match method {
+            RecordedMethod::Profile(method) => {
+                let train = if method.needs_training() {
+                    Some(training_set(&scenario, model, &noise, seed)?)
+                } else {
+                    None
+                };
+                Scoring::Profile(
+                    build_scorer(
+                        method,
+                        library,
+                        &channels(scenario.dimensions),
+                        train.as_ref(),
+                        seed,
+                    )
+                    .expect("a training set is made for the methods that need one"),
+                )
+            }
+            RecordedMethod::RateAware => {
+                Scoring::RateAware(Box::new(rate_aware(&scenario, model, library, seed)?))
+            }
         };
-        let scorer = build_scorer(
-            method,
-            library,
-            &channels(scenario.dimensions),
-            train.as_ref(),
-            seed,
-        )
-        .expect("a training set is made for the methods that need one");
         Ok(RecordedClassifier {
             scenario,
             noise,
-            scorer,
+            scoring,
         })
     }
 
     /// Each track's Step 2 evidence and class posterior (tracks in parallel).
-    pub fn classify<'a>(
+    pub fn classify(
         &self,
         model: &LinearModel,
-        tracks: impl rayon::iter::IntoParallelIterator<
-            Item = &'a [crate::model::observation::Observation],
-        >,
+        tracks: &[&[crate::model::observation::Observation]],
     ) -> Result<(Vec<ObjectEvidence>, Vec<Vec<f64>>), RecordedError> {
-        let objects = evidence_for_tracks(tracks, model, &self.noise, &FitOptions::default())?;
-        let posteriors = objects
-            .iter()
-            .map(|o| posterior(&self.scorer.log_likelihoods(o)))
-            .collect();
+        let objects =
+            evidence_for_tracks(tracks.to_vec(), model, &self.noise, &FitOptions::default())?;
+        let posteriors = match &self.scoring {
+            Scoring::Profile(scorer) => objects
+                .iter()
+                .map(|o| posterior(&scorer.log_likelihoods(o)))
+                .collect(),
+            Scoring::RateAware(classifier) => tracks
+                .par_iter()
+                .map(|rows| Ok(posterior(&classifier.log_likelihoods(rows)?)))
+                .collect::<Result<_, EstimationError>>()?,
+        };
         Ok((objects, posteriors))
     }
+}
+
+/// The rate-aware estimate for `library`, learned on [`RATE_AWARE_OBJECTS_PER_CLASS`]
+/// objects per class simulated at `scenario` (the data's interval and observation rate), with
+/// the estimation noise of smoothed states calibrated there.
+fn rate_aware(
+    scenario: &Scenario,
+    model: &LinearModel,
+    library: &ClassLibrary,
+    seed: u64,
+) -> Result<RateAwareClassifier, RecordedError> {
+    let mut rng =
+        rand_chacha::ChaCha8Rng::seed_from_u64(seed.wrapping_add(RATE_AWARE_DRAWS_SEED_OFFSET));
+    let draws = InputMoments::class_draws(
+        &library.priors,
+        library.gamma,
+        scenario.dt,
+        RATE_AWARE_DRAWS,
+        &mut rng,
+    );
+    let mut classifier = RateAwareClassifier::new(
+        model,
+        calibrate(scenario, model, true, seed),
+        channels(scenario.dimensions),
+        FilterBank::new(model, draws, scenario.dt),
+    );
+    let mut training = scenario.clone();
+    training
+        .classes
+        .iter_mut()
+        .for_each(|c| c.objects = RATE_AWARE_OBJECTS_PER_CLASS);
+    let tracks = simulate(&training, seed.wrapping_add(TRAINING_SEED_OFFSET))
+        .map_err(TrainingError::from)?;
+    let features = tracks
+        .par_iter()
+        .map(|t| Ok(classifier.features(&t.rows)?.map(|f| (f, t.class))))
+        .collect::<Result<Vec<_>, EstimationError>>()?;
+    let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = features.into_iter().flatten().unzip();
+    classifier.train(&features, &labels);
+    Ok(classifier)
 }
 
 /// Classify `tracks` under `library` with `method`; `seed` seeds the calibration, the Monte
@@ -212,15 +354,14 @@ pub fn classify_tracks(
     tracks: &[Track],
     model: &LinearModel,
     library: &ClassLibrary,
-    method: Method,
+    method: RecordedMethod,
     seed: u64,
 ) -> Result<Classified, RecordedError> {
     let scenario = calibration_scenario_for(tracks, model, library)?;
     let classifier = RecordedClassifier::new(scenario, model, library, method, seed)?;
-    let (objects, posteriors) = classifier.classify(
-        model,
-        tracks.iter().map(|t| t.rows.as_slice()).collect::<Vec<_>>(),
-    )?;
+    let rows: Vec<&[crate::model::observation::Observation]> =
+        tracks.iter().map(|t| t.rows.as_slice()).collect();
+    let (objects, posteriors) = classifier.classify(model, &rows)?;
     Ok(Classified {
         scenario: classifier.scenario,
         noise: classifier.noise,

@@ -23,7 +23,6 @@ use crate::model::linear::StatePrior;
 use crate::model::linear::{InputTreatment, LinearModel, StateCovariance};
 use crate::model::mobility::{ChannelProfile, ClassPrior, GammaParameterisation, MotionProfile};
 use crate::model::observation::Measurement;
-use nalgebra::Matrix2;
 use rand::Rng;
 
 /// Expected values of the input functions the time update needs, per step of `dt`.
@@ -130,6 +129,8 @@ pub struct ProfileAwareKalman {
     /// The step the moments are for (s); other steps scale them as a pulse per step would not,
     /// so callers predict with this step.
     pub dt: f64,
+    /// The model's process noise over `dt`.
+    process: StateCovariance,
 }
 
 impl ProfileAwareKalman {
@@ -144,6 +145,7 @@ impl ProfileAwareKalman {
             base,
             moments,
             dt,
+            process: base.process.matrix(dt, 0.0),
         }
     }
 }
@@ -163,49 +165,79 @@ impl Filter for ProfileAwareKalman {
         self.dense.prior()
     }
 
+    /// The moment-matched time update. Written out for its structure (this is the inner loop
+    /// of mixture prediction and of the filter bank): `F = [[I, dt·I], [0, B ⊕ 1]]`, so
+    /// `F P Fᵀ` takes two terms per entry instead of a dense 6×6 product, and the track's
+    /// heading enters through `(vx, vy)/|v|` instead of `atan2` then `cos`/`sin`.
     fn predict(&self, g: &mut Gaussian, dt: f64) {
         let m = &self.moments;
         let (vx, vy) = (g.mean[3], g.mean[4]);
         let s2 = vx * vx + vy * vy + g.cov[(3, 3)] + g.cov[(4, 4)];
         let s = s2.sqrt().max(1e-9);
-        let theta = vy.atan2(vx);
         let [ea, ea2] = m.speed;
         let [ec, es, ec2, es2] = m.heading;
         let first = s + ea; // E(s + A)
         let second = s2 + 2.0 * s * ea + ea2; // E(s + A)²
                                               // Mean map on the horizontal velocity: (1 + E A / s) · rotation-scaling.
         let scale = first / s;
-        let b = Matrix2::new(ec, -es, es, ec) * scale;
-        // Conditional covariance in the track frame (along, cross).
+        let b = [[ec * scale, -es * scale], [es * scale, ec * scale]];
+        // Conditional covariance in the track frame (along, cross), rotated by the track's
+        // heading θ = atan2(vy, vx) (θ = 0 at rest).
         let (ma, mc) = (first * ec, first * es);
         let caa = second * 0.5 * (1.0 + ec2) - ma * ma;
         let ccc = second * 0.5 * (1.0 - ec2) - mc * mc;
         let cac = second * 0.5 * es2 - ma * mc;
-        let (c, sn) = (theta.cos(), theta.sin());
-        let r = Matrix2::new(c, -sn, sn, c);
-        let q_xy = r * Matrix2::new(caa, cac, cac, ccc) * r.transpose();
+        let speed = (vx * vx + vy * vy).sqrt();
+        let (c, sn) = if speed > 0.0 {
+            (vx / speed, vy / speed)
+        } else {
+            (1.0, 0.0)
+        };
+        // R · [[caa, cac], [cac, ccc]] · Rᵀ with R = [[c, −sn], [sn, c]].
+        let (cc, ss, cs) = (c * c, sn * sn, c * sn);
+        let q_xx = cc * caa - 2.0 * cs * cac + ss * ccc;
+        let q_yy = ss * caa + 2.0 * cs * cac + cc * ccc;
+        let q_xy = cs * (caa - ccc) + (cc - ss) * cac;
         let [ez, ez2] = m.vertical;
 
-        // Transition: positions move with the old velocity; velocities map through B.
-        let mut f = StateCovariance::identity();
+        // Mean: positions move with the old velocity; velocities map through B.
+        let x = g.mean;
         for i in 0..3 {
-            f[(i, i + 3)] = dt;
+            g.mean[i] = x[i] + dt * x[i + 3];
         }
-        for i in 0..2 {
-            for j in 0..2 {
-                f[(3 + i, 3 + j)] = b[(i, j)];
+        g.mean[3] = b[0][0] * x[3] + b[0][1] * x[4];
+        g.mean[4] = b[1][0] * x[3] + b[1][1] * x[4];
+        g.mean[5] = x[5] + ez;
+
+        // Covariance: rows of F·P, then columns of (F·P)·Fᵀ.
+        let p = g.cov;
+        let mut fp = StateCovariance::zeros();
+        for j in 0..6 {
+            for i in 0..3 {
+                fp[(i, j)] = p[(i, j)] + dt * p[(i + 3, j)];
             }
+            fp[(3, j)] = b[0][0] * p[(3, j)] + b[0][1] * p[(4, j)];
+            fp[(4, j)] = b[1][0] * p[(3, j)] + b[1][1] * p[(4, j)];
+            fp[(5, j)] = p[(5, j)];
         }
-        let mut q = self.base.process.matrix(dt, 0.0);
-        for i in 0..2 {
-            for j in 0..2 {
-                q[(3 + i, 3 + j)] += q_xy[(i, j)];
+        let q = if dt == self.dt {
+            &self.process
+        } else {
+            &self.base.process.matrix(dt, 0.0)
+        };
+        for i in 0..6 {
+            for j in 0..3 {
+                g.cov[(i, j)] = fp[(i, j)] + dt * fp[(i, j + 3)] + q[(i, j)];
             }
+            g.cov[(i, 3)] = fp[(i, 3)] * b[0][0] + fp[(i, 4)] * b[0][1] + q[(i, 3)];
+            g.cov[(i, 4)] = fp[(i, 3)] * b[1][0] + fp[(i, 4)] * b[1][1] + q[(i, 4)];
+            g.cov[(i, 5)] = fp[(i, 5)] + q[(i, 5)];
         }
-        q[(5, 5)] += (ez2 - ez * ez).max(0.0);
-        g.mean = f * g.mean;
-        g.mean[5] += ez;
-        g.cov = f * g.cov * f.transpose() + q;
+        g.cov[(3, 3)] += q_xx;
+        g.cov[(4, 4)] += q_yy;
+        g.cov[(3, 4)] += q_xy;
+        g.cov[(4, 3)] += q_xy;
+        g.cov[(5, 5)] += (ez2 - ez * ez).max(0.0);
     }
 
     fn update(&self, g: &mut Gaussian, z: &Measurement) {
@@ -245,12 +277,24 @@ pub fn predict_mixture(
         let f = ProfileAwareKalman::new(model, *m, dt);
         crate::filter::tracking::predict_ahead(&f, g, dt, horizon, scratch);
         for (o, p) in out.iter_mut().zip(scratch.iter()) {
-            o.mean += p.mean * w;
-            o.cov += (p.cov + p.mean * p.mean.transpose()) * w;
+            o.mean += p.mean;
+            // Symmetric: the upper triangle only, mirrored below.
+            for j in 0..6 {
+                for i in 0..=j {
+                    o.cov[(i, j)] += p.cov[(i, j)] + p.mean[i] * p.mean[j];
+                }
+            }
         }
     }
     for o in out.iter_mut() {
-        o.cov -= o.mean * o.mean.transpose();
+        o.mean *= w;
+        for j in 0..6 {
+            for i in 0..=j {
+                let v = o.cov[(i, j)] * w - o.mean[i] * o.mean[j];
+                o.cov[(i, j)] = v;
+                o.cov[(j, i)] = v;
+            }
+        }
     }
 }
 
@@ -319,6 +363,75 @@ mod tests {
     use crate::model::mobility::table1_classes;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    /// The structured time update is the dense one, `F P Fᵀ + Q + Q_input` with the heading
+    /// from `atan2`, to rounding: random states (at rest too), moments of drawn profiles, the
+    /// moments' step and another.
+    #[test]
+    fn structured_time_update_is_the_dense_product() {
+        use crate::model::linear::StateVector;
+        use nalgebra::Matrix2;
+        let model = LinearModel::paper(10.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let draws = InputMoments::class_draws(
+            &table1_classes(),
+            crate::model::mobility::GammaParameterisation::ShapeScale,
+            1.0,
+            4,
+            &mut rng,
+        );
+        for (k, m) in draws.iter().flatten().enumerate() {
+            let f = ProfileAwareKalman::new(&model, *m, 1.0);
+            let mut g = Gaussian {
+                mean: StateVector::from_fn(|_, _| rng.gen_range(-30.0..30.0)),
+                cov: {
+                    let a = StateCovariance::from_fn(|_, _| rng.gen_range(-2.0..2.0));
+                    a * a.transpose() + StateCovariance::identity()
+                },
+            };
+            if k == 0 {
+                g.mean[3] = 0.0;
+                g.mean[4] = 0.0;
+            }
+            let dt = if k % 2 == 0 { 1.0 } else { 0.5 };
+            // The dense form.
+            let (vx, vy) = (g.mean[3], g.mean[4]);
+            let s2 = vx * vx + vy * vy + g.cov[(3, 3)] + g.cov[(4, 4)];
+            let sp = s2.sqrt().max(1e-9);
+            let theta = vy.atan2(vx);
+            let [ea, ea2] = m.speed;
+            let [ec, es, ec2, es2] = m.heading;
+            let (first, second) = (sp + ea, s2 + 2.0 * sp * ea + ea2);
+            let b = Matrix2::new(ec, -es, es, ec) * (first / sp);
+            let (ma, mc) = (first * ec, first * es);
+            let c = Matrix2::new(
+                second * 0.5 * (1.0 + ec2) - ma * ma,
+                second * 0.5 * es2 - ma * mc,
+                second * 0.5 * es2 - ma * mc,
+                second * 0.5 * (1.0 - ec2) - mc * mc,
+            );
+            let r = Matrix2::new(theta.cos(), -theta.sin(), theta.sin(), theta.cos());
+            let q_xy = r * c * r.transpose();
+            let mut fm = StateCovariance::identity();
+            let mut q = model.process.matrix(dt, 0.0);
+            for i in 0..3 {
+                fm[(i, i + 3)] = dt;
+            }
+            for i in 0..2 {
+                for j in 0..2 {
+                    fm[(3 + i, 3 + j)] = b[(i, j)];
+                    q[(3 + i, 3 + j)] += q_xy[(i, j)];
+                }
+            }
+            q[(5, 5)] += (m.vertical[1] - m.vertical[0] * m.vertical[0]).max(0.0);
+            let mut mean = fm * g.mean;
+            mean[5] += m.vertical[0];
+            let cov = fm * g.cov * fm.transpose() + q;
+            f.predict(&mut g, dt);
+            assert!((g.mean - mean).amax() < 1e-12 * (1.0 + mean.amax()), "{k}");
+            assert!((g.cov - cov).amax() < 1e-12 * (1.0 + cov.amax()), "{k}");
+        }
+    }
 
     /// Without pulses the filter is the paper's plain filter.
     #[test]
