@@ -266,7 +266,8 @@ mod tests {
         let text = format!("{}\n1,2\n", "h".repeat(5000));
         let (_, headers) = open_csv(text.as_bytes(), Path::new("x.csv")).unwrap();
         let e = column(&headers, "t", Path::new("x.csv"), "track_id,t").unwrap_err();
-        assert!(e.to_string().len() < 300, "{e}");
+        // The quoted header is short; the list of formats jmpp reads follows it.
+        assert!(e.to_string().len() < 300 + READABLE.len(), "{e}");
         let mut out = Vec::new();
         for hex in ["z".repeat(5000), "a".repeat(5001)] {
             let e = crate::adsb::decode_hex(&hex, &mut out).unwrap_err();
