@@ -44,7 +44,7 @@ enum Command {
     Mobility(mobility::MobilityArgs),
     /// Reproduce a figure or table of the paper.
     Reproduce(jmpp_paper::ReproduceArgs),
-    /// Measure filter throughput.
+    /// Benchmarks: filter throughput, live ingest and loopback latency (use a release build).
     Bench(jmpp_paper::bench::BenchArgs),
 }
 
