@@ -177,6 +177,31 @@ pub fn working(message: &str) -> ProgressBar {
     bar
 }
 
+/// [`working`] with the bytes counted in `received` so far ("12.3 KiB received"), for a
+/// command reading a live feed.
+pub fn receiving(
+    message: &str,
+    received: std::sync::Arc<std::sync::atomic::AtomicU64>,
+) -> ProgressBar {
+    let bar = working(message);
+    if !bar.is_hidden() {
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} {msg} {received} received {elapsed}",
+            )
+            .expect("valid template")
+            .with_key(
+                "received",
+                move |_: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let bytes = received.load(std::sync::atomic::Ordering::Relaxed);
+                    let _ = write!(w, "{}", indicatif::BinaryBytes(bytes));
+                },
+            ),
+        );
+    }
+    bar
+}
+
 /// A progress bar on a terminal, hidden when standard error is not one.
 pub fn progress(len: u64, message: &str) -> indicatif::ProgressBar {
     use std::io::IsTerminal;

@@ -98,8 +98,14 @@ pub struct CleanInput {
 
 impl InputArgs {
     /// A spinner while a `tcp://` source is listened to (on a terminal): which feeds, for how
-    /// long, and the time so far. Hidden when no source is live.
-    fn listening(&self) -> jmpp_args::output::ProgressBar {
+    /// long, the bytes received so far (the counter the readers add to) and the time so far.
+    /// Hidden, and no counter, when no source is live.
+    fn listening(
+        &self,
+    ) -> (
+        jmpp_args::output::ProgressBar,
+        Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
+    ) {
         let live: Vec<String> = self
             .files
             .iter()
@@ -107,11 +113,18 @@ impl InputArgs {
             .map(str::to_string)
             .collect();
         match (live.is_empty(), self.listen) {
-            (false, Some(seconds)) => jmpp_args::output::working(&format!(
-                "listening to {} for {seconds} s (or until the feed closes)",
-                live.join(", ")
-            )),
-            _ => jmpp_args::output::ProgressBar::hidden(),
+            (false, Some(seconds)) => {
+                let received = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+                let bar = jmpp_args::output::receiving(
+                    &format!(
+                        "listening to {} for {seconds} s (or until the feed closes):",
+                        live.join(", ")
+                    ),
+                    received.clone(),
+                );
+                (bar, Some(received))
+            }
+            _ => (jmpp_args::output::ProgressBar::hidden(), None),
         }
     }
 
@@ -119,7 +132,7 @@ impl InputArgs {
     pub fn read_clean(&self) -> anyhow::Result<CleanInput> {
         anyhow::ensure!(!self.files.is_empty(), "no input files given");
         let settings = cleaning_settings(self.max_gap, self.keep_repeated)?;
-        let listening = self.listening();
+        let (listening, received) = self.listening();
         let set = read_tracks(
             &self.files,
             &ReadOptions {
@@ -127,6 +140,7 @@ impl InputArgs {
                 origin: self.origin,
                 adsb: adsb_options(self.reference, self.start_time),
                 listen: self.listen,
+                received,
             },
         )?;
         listening.finish_and_clear();
@@ -171,14 +185,15 @@ impl InputArgs {
     ) -> anyhow::Result<Option<CleanInput>> {
         anyhow::ensure!(!self.files.is_empty(), "no input files given");
         let settings = cleaning_settings(self.max_gap, self.keep_repeated)?;
+        let (listening, received) = self.listening();
         let options = ReadOptions {
             bad_rows: BadRows::skip_if(self.skip_bad),
             origin: self.origin,
             adsb: adsb_options(self.reference, self.start_time),
             listen: self.listen,
+            received,
         };
         let mut cleaning = CleaningReport::default();
-        let listening = self.listening();
         let grouped = jmpp_io::grouped::for_each_track(&self.files, &options, |file, t| {
             for piece in clean_pieces(t, &settings, &mut cleaning) {
                 each(file, piece)?;

@@ -477,7 +477,7 @@ pub fn run(args: LiveArgs) -> anyhow::Result<()> {
                 bad_rows: BadRows::skip_if(args.skip_bad),
                 origin: args.origin,
                 adsb: crate::input::adsb_options(args.reference, args.start_time),
-                listen: None,
+                ..Default::default()
             },
         )?;
         crate::input::report_reads(&set.files, args.skip_bad);

@@ -361,7 +361,7 @@ fn read_file(ctx: &mut Context, input: &[u8], ext: &str) -> Result<String, Strin
             bad_rows,
             origin: None,
             adsb: AdsbOptions::default(),
-            listen: None,
+            ..Default::default()
         };
         match read_tracks(std::slice::from_ref(&path), &options) {
             Err(e) => {

@@ -29,7 +29,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 /// How to read.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default)]
 pub struct ReadOptions {
     /// Bad rows: fail (default) or skip and count.
     pub bad_rows: BadRows,
@@ -41,6 +41,8 @@ pub struct ReadOptions {
     /// How long to listen to a live `tcp://HOST:PORT` source (seconds), or until the peer
     /// closes the connection if sooner; required for such a source.
     pub listen: Option<f64>,
+    /// Bytes received so far from `tcp://` sources, for a progress display while listening.
+    pub received: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
 }
 
 /// Tracks read from several files.
@@ -75,7 +77,12 @@ pub fn open_input(path: &Path) -> Result<Box<dyn Read>, InputError> {
 /// 30002 and SBS-1 on 30003), read until the peer closes or `listen` seconds have passed.
 /// A feed does not end by itself, so reading one whole needs `listen` (else an error, before
 /// connecting: a silent source would hang the command for ever).
-fn connect(path: &Path, address: &str, listen: Option<f64>) -> Result<Box<dyn Read>, InputError> {
+fn connect(
+    path: &Path,
+    address: &str,
+    listen: Option<f64>,
+    received: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
+) -> Result<Box<dyn Read>, InputError> {
     if listen.is_none() {
         return Err(InputError::new(
             path,
@@ -107,17 +114,32 @@ fn connect(path: &Path, address: &str, listen: Option<f64>) -> Result<Box<dyn Re
     })?;
     let deadline =
         listen.map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s));
-    Ok(Box::new(ListenFor { stream, deadline }))
+    Ok(Box::new(ListenFor {
+        stream,
+        deadline,
+        received,
+    }))
 }
 
-/// A TCP stream that ends (reads as end of input) at a deadline.
+/// A TCP stream that ends (reads as end of input) at a deadline, counting what it receives.
 struct ListenFor {
     stream: std::net::TcpStream,
     deadline: Option<std::time::Instant>,
+    received: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
 }
 
 impl Read for ListenFor {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.read_before_deadline(buf)?;
+        if let Some(counter) = &self.received {
+            counter.fetch_add(n as u64, std::sync::atomic::Ordering::Relaxed);
+        }
+        Ok(n)
+    }
+}
+
+impl ListenFor {
+    fn read_before_deadline(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         let Some(deadline) = self.deadline else {
             return self.stream.read(buf);
         };
@@ -220,7 +242,12 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
     for path in paths {
         let live = path.to_str().and_then(|p| p.strip_prefix("tcp://"));
         let mut reader = match live {
-            Some(address) => BufReader::new(connect(path, address, options.listen)?),
+            Some(address) => BufReader::new(connect(
+                path,
+                address,
+                options.listen,
+                options.received.clone(),
+            )?),
             None => BufReader::new(open_input(path)?),
         };
         if live.is_none() && is_tlog(path) {
@@ -500,6 +527,36 @@ mod tests {
         a,1,47.0001,8.0,510,glider,x\n\
         s,0,47.0,8.001,,ship,y\n\
         s,10,,,,ship,y\n";
+
+    /// A `tcp://` source read with a counter: every byte the loopback server sent is counted
+    /// (what `--listen`'s progress shows), and the rows are read as from a file.
+    #[test]
+    fn a_live_source_counts_the_bytes_it_receives() {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let address = listener.local_addr().unwrap();
+        let text = "track_id,t,x,y,z\na,0,1,2,3\na,1,2,3,4\n";
+        let server = std::thread::spawn(move || {
+            let (mut socket, _) = listener.accept().unwrap();
+            socket.write_all(text.as_bytes()).unwrap();
+        });
+        let received = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+        let set = read_tracks(
+            &[PathBuf::from(format!("tcp://{address}"))],
+            &ReadOptions {
+                listen: Some(30.0),
+                received: Some(received.clone()),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        server.join().unwrap();
+        assert_eq!(set.tracks.len(), 1);
+        assert_eq!(set.tracks[0].rows.len(), 2);
+        assert_eq!(
+            received.load(std::sync::atomic::Ordering::Relaxed),
+            text.len() as u64
+        );
+    }
 
     /// Geodetic (plain and gzip) and local files in one call: shared origin, ENU positions,
     /// 2D rows where the altitude is empty, missing rows, attributes carried.

@@ -1,8 +1,12 @@
 //! Steps 1–3 on recorded tracks with a class library: the library call behind
 //! `jmpp profile FILES --classes LIB`. The estimation noise is calibrated on pulse-free movers
-//! like the data (its median interval, its dimensionality, the model's noises,
-//! [`crate::sim::calibration`]); each track is filtered, its accelerations extracted and its
-//! profile fitted (Steps 1–2), and the chosen [`Method`] gives its class posterior (Step 3).
+//! like the data (its median interval, its observation rate, its dimensionality, the model's
+//! noises, [`crate::sim::calibration`]); each track is filtered, its accelerations extracted and
+//! its profile fitted (Steps 1–2), and the chosen [`RecordedMethod`] gives its class posterior
+//! (Step 3): a [`Method`] on the profile, or the rate-aware estimate on the rows.
+//!
+//! The calibration is shared by the tracks of a run, so a track's class can depend on the
+//! other tracks through their typical interval and observation rate.
 
 use crate::classify::rate_aware::RateAwareClassifier;
 use crate::classify::registry::{
