@@ -85,6 +85,7 @@ pub fn run(args: MobilityArgs) -> anyhow::Result<()> {
         named.push(("--positions-csv", p.as_path()));
     }
     jmpp_args::output::check_outputs(&args.input.files, &named)?;
+    let busy = jmpp_args::output::working("mobility: filtering and writing");
     let input = args.input.read_clean()?;
     let predictor = predictor_for(&model);
     let mut nodes = Vec::with_capacity(input.tracks.len());
@@ -161,6 +162,7 @@ pub fn run(args: MobilityArgs) -> anyhow::Result<()> {
         }
         out.finish()?;
     }
+    busy.finish_and_clear();
     eprintln!(
         "{} nodes, {} positions, {:.1} s, shifted by ({:.3}, {:.3}, {:.3}) m{}: {}",
         nodes.len(),

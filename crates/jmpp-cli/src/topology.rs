@@ -149,6 +149,7 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
             ("--lifetimes", args.lifetimes.as_path()),
         ],
     )?;
+    let busy = jmpp_args::output::working("topology: predicting links");
     let input = args.input.read_clean()?;
     // Each track's last filtered state.
     let last: Vec<Option<(f64, jmpp_core::filter::kalman::Gaussian)>> = input
@@ -276,6 +277,7 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     }
     out.finish()?;
     let se = |p: f64, n: usize| (p * (1.0 - p) / n.max(1) as f64).sqrt();
+    busy.finish_and_clear();
     match args.format {
         Format::Json => print_json(&serde_json::json!({
             "snapshot_time": at,

@@ -80,6 +80,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         outputs.push(("--inputs", p.as_path()));
     }
     jmpp_args::output::check_outputs(&args.input.files, &outputs)?;
+    let busy = jmpp_args::output::working("track: filtering");
     let run = TrackRun {
         args: &args,
         model: &model,
@@ -113,6 +114,7 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
     } = writer.finish()?;
     let skipped = input.skipped_json();
     let (report, cleaning) = (&input.report, &input.cleaning);
+    busy.finish_and_clear();
     match args.format {
         Format::Json => print_json(&serde_json::json!({
             "files": input.files_json(),
