@@ -841,9 +841,14 @@ where
             let start = Instant::now();
             let mut first_t = None;
             let skip = run.replayed as usize;
+            let bar = replay_progress(args, &tracks, skip);
             for a in jmpp_io::source::TrackReplay::new(&tracks).skip(skip) {
                 if stop.load(Ordering::Relaxed) {
+                    bar.finish_and_clear();
                     return run.end(true);
+                }
+                if run.replayed.is_multiple_of(1024) {
+                    bar.set_position(run.replayed);
                 }
                 if let Some(speed) = args.speed {
                     let t0 = *first_t.get_or_insert(a.observation.t);
@@ -857,10 +862,30 @@ where
                 let source = &files[track_file[a.track]];
                 run.push(source, &tracks[a.track].id, &a.observation)?;
             }
+            bar.finish_and_clear();
             run.end(false)
         }
         Inputs::Feeds => feeds(run, args, stop),
     }
+}
+
+/// A bar of the observations replayed from files, on a terminal's stderr while the events go
+/// elsewhere (`--out FILE`, or standard output redirected); hidden otherwise, so that it never
+/// mixes with events on the terminal.
+fn replay_progress(
+    args: &LiveArgs,
+    tracks: &[jmpp_core::model::observation::Track],
+    done: usize,
+) -> jmpp_args::output::ProgressBar {
+    use std::io::IsTerminal;
+    let events_on_terminal = args.out == Path::new("-") && std::io::stdout().is_terminal();
+    if events_on_terminal {
+        return jmpp_args::output::ProgressBar::hidden();
+    }
+    let total: usize = tracks.iter().map(|t| t.rows.len()).sum();
+    let bar = jmpp_args::output::progress(total as u64, "live: observations replayed");
+    bar.set_position(done as u64);
+    bar
 }
 
 fn feeds<F: Filter>(
