@@ -23,10 +23,7 @@ fi
 cd "$scratch/repo"
 export PATH="$bin_dir:$PATH"
 script="$(printf '%s\n' "$block" | grep -v '^export PATH=')"
-n=0
-while IFS= read -r line; do
-  n=$((n + 1))
-done <<< "$script"
+n="$(printf '%s\n' "$script" | grep -c .)"
 echo "readme-check: running $n lines of the README's Getting started"
 bash -euxo pipefail -c "$script" > "$scratch/out.log" 2>&1 || {
   echo "readme-check: FAILED; its output:"; cat "$scratch/out.log"; exit 1; }

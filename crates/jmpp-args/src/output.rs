@@ -163,18 +163,10 @@ pub use indicatif::ProgressBar;
 /// standard error is not a terminal). Finish it (`finish_and_clear`) before printing a
 /// summary.
 pub fn working(message: &str) -> ProgressBar {
-    use std::io::IsTerminal;
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new_spinner().with_finish(indicatif::ProgressFinish::AndClear);
-    bar.set_style(
+    spinner(message, || {
         indicatif::ProgressStyle::with_template("{spinner} {msg} {elapsed}")
-            .expect("valid template"),
-    );
-    bar.set_message(message.to_string());
-    bar.enable_steady_tick(std::time::Duration::from_millis(200));
-    bar
+            .expect("valid template")
+    })
 }
 
 /// [`working`] with the bytes counted in `received` so far ("12.3 KiB received"), for a
@@ -183,12 +175,8 @@ pub fn receiving(
     message: &str,
     received: std::sync::Arc<std::sync::atomic::AtomicU64>,
 ) -> ProgressBar {
-    let bar = working(message);
-    if !bar.is_hidden() {
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{spinner} {msg} {received} received {elapsed}",
-            )
+    spinner(message, || {
+        indicatif::ProgressStyle::with_template("{spinner} {msg} {received} received {elapsed}")
             .expect("valid template")
             .with_key(
                 "received",
@@ -196,9 +184,21 @@ pub fn receiving(
                     let bytes = received.load(std::sync::atomic::Ordering::Relaxed);
                     let _ = write!(w, "{}", indicatif::BinaryBytes(bytes));
                 },
-            ),
-        );
+            )
+    })
+}
+
+/// A ticking spinner in `style` on a terminal's stderr, cleared when finished or dropped;
+/// hidden when standard error is not a terminal.
+fn spinner(message: &str, style: impl FnOnce() -> indicatif::ProgressStyle) -> ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
     }
+    let bar = ProgressBar::new_spinner().with_finish(indicatif::ProgressFinish::AndClear);
+    bar.set_style(style());
+    bar.set_message(message.to_string());
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
     bar
 }
 

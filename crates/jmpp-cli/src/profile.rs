@@ -20,6 +20,9 @@ use jmpp_io::csv_text::report_field;
 use std::io::Write;
 use std::path::PathBuf;
 
+/// The help heading of the options that apply only with `--discover`.
+const DISCOVERY: &str = "Discovery (with --discover)";
+
 /// Arguments of `jmpp profile`.
 #[derive(Args, Debug)]
 pub struct ProfileArgs {
@@ -34,7 +37,7 @@ pub struct ProfileArgs {
     /// against (members per class, purity, adjusted Rand index); never used to learn.
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         requires = "discover"
     )]
     pub truth_column: Option<String>,
@@ -43,7 +46,7 @@ pub struct ProfileArgs {
     /// (e.g. 0.001; filtered as missing, counted); off by default.
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         requires = "discover"
     )]
     pub gate: Option<f64>,
@@ -51,7 +54,7 @@ pub struct ProfileArgs {
     /// these (comma-separated), e.g. the kinds a study is about.
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         requires = "truth_column",
         value_delimiter = ','
     )]
@@ -59,7 +62,7 @@ pub struct ProfileArgs {
     /// With --discover: tracks with at least this many rows are scored against the truth column.
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         default_value_t = 100
     )]
     pub min_points: usize,
@@ -67,14 +70,14 @@ pub struct ProfileArgs {
     /// profiled (counted).
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         default_value_t = 10
     )]
     pub min_samples: usize,
     /// With --discover: the largest number of classes searched.
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         default_value_t = 8
     )]
     pub max_classes: usize,
@@ -82,21 +85,21 @@ pub struct ProfileArgs {
     /// --classes to classify new data).
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         requires = "discover"
     )]
     pub save_classes: Option<PathBuf>,
     /// With --discover: SVG of the tracks on the ENU map coloured by class.
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         requires = "discover"
     )]
     pub map: Option<PathBuf>,
     /// With --discover: SVG of the profile features coloured by class.
     #[arg(
         long,
-        help_heading = "Discovery (with --discover)",
+        help_heading = DISCOVERY,
         requires = "discover"
     )]
     pub scatter: Option<PathBuf>,

@@ -11,6 +11,19 @@ fn simulated_truth(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap()
 }
 
+/// How many of the 300 tracks `jmpp profile --format json` printed (`v`) got the class that
+/// `jmpp simulate` gave them in `dir`.
+fn correctly_classified(v: &serde_json::Value, dir: &std::path::Path) -> usize {
+    let truth = simulated_truth(dir);
+    let tracks = v["tracks"].as_array().unwrap();
+    assert_eq!(tracks.len(), 300);
+    tracks
+        .iter()
+        .zip(truth["tracks"].as_array().unwrap())
+        .filter(|(p, t)| p["class"] == format!("class {}", t["class"]))
+        .count()
+}
+
 #[test]
 fn table3_has_every_method_and_jmpp_beats_the_paper() {
     let dir = tempfile::tempdir().unwrap();
@@ -93,16 +106,9 @@ fn profile_classifies_a_simulated_file_with_a_saved_library() {
         ],
         dir.path(),
     ));
-    let truth = simulated_truth(dir.path());
-    let tracks = v["tracks"].as_array().unwrap();
-    assert_eq!(tracks.len(), 300);
-    let correct = tracks
-        .iter()
-        .zip(truth["tracks"].as_array().unwrap())
-        .filter(|(p, t)| p["class"] == format!("class {}", t["class"]))
-        .count();
+    let correct = correctly_classified(&v, dir.path());
     assert!(correct as f64 / 300.0 >= 0.86, "{correct} of 300");
-    for t in tracks {
+    for t in v["tracks"].as_array().unwrap() {
         let p: f64 = t["posterior"]
             .as_array()
             .unwrap()
@@ -143,14 +149,7 @@ fn profile_keeps_its_accuracy_when_rows_are_missing() {
         let asked: f64 = rate.parse().unwrap();
         // 90,000 rows, each observed with probability r: 3 standard errors of the share.
         assert!((observed - asked).abs() < 3.0 * (asked * (1.0 - asked) / 9e4).sqrt());
-        let truth = simulated_truth(dir.path());
-        let tracks = v["tracks"].as_array().unwrap();
-        assert_eq!(tracks.len(), 300);
-        let correct = tracks
-            .iter()
-            .zip(truth["tracks"].as_array().unwrap())
-            .filter(|(p, t)| p["class"] == format!("class {}", t["class"]))
-            .count();
+        let correct = correctly_classified(&v, dir.path());
         assert!(
             correct as f64 / 300.0 >= 0.89,
             "r = {rate}: {correct} of 300"

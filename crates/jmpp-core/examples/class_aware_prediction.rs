@@ -14,7 +14,7 @@ use jmpp_core::predict::class_aware::{
     predict_mixture, FilterBank, InputMoments, ProfileAwareKalman,
 };
 use jmpp_core::sim::calibration::calibrate_noise;
-use jmpp_core::sim::simulation::{simulate, simulate_track, Scenario};
+use jmpp_core::sim::simulation::{simulate_track, Scenario};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -37,17 +37,9 @@ fn main() {
         Channel::ALL.to_vec(),
         FilterBank::new(&model, draws.clone(), scenario.dt),
     );
-    let mut training = scenario.clone();
-    training.classes.iter_mut().for_each(|c| c.objects = 50);
-    let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = simulate(&training, 3)
-        .expect("valid scenario")
-        .iter()
-        .filter_map(|t| {
-            let f = classifier.features(&t.rows).expect("folded input smooths");
-            f.map(|f| (f, t.class))
-        })
-        .unzip();
-    classifier.train(&features, &labels);
+    classifier
+        .train_on_simulated(&scenario, 50, 3)
+        .expect("valid scenario");
 
     // One new object of each class: estimate its class, then predict 10 s from step 150.
     let blind = DenseKalman::new(model);

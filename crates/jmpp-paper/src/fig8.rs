@@ -294,16 +294,11 @@ impl<'a> ClassAwareSetup<'a> {
             channels(s.dimensions),
             FilterBank::new(model, mixtures.to_vec(), s.dt),
         );
-        let train = side_set(TRAINING_SEED_OFFSET)?;
-        let features: Vec<(Option<Vec<f64>>, usize)> = train
-            .par_iter()
-            .map(|t| Ok((classifier.features(&t.rows)?, t.class)))
-            .collect::<anyhow::Result<_>>()?;
-        let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = features
-            .into_iter()
-            .filter_map(|(f, c)| f.map(|f| (f, c)))
-            .unzip();
-        classifier.train(&features, &labels);
+        classifier.train_on_simulated(
+            s,
+            SIDE_SET_OBJECTS_PER_CLASS,
+            seed.wrapping_add(TRAINING_SEED_OFFSET),
+        )?;
         let mut setup = ClassAwareSetup {
             model,
             dt: s.dt,

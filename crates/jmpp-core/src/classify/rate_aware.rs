@@ -16,6 +16,7 @@
 //! Training data are simulated by the caller (with a seed of its own, never the test data's);
 //! [`RateAwareClassifier::features`] is what to compute on them, in parallel if wished.
 
+use crate::classify::registry::TrainingError;
 use crate::classify::scorer::{
     argmax, object_evidence, profile_features, Channel, GaussianDiscriminant,
 };
@@ -25,6 +26,8 @@ use crate::model::observation::Observation;
 use crate::predict::class_aware::FilterBank;
 use crate::profile::acceleration::{extract, EstimationNoise};
 use crate::profile::fit::FitOptions;
+use crate::sim::simulation::{simulate, Scenario};
+use rayon::prelude::*;
 
 /// The class estimate of [the module](self).
 #[derive(Clone, Debug)]
@@ -75,6 +78,31 @@ impl RateAwareClassifier {
             f.extend(bank[1..].iter().map(|l| (l - bank[0]) / n));
             f
         }))
+    }
+
+    /// [`train`](Self::train) on `objects_per_class` objects of each of `scenario`'s classes,
+    /// simulated with `seed` (never the data's seed): what to learn from when the data are
+    /// at `scenario`'s interval and observation rate. Objects too short for every EM fit are
+    /// left out.
+    pub fn train_on_simulated(
+        &mut self,
+        scenario: &Scenario,
+        objects_per_class: usize,
+        seed: u64,
+    ) -> Result<(), TrainingError> {
+        let mut training = scenario.clone();
+        for c in &mut training.classes {
+            c.objects = objects_per_class;
+        }
+        let tracks = simulate(&training, seed)?;
+        let features = tracks
+            .par_iter()
+            .map(|t| Ok(self.features(&t.rows)?.map(|f| (f, t.class))))
+            .collect::<Result<Vec<_>, EstimationError>>()?;
+        let (features, labels): (Vec<Vec<f64>>, Vec<usize>) =
+            features.into_iter().flatten().unzip();
+        self.train(&features, &labels);
+        Ok(())
     }
 
     /// Fit the class-conditional densities to labelled features (`labels[i]` in `0..C`, the
@@ -139,14 +167,7 @@ mod tests {
             Channel::ALL.to_vec(),
             FilterBank::new(&model, draws, 1.0),
         );
-        let mut train = s.clone();
-        train.classes.iter_mut().for_each(|c| c.objects = 40);
-        let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = simulate(&train, 11)
-            .unwrap()
-            .iter()
-            .filter_map(|t| classifier.features(&t.rows).unwrap().map(|f| (f, t.class)))
-            .unzip();
-        classifier.train(&features, &labels);
+        classifier.train_on_simulated(&s, 40, 11).unwrap();
         let mut test = s.clone();
         test.classes.iter_mut().for_each(|c| c.objects = 20);
         let tracks = simulate(&test, 12).unwrap();

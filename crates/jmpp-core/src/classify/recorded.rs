@@ -22,7 +22,7 @@ use crate::profile::acceleration::EstimationNoise;
 use crate::profile::batch::evidence_for_tracks;
 use crate::profile::fit::FitOptions;
 use crate::sim::calibration::{calibrate, scenario_for_model, UnsimulatedNoise};
-use crate::sim::simulation::{simulate, ClassSpec, Dimensions, Scenario};
+use crate::sim::simulation::{ClassSpec, Dimensions, Scenario};
 use rand::SeedableRng;
 use rayon::prelude::*;
 
@@ -199,14 +199,15 @@ impl RecordedMethod {
     /// The rate-aware estimate's name.
     pub const RATE_AWARE: &'static str = "jmpp-rate-aware";
     /// Every name, [`Method::NAMES`] then [`Self::RATE_AWARE`].
-    pub const NAMES: [&'static str; 6] = [
-        Method::NAMES[0],
-        Method::NAMES[1],
-        Method::NAMES[2],
-        Method::NAMES[3],
-        Method::NAMES[4],
-        Self::RATE_AWARE,
-    ];
+    pub const NAMES: [&'static str; Method::NAMES.len() + 1] = {
+        let mut names = [Self::RATE_AWARE; Method::NAMES.len() + 1];
+        let mut i = 0;
+        while i < Method::NAMES.len() {
+            names[i] = Method::NAMES[i];
+            i += 1;
+        }
+        names
+    };
 
     /// The method called `name`, if any.
     pub fn from_name(name: &str) -> Option<Self> {
@@ -296,8 +297,12 @@ impl RecordedClassifier {
         model: &LinearModel,
         tracks: &[&[crate::model::observation::Observation]],
     ) -> Result<(Vec<ObjectEvidence>, Vec<Vec<f64>>), RecordedError> {
-        let objects =
-            evidence_for_tracks(tracks.to_vec(), model, &self.noise, &FitOptions::default())?;
+        let objects = evidence_for_tracks(
+            tracks.par_iter().copied(),
+            model,
+            &self.noise,
+            &FitOptions::default(),
+        )?;
         let posteriors = match &self.scoring {
             Scoring::Profile(scorer) => objects
                 .iter()
@@ -336,19 +341,11 @@ fn rate_aware(
         channels(scenario.dimensions),
         FilterBank::new(model, draws, scenario.dt),
     );
-    let mut training = scenario.clone();
-    training
-        .classes
-        .iter_mut()
-        .for_each(|c| c.objects = RATE_AWARE_OBJECTS_PER_CLASS);
-    let tracks = simulate(&training, seed.wrapping_add(TRAINING_SEED_OFFSET))
-        .map_err(TrainingError::from)?;
-    let features = tracks
-        .par_iter()
-        .map(|t| Ok(classifier.features(&t.rows)?.map(|f| (f, t.class))))
-        .collect::<Result<Vec<_>, EstimationError>>()?;
-    let (features, labels): (Vec<Vec<f64>>, Vec<usize>) = features.into_iter().flatten().unzip();
-    classifier.train(&features, &labels);
+    classifier.train_on_simulated(
+        scenario,
+        RATE_AWARE_OBJECTS_PER_CLASS,
+        seed.wrapping_add(TRAINING_SEED_OFFSET),
+    )?;
     Ok(classifier)
 }
 
