@@ -169,23 +169,27 @@ pub fn working(message: &str) -> ProgressBar {
     })
 }
 
-/// [`working`] with the bytes counted in `received` so far ("12.3 KiB received"), for a
-/// command reading a live feed.
+/// [`working`] with what a live feed has delivered so far, as `describe` says it each tick
+/// ("1,204 frames, 310 positions, 12.3 KiB received"), for a command reading a live feed.
 pub fn receiving(
     message: &str,
-    received: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    describe: impl Fn() -> String + Clone + Send + Sync + 'static,
 ) -> ProgressBar {
     spinner(message, || {
-        indicatif::ProgressStyle::with_template("{spinner} {msg} {received} received {elapsed}")
+        indicatif::ProgressStyle::with_template("{spinner} {msg} {received} {elapsed}")
             .expect("valid template")
             .with_key(
                 "received",
                 move |_: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                    let bytes = received.load(std::sync::atomic::Ordering::Relaxed);
-                    let _ = write!(w, "{}", indicatif::BinaryBytes(bytes));
+                    let _ = write!(w, "{}", describe());
                 },
             )
     })
+}
+
+/// Bytes as a person reads them: "812 B", "12.30 KiB", "3.10 MiB".
+pub fn bytes(n: u64) -> String {
+    indicatif::BinaryBytes(n).to_string()
 }
 
 /// A ticking spinner in `style` on a terminal's stderr, cleared when finished or dropped;

@@ -104,7 +104,7 @@ impl InputArgs {
         &self,
     ) -> (
         jmpp_args::output::ProgressBar,
-        Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
+        Option<std::sync::Arc<jmpp_io::received::Received>>,
     ) {
         let live: Vec<String> = self
             .files
@@ -114,13 +114,14 @@ impl InputArgs {
             .collect();
         match (live.is_empty(), self.listen) {
             (false, Some(seconds)) => {
-                let received = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+                let received = std::sync::Arc::new(jmpp_io::received::Received::default());
+                let counts = received.clone();
                 let bar = jmpp_args::output::receiving(
                     &format!(
                         "listening to {} for {seconds} s (or until the feed closes):",
                         live.join(", ")
                     ),
-                    received.clone(),
+                    move || received_text(&counts),
                 );
                 (bar, Some(received))
             }
@@ -317,4 +318,18 @@ pub fn parse_origin(s: &str) -> Result<Geodetic, String> {
         return Err("latitude must be within ±90 and longitude within ±180".into());
     }
     Ok(Geodetic { lat, lon, alt })
+}
+
+/// What a live feed has delivered, as `--listen`'s progress shows it: "1,204 frames, 310
+/// positions, 12.30 KiB received" (bytes alone for a layout whose frames are not counted).
+pub fn received_text(r: &jmpp_io::received::Received) -> String {
+    let bytes = jmpp_args::output::bytes(r.bytes());
+    match r.frames() {
+        0 => format!("{bytes} received"),
+        frames => format!(
+            "{}, {}, {bytes} received",
+            crate::wording::counted(frames as usize, "frame", "frames"),
+            crate::wording::counted(r.positions() as usize, "position", "positions"),
+        ),
+    }
 }

@@ -111,9 +111,25 @@ pub struct LiveArgs {
     /// Look-ahead of `link_break_predicted` (s).
     #[arg(long, default_value_t = 10.0)]
     pub topology_horizon: f64,
-    /// Where the events go, one JSON document a line (`-`: standard output).
-    #[arg(long, short, default_value = "-")]
-    pub out: PathBuf,
+    /// Where the events go, one JSON document a line (`-`: standard output, the default
+    /// without --http; with --http, only when asked).
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Serve the live map and the HTTP API on this address (`127.0.0.1:8080`; port 0 picks a
+    /// free one). A file replay keeps serving after its input ends, until SIGINT/SIGTERM.
+    /// docs/API.md lists the endpoints.
+    #[arg(long, value_name = "ADDRESS", value_parser = parse_http_address)]
+    pub http: Option<std::net::SocketAddr>,
+    /// With --http: a GeoJSON file (coastlines, airspace) the map draws under the tracks.
+    #[arg(long, requires = "http")]
+    pub basemap: Option<PathBuf>,
+    /// With --http: events kept for event-stream clients that reconnect with Last-Event-ID.
+    #[arg(long, default_value_t = 65_536, requires = "http")]
+    pub http_replay: usize,
+    /// With --http: events queued per event-stream client; one that falls further behind
+    /// loses the oldest (counted in /metrics), and ingest never waits for it.
+    #[arg(long, default_value_t = 4096, requires = "http")]
+    pub http_client_queue: usize,
     /// Also write CSV files per event kind into this directory: states.csv and
     /// predictions.csv (the layouts of `jmpp track`), classes.csv, track_ends.csv, and
     /// links.csv with `--topology-range`.
@@ -166,6 +182,36 @@ pub struct LiveArgs {
     pub model: ModelArgs,
 }
 
+/// `--http`: `HOST:PORT`, or `:PORT` / `PORT` for 127.0.0.1 (loopback unless an address is
+/// named).
+fn parse_http_address(s: &str) -> Result<std::net::SocketAddr, String> {
+    let s = s.trim();
+    let text = if let Some(port) = s.strip_prefix(':') {
+        format!("127.0.0.1:{port}")
+    } else if s.bytes().all(|b| b.is_ascii_digit()) && !s.is_empty() {
+        format!("127.0.0.1:{s}")
+    } else {
+        s.to_string()
+    };
+    use std::net::ToSocketAddrs;
+    text.to_socket_addrs()
+        .map_err(|e| format!("{s:?} is not HOST:PORT ({e})"))?
+        .next()
+        .ok_or_else(|| format!("{s:?} names no address"))
+}
+
+impl LiveArgs {
+    /// Where the JSON lines go: `-` for standard output, `None` for nowhere (with --http
+    /// and no --out).
+    fn events_out(&self) -> Option<&Path> {
+        match (&self.out, self.http) {
+            (Some(p), _) => Some(p),
+            (None, None) => Some(Path::new("-")),
+            (None, Some(_)) => None,
+        }
+    }
+}
+
 /// What a checkpoint holds.
 #[derive(Serialize, Deserialize)]
 struct Checkpoint<S> {
@@ -213,18 +259,20 @@ impl Sinks {
         centre_names: Vec<String>,
         resumed: bool,
     ) -> anyhow::Result<Self> {
-        let json: Box<dyn Write> = if args.out.as_os_str() == "-" {
-            Box::new(std::io::stdout())
-        } else {
-            let file = if resumed {
-                std::fs::OpenOptions::new()
-                    .append(true)
-                    .create(true)
-                    .open(&args.out)
-            } else {
-                std::fs::File::create(&args.out)
-            };
-            Box::new(file.with_context(|| format!("opening {}", args.out.display()))?)
+        let json: Box<dyn Write> = match args.events_out() {
+            None => Box::new(std::io::sink()),
+            Some(out) if out.as_os_str() == "-" => Box::new(std::io::stdout()),
+            Some(out) => {
+                let file = if resumed {
+                    std::fs::OpenOptions::new()
+                        .append(true)
+                        .create(true)
+                        .open(out)
+                } else {
+                    std::fs::File::create(out)
+                };
+                Box::new(file.with_context(|| format!("opening {}", out.display()))?)
+            }
         };
         let mut sinks = Sinks {
             json: std::io::BufWriter::new(json),
@@ -455,8 +503,8 @@ pub fn run(args: LiveArgs) -> anyhow::Result<()> {
         Vec::new()
     };
     let mut outputs = Vec::new();
-    if args.out.as_os_str() != "-" {
-        outputs.push(("--out", args.out.as_path()));
+    if let Some(out) = args.events_out().filter(|o| o.as_os_str() != "-") {
+        outputs.push(("--out", out));
     }
     if let Some(c) = &args.checkpoint {
         outputs.push(("--checkpoint", c.as_path()));
@@ -471,26 +519,7 @@ pub fn run(args: LiveArgs) -> anyhow::Result<()> {
     jmpp_args::output::check_outputs(&file_inputs, &outputs)?;
 
     let inputs = if feeds == 0 {
-        let set = read_tracks(
-            &file_inputs,
-            &ReadOptions {
-                bad_rows: BadRows::skip_if(args.skip_bad),
-                origin: args.origin,
-                adsb: crate::input::adsb_options(args.reference, args.start_time),
-                ..Default::default()
-            },
-        )?;
-        crate::input::report_reads(&set.files, args.skip_bad);
-        Inputs::Files {
-            files: set
-                .files
-                .iter()
-                .map(|(p, _)| p.display().to_string())
-                .collect(),
-            tracks: set.tracks,
-            track_file: set.track_file,
-            origin: set.origin,
-        }
+        read_files(&args, &file_inputs)?
     } else {
         Inputs::Feeds
     };
@@ -503,6 +532,93 @@ pub fn run(args: LiveArgs) -> anyhow::Result<()> {
         KalmanFilter::Axis(f) => run_with(f, settings, &args, inputs),
         KalmanFilter::Dense(f) => run_with(f, settings, &args, inputs),
     }
+}
+
+/// Read the files of a replay (reports on stderr).
+fn read_files(args: &LiveArgs, paths: &[PathBuf]) -> anyhow::Result<Inputs> {
+    let set = read_tracks(
+        paths,
+        &ReadOptions {
+            bad_rows: BadRows::skip_if(args.skip_bad),
+            origin: args.origin,
+            adsb: crate::input::adsb_options(args.reference, args.start_time),
+            ..Default::default()
+        },
+    )?;
+    crate::input::report_reads(&set.files, args.skip_bad);
+    Ok(Inputs::Files {
+        files: set
+            .files
+            .iter()
+            .map(|(p, _)| p.display().to_string())
+            .collect(),
+        tracks: set.tracks,
+        track_file: set.track_file,
+        origin: set.origin,
+    })
+}
+
+/// `jmpp map`: the files replayed through the engine as `jmpp live` would (its settings
+/// from `args`), up to event time `at` (all of them when `None`), into the map's view.
+#[cfg(feature = "http")]
+pub fn replay_view(args: &LiveArgs, at: Option<f64>) -> anyhow::Result<jmpp_serve::view::LiveView> {
+    let paths: Vec<PathBuf> = args.sources.iter().map(PathBuf::from).collect();
+    let inputs = read_files(args, &paths)?;
+    let settings = settings_from(args, &inputs)?;
+    match KalmanFilter::for_model(settings.model) {
+        KalmanFilter::Axis(f) => replay_view_with(f, settings, inputs, at),
+        KalmanFilter::Dense(f) => replay_view_with(f, settings, inputs, at),
+    }
+}
+
+#[cfg(feature = "http")]
+fn replay_view_with<F: Filter>(
+    filter: F,
+    settings: EngineSettings,
+    inputs: Inputs,
+    at: Option<f64>,
+) -> anyhow::Result<jmpp_serve::view::LiveView>
+where
+    F::State: Serialize + for<'de> Deserialize<'de>,
+{
+    use jmpp_serve::view::{LiveView, ViewSettings};
+    let Inputs::Files {
+        tracks,
+        track_file,
+        files,
+        origin,
+    } = inputs
+    else {
+        anyhow::bail!("jmpp map reads files, not live feeds");
+    };
+    let names = settings
+        .library
+        .as_ref()
+        .map(|l| l.names.clone())
+        .unwrap_or_default();
+    let mut engine = Engine::new(filter, settings).map_err(|e| anyhow::anyhow!(e))?;
+    let mut view = LiveView::new(ViewSettings::default(), files.clone(), origin, names);
+    let bar = jmpp_args::output::progress(
+        tracks.iter().map(|t| t.rows.len() as u64).sum(),
+        "map: observations replayed",
+    );
+    let mut events = Vec::new();
+    for (i, a) in jmpp_io::source::TrackReplay::new(&tracks).enumerate() {
+        if at.is_some_and(|at| a.observation.t > at) {
+            break;
+        }
+        if i.is_multiple_of(1024) {
+            bar.set_position(i as u64);
+        }
+        let source = &files[track_file[a.track]];
+        engine.push(source, &tracks[a.track].id, &a.observation, &mut events);
+        for e in events.drain(..) {
+            view.apply(&e);
+        }
+    }
+    bar.finish_and_clear();
+    view.set_stats(engine.stats());
+    Ok(view)
 }
 
 /// The engine settings a checkpoint was made under (the filter's state type does not matter
@@ -647,6 +763,8 @@ struct Run<'a, F: Filter> {
     replayed: u64,
     /// The class library file's text when it does not change (no discovery).
     fixed_classes: Option<String>,
+    /// `--http`: the map and API.
+    http: Option<crate::live_http::Http>,
 }
 
 impl<F: Filter> Run<'_, F>
@@ -654,8 +772,9 @@ where
     F::State: Serialize + for<'de> Deserialize<'de>,
 {
     fn push(&mut self, source: &str, track: &str, row: &Observation) -> anyhow::Result<()> {
+        let arrived = Instant::now();
         self.engine.push(source, track, row, &mut self.events);
-        self.drain()?;
+        self.drain_at(arrived, false)?;
         if let (Some(path), Some(t)) = (&self.args.checkpoint, self.engine.newest()) {
             let every = self.args.checkpoint_every;
             let next = *self
@@ -671,9 +790,39 @@ where
     }
 
     fn drain(&mut self) -> anyhow::Result<()> {
-        for e in self.events.drain(..) {
-            self.sinks.send(&e)?;
+        self.drain_at(Instant::now(), true)
+    }
+
+    /// Send the events made since the last call; `arrived`: when their observation came
+    /// (the map's latency histogram); `force`: give the map the engine's counters now.
+    fn drain_at(&mut self, arrived: Instant, force: bool) -> anyhow::Result<()> {
+        for e in &self.events {
+            self.sinks.send(e)?;
         }
+        if let Some(http) = &mut self.http {
+            let engine = &self.engine;
+            http.publish(&self.events, || engine.stats(), arrived, force);
+        }
+        self.events.clear();
+        Ok(())
+    }
+
+    /// `--http` after a file replay's input ended: serve until SIGINT or SIGTERM.
+    fn serve_until_stopped(&mut self, stop: &AtomicBool) -> anyhow::Result<()> {
+        if self.http.is_none() {
+            return Ok(());
+        }
+        self.drain()?;
+        self.sinks.flush()?;
+        let s = self.engine.stats();
+        eprintln!(
+            "input ended: {} observations, {} live tracks; serving until interrupted (Ctrl-C)",
+            s.observations, s.live_tracks
+        );
+        while !stop.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        stop.store(false, Ordering::Relaxed);
         Ok(())
     }
 
@@ -820,14 +969,32 @@ where
         .unwrap_or_default();
     let mut run = Run {
         engine,
-        sinks: Sinks::new(args, names, centre_names, args.resume.is_some())?,
+        sinks: Sinks::new(args, names.clone(), centre_names, args.resume.is_some())?,
         args,
         events: Vec::new(),
         next_checkpoint: None,
         origin,
         replayed,
         fixed_classes: fixed_classes(args, &settings)?,
+        http: None,
     };
+    if let Some(address) = args.http {
+        let (file_origin, sources) = match &inputs {
+            Inputs::Files { origin, files, .. } => (*origin, files.clone()),
+            Inputs::Feeds => (None, args.sources.clone()),
+        };
+        run.http = Some(crate::live_http::Http::start(
+            crate::live_http::HttpSettings {
+                address,
+                basemap: args.basemap.as_deref(),
+                replay: args.http_replay,
+                client_queue: args.http_client_queue,
+                sources,
+                origin: run.origin.or(file_origin),
+                library: names.clone(),
+            },
+        )?);
+    }
     match inputs {
         Inputs::Files {
             tracks,
@@ -863,6 +1030,7 @@ where
                 run.push(source, &tracks[a.track].id, &a.observation)?;
             }
             bar.finish_and_clear();
+            run.serve_until_stopped(&stop)?;
             run.end(false)
         }
         Inputs::Feeds => feeds(run, args, stop),
@@ -878,7 +1046,8 @@ fn replay_progress(
     done: usize,
 ) -> jmpp_args::output::ProgressBar {
     use std::io::IsTerminal;
-    let events_on_terminal = args.out == Path::new("-") && std::io::stdout().is_terminal();
+    let events_on_terminal =
+        args.events_out() == Some(Path::new("-")) && std::io::stdout().is_terminal();
     if events_on_terminal {
         return jmpp_args::output::ProgressBar::hidden();
     }
@@ -924,6 +1093,8 @@ where
         .listen
         .map(|s| Instant::now() + Duration::from_secs_f64(s));
     let mut frame = run.origin.map(EnuFrame::new);
+    let (bar, received) = feed_progress(args);
+    let (mut frames, mut positions) = (0u64, 0u64);
     let mut lost_at: Vec<Option<Instant>> = vec![None; args.sources.len()];
     let mut ended = 0;
     let mut stopped = false;
@@ -946,9 +1117,16 @@ where
                 fixes,
                 skipped,
             } => {
+                frames += fixes.len() as u64;
                 for (p, n) in skipped {
+                    frames += n;
                     run.engine.count_skipped(p.name(), n);
                 }
+                positions += fixes
+                    .iter()
+                    .filter(|f| !matches!(f.position, FixPosition::Missing))
+                    .count() as u64;
+                received.set_counts(frames, positions);
                 let source = &args.sources[feed];
                 for f in fixes {
                     let measurement = match f.position {
@@ -961,6 +1139,9 @@ where
                             let frame = frame.get_or_insert_with(|| {
                                 let o = Geodetic { lat, lon, alt: 0.0 };
                                 run.origin = Some(o);
+                                if let Some(http) = &run.http {
+                                    http.set_origin(o);
+                                }
                                 eprintln!("ENU origin {lat:.6}, {lon:.6} (the first position)");
                                 EnuFrame::new(o)
                             });
@@ -999,5 +1180,37 @@ where
     }
     feed_stop.store(true, Ordering::Relaxed);
     drop(rx);
+    bar.finish_and_clear();
     run.end(stopped)
+}
+
+/// A spinner of the frames and positions received from the feeds, on a terminal's stderr
+/// while the events go elsewhere (as [`replay_progress`]); hidden otherwise.
+fn feed_progress(
+    args: &LiveArgs,
+) -> (
+    jmpp_args::output::ProgressBar,
+    Arc<jmpp_io::received::Received>,
+) {
+    use std::io::IsTerminal;
+    let received = Arc::new(jmpp_io::received::Received::default());
+    if args.events_out() == Some(Path::new("-")) && std::io::stdout().is_terminal() {
+        return (jmpp_args::output::ProgressBar::hidden(), received);
+    }
+    let counts = received.clone();
+    let how_long = match args.listen {
+        Some(s) => format!(" for {s} s"),
+        None => String::new(),
+    };
+    let bar = jmpp_args::output::receiving(
+        &format!("live: listening to {}{how_long}:", args.sources.join(", ")),
+        move || {
+            format!(
+                "{}, {} received",
+                crate::wording::counted(counts.frames() as usize, "frame", "frames"),
+                crate::wording::counted(counts.positions() as usize, "position", "positions"),
+            )
+        },
+    );
+    (bar, received)
 }

@@ -6,6 +6,8 @@
 mod discover;
 mod input;
 mod live;
+mod live_http;
+mod map;
 mod mobility;
 mod online_profile;
 mod profile;
@@ -37,6 +39,8 @@ enum Command {
     /// Stream sources through the online engine: states, predictions, profiles, classes and
     /// discovered classes as events, as observations arrive.
     Live(live::LiveArgs),
+    /// A recording replayed through the engine into the live map's page, as one HTML file.
+    Map(map::MapArgs),
     /// The predicted neighbour graph of the tracks: link probabilities at each horizon, LET,
     /// components and the probability of staying connected.
     Topology(topology::TopologyArgs),
@@ -69,6 +73,7 @@ fn main() {
         Command::Track(a) => track::run(a),
         Command::Profile(a) => profile::run(a),
         Command::Live(a) => live::run(a),
+        Command::Map(a) => map::run(a),
         Command::Topology(a) => topology::run(a),
         Command::Mobility(a) => mobility::run(a),
         Command::Reproduce(a) => jmpp_paper::run(a),

@@ -32,6 +32,11 @@ pub struct SimulateArgs {
     /// True class and motion profile per track, JSON.
     #[arg(long, default_value = "truth.json")]
     pub profiles: PathBuf,
+    /// Write the observations as WGS-84 positions about this origin `LAT,LON[,ALT]`
+    /// (`track_id,t,lat,lon,alt_m,label,source`, the layout of recorded data, labelled with the
+    /// true class) instead of local `x,y,z`; the truth stays in the local ENU frame.
+    #[arg(long, value_parser = crate::input::parse_origin)]
+    pub origin: Option<jmpp_core::model::geodesy::Geodetic>,
     /// Print the scenario as TOML and exit (a template for your own).
     #[arg(long)]
     pub print_scenario: bool,
@@ -53,15 +58,24 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         print!("{}", scenario_to_commented_toml(&scenario));
         return Ok(());
     }
+    let objects: usize = scenario.classes.iter().map(|c| c.objects).sum();
+    let busy = jmpp_args::output::working(&format!(
+        "simulating {} of {} steps and writing them:",
+        counted(objects, "object", "objects"),
+        scenario.steps
+    ));
     let tracks = simulate(&scenario, args.seed)?;
-    write_simulation(
+    let written = write_simulation(
         &scenario,
         args.seed,
         &tracks,
         &args.out,
         &args.truth,
         &args.profiles,
-    )?;
+        args.origin,
+    );
+    busy.finish_and_clear();
+    written?;
     let present: usize = tracks
         .iter()
         .flat_map(|t| &t.rows)

@@ -18,6 +18,7 @@
 //! * [`checkpoint`]: checkpoint files, written atomically, versioned;
 //! * [`csv_text`]: RFC 4180 quoting of text fields, and neutralised spreadsheet formulas;
 //! * [`read_report`]: what readers do with bad rows, and what they count;
+//! * [`received`]: what a live source has delivered so far, for progress while listening;
 //! * [`error`]: errors naming file, line and field.
 #![warn(missing_docs)]
 
@@ -36,6 +37,7 @@ pub mod mavlink;
 pub mod mobility_trace;
 pub mod observations;
 pub mod read_report;
+pub mod received;
 pub mod scenario;
 pub mod settings_text;
 pub mod sink;

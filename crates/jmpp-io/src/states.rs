@@ -103,6 +103,9 @@ fn create(path: &std::path::Path) -> io::Result<std::fs::File> {
 
 /// Write a simulation's three files: the observations CSV, the true states
 /// ([`write_truth_states`]) and the true classes and profiles ([`write_truth_profiles`]).
+/// With `origin`, the observations are geodetic (`track_id,t,lat,lon,alt_m,label,source`,
+/// the layout of recorded data, labelled with the true class), placed in the ENU frame about
+/// it; the truth stays in that local frame.
 pub fn write_simulation(
     scenario: &Scenario,
     seed: u64,
@@ -110,15 +113,66 @@ pub fn write_simulation(
     observations: &std::path::Path,
     truth: &std::path::Path,
     profiles: &std::path::Path,
+    origin: Option<jmpp_core::model::geodesy::Geodetic>,
 ) -> io::Result<()> {
     let ids: Vec<String> = tracks.iter().map(|t| t.id.to_string()).collect();
-    crate::observations::write_observations(
-        create(observations)?,
-        ids.iter()
-            .zip(tracks)
-            .map(|(id, t)| (id.as_str(), t.rows.as_slice())),
-    )?;
+    match origin {
+        None => crate::observations::write_observations(
+            create(observations)?,
+            ids.iter()
+                .zip(tracks)
+                .map(|(id, t)| (id.as_str(), t.rows.as_slice())),
+        )?,
+        Some(origin) => write_geodetic_observations(
+            create(observations)?,
+            &jmpp_core::model::geodesy::EnuFrame::new(origin),
+            scenario,
+            tracks,
+        )?,
+    }
     write_truth_states(create(truth)?, scenario, tracks)?;
     write_truth_profiles(create(profiles)?, scenario, seed, tracks)?;
     Ok(())
+}
+
+/// Simulated observations as geodetic rows about `frame`'s origin, labelled with the true
+/// class (`source` is `simulation`); a missing observation has empty coordinates, a
+/// horizontal-only one an empty height.
+pub fn write_geodetic_observations(
+    out: impl Write,
+    frame: &jmpp_core::model::geodesy::EnuFrame,
+    scenario: &Scenario,
+    tracks: &[SimulatedTrack],
+) -> io::Result<()> {
+    use jmpp_core::model::observation::ObservedAxes;
+    let mut w = io::BufWriter::new(out);
+    writeln!(w, "track_id,t,lat,lon,alt_m,label,source")?;
+    for t in tracks {
+        let label = crate::csv_text::report_field(&scenario.classes[t.class].name);
+        for r in &t.rows {
+            match &r.measurement {
+                None => writeln!(w, "{},{},,,,{label},simulation", t.id, r.t)?,
+                Some(m) => {
+                    let p = &m.position;
+                    let g = frame.to_geodetic(&[p.x, p.y, p.z]);
+                    match m.axes {
+                        ObservedAxes::All => writeln!(
+                            w,
+                            "{},{},{:.9},{:.9},{:.3},{label},simulation",
+                            t.id, r.t, g.lat, g.lon, g.alt
+                        )?,
+                        ObservedAxes::Horizontal => {
+                            let g = frame.to_geodetic(&[p.x, p.y, 0.0]);
+                            writeln!(
+                                w,
+                                "{},{},{:.9},{:.9},,{label},simulation",
+                                t.id, r.t, g.lat, g.lon
+                            )?
+                        }
+                    }
+                }
+            }
+        }
+    }
+    w.flush()
 }

@@ -41,8 +41,9 @@ pub struct ReadOptions {
     /// How long to listen to a live `tcp://HOST:PORT` source (seconds), or until the peer
     /// closes the connection if sooner; required for such a source.
     pub listen: Option<f64>,
-    /// Bytes received so far from `tcp://` sources, for a progress display while listening.
-    pub received: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
+    /// What `tcp://` sources have delivered so far (bytes; frames and positions of ADS-B
+    /// layouts), for a progress display while listening.
+    pub received: Option<std::sync::Arc<crate::received::Received>>,
 }
 
 /// Tracks read from several files.
@@ -81,7 +82,7 @@ fn connect(
     path: &Path,
     address: &str,
     listen: Option<f64>,
-    received: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
+    received: Option<std::sync::Arc<crate::received::Received>>,
 ) -> Result<Box<dyn Read>, InputError> {
     if listen.is_none() {
         return Err(InputError::new(
@@ -125,14 +126,14 @@ fn connect(
 struct ListenFor {
     stream: std::net::TcpStream,
     deadline: Option<std::time::Instant>,
-    received: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
+    received: Option<std::sync::Arc<crate::received::Received>>,
 }
 
 impl Read for ListenFor {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         let n = self.read_before_deadline(buf)?;
         if let Some(counter) = &self.received {
-            counter.fetch_add(n as u64, std::sync::atomic::Ordering::Relaxed);
+            counter.add_bytes(n as u64);
         }
         Ok(n)
     }
@@ -271,6 +272,7 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
                 options.bad_rows,
                 &options.adsb,
                 live.is_some(),
+                options.received.clone().filter(|_| live.is_some()),
             )?;
             set.files.push((path.clone(), report));
             per_file.push(FileTracks::geodetic(raw));
@@ -528,34 +530,57 @@ mod tests {
         s,0,47.0,8.001,,ship,y\n\
         s,10,,,,ship,y\n";
 
-    /// A `tcp://` source read with a counter: every byte the loopback server sent is counted
-    /// (what `--listen`'s progress shows), and the rows are read as from a file.
+    /// `tcp://` sources read with counters: every byte the loopback server sent is counted
+    /// (what `--listen`'s progress shows); a CSV feed's rows are read as from a file, and an
+    /// SBS-1 feed's lines and positions are counted as well.
     #[test]
-    fn a_live_source_counts_the_bytes_it_receives() {
-        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
-        let address = listener.local_addr().unwrap();
-        let text = "track_id,t,x,y,z\na,0,1,2,3\na,1,2,3,4\n";
-        let server = std::thread::spawn(move || {
-            let (mut socket, _) = listener.accept().unwrap();
-            socket.write_all(text.as_bytes()).unwrap();
-        });
-        let received = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
-        let set = read_tracks(
-            &[PathBuf::from(format!("tcp://{address}"))],
-            &ReadOptions {
-                listen: Some(30.0),
-                received: Some(received.clone()),
-                ..Default::default()
-            },
-        )
-        .unwrap();
+    fn a_live_source_counts_what_it_receives() {
+        fn serve(text: &'static str) -> (String, std::thread::JoinHandle<()>) {
+            let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+            let address = listener.local_addr().unwrap();
+            let server = std::thread::spawn(move || {
+                let (mut socket, _) = listener.accept().unwrap();
+                socket.write_all(text.as_bytes()).unwrap();
+            });
+            (format!("tcp://{address}"), server)
+        }
+        let read = |source: String| {
+            let received = std::sync::Arc::new(crate::received::Received::default());
+            let set = read_tracks(
+                &[PathBuf::from(source)],
+                &ReadOptions {
+                    listen: Some(30.0),
+                    received: Some(received.clone()),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            (set, received)
+        };
+        let csv = "track_id,t,x,y,z\na,0,1,2,3\na,1,2,3,4\n";
+        let (source, server) = serve(csv);
+        let (set, received) = read(source);
         server.join().unwrap();
         assert_eq!(set.tracks.len(), 1);
         assert_eq!(set.tracks[0].rows.len(), 2);
-        assert_eq!(
-            received.load(std::sync::atomic::Ordering::Relaxed),
-            text.len() as u64
-        );
+        assert_eq!(received.bytes(), csv.len() as u64);
+        assert_eq!(received.frames(), 0, "CSV rows are not counted as frames");
+
+        // Three position lines of two aircraft, one identification and one status line.
+        let sbs = "\
+MSG,1,1,1,4CA2D6,1,2019/05/24,10:00:00.000,2019/05/24,10:00:00.000,RYR1AB  ,,,,,,,,,,,0
+MSG,3,1,1,4CA2D6,1,2019/05/24,10:00:01.500,2019/05/24,10:00:01.520,,37000,,,51.12345,-0.12345,,,0,0,0,0
+MSG,3,1,1,4CA2D6,1,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,,37025,,,51.12400,-0.12000,,,0,0,0,0
+MSG,2,1,1,40621D,1,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,,,10,180,51.47000,-0.45000,,,,,,-1
+STA,,5,179,400AE7,10103,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,RM
+";
+        let (source, server) = serve(sbs);
+        let (set, received) = read(source);
+        server.join().unwrap();
+        assert_eq!(set.tracks.len(), 2);
+        assert_eq!(received.bytes(), sbs.len() as u64);
+        assert_eq!(received.frames(), 5);
+        assert_eq!(received.positions(), 3);
     }
 
     /// Geodetic (plain and gzip) and local files in one call: shared origin, ENU positions,

@@ -54,6 +54,7 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
         &dir.join("observations.csv"),
         &dir.join("truth.csv"),
         &dir.join("truth.json"),
+        None,
     )?;
 
     // Step 1 on every track, then predictions from each track's last estimate.

@@ -46,8 +46,9 @@ pub(crate) fn read_avr(
     bad_rows: BadRows,
     options: &AdsbOptions,
     live: bool,
+    received: Option<std::sync::Arc<crate::received::Received>>,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
-    let mut decoder = DecodeToTracks::new(options.reference);
+    let mut decoder = DecodeToTracks::new(options.reference).counting(received);
     let mut clock = FrameClock::new(options.start_time, live);
     let mut frame = Vec::with_capacity(14);
     let mut lines = crate::byte_lines::ByteLines::new(reader);
@@ -125,6 +126,7 @@ mod tests {
             BadRows::Fail,
             &options,
             false,
+            None,
         )
         .unwrap_err();
         assert_eq!(err.line, Some(3), "{err}");
@@ -136,6 +138,7 @@ mod tests {
             BadRows::Skip,
             &options,
             false,
+            None,
         )
         .unwrap();
         assert_eq!((report.rows, report.used), (4, 1));

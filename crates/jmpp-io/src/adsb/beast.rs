@@ -61,6 +61,7 @@ pub(crate) fn read_beast(
     bad_rows: BadRows,
     options: &AdsbOptions,
     live: bool,
+    received: Option<std::sync::Arc<crate::received::Received>>,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
     let io = |e: std::io::Error| InputError::new(path, None, None, Problem::Io, e.to_string());
     let bad = |offset: u64, what: &str| {
@@ -76,7 +77,7 @@ pub(crate) fn read_beast(
         inner: reader,
         offset: 0,
     };
-    let mut decoder = DecodeToTracks::new(options.reference);
+    let mut decoder = DecodeToTracks::new(options.reference).counting(received);
     let mut clock = FrameClock::new(options.start_time, live);
     let mut payload = Vec::with_capacity(21);
     // The byte after a frame that ended early at a lone escape: the next frame's type.
@@ -184,6 +185,7 @@ mod tests {
                 BadRows::Skip,
                 &AdsbOptions::default(),
                 false,
+                None,
             )
             .unwrap()
             .1
@@ -201,6 +203,7 @@ mod tests {
             BadRows::Fail,
             &AdsbOptions::default(),
             false,
+            None,
         )
         .unwrap_err();
         assert!(e.to_string().contains("lone escape"), "{e}");
@@ -227,6 +230,7 @@ mod tests {
             BadRows::Fail,
             &options,
             false,
+            None,
         );
         assert!(err.is_err(), "junk between frames is a bad frame");
         let (tracks, report) = read_beast(
@@ -235,6 +239,7 @@ mod tests {
             BadRows::Skip,
             &options,
             false,
+            None,
         )
         .unwrap();
         assert_eq!(report.rows, 4);

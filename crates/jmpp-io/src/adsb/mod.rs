@@ -40,8 +40,10 @@ pub mod sbs;
 use crate::error::{InputError, Problem};
 use crate::geodetic_rows::{GeodeticRow, GeodeticTrack};
 use crate::read_report::{BadRows, ReadReport};
+use crate::received::Received;
 use std::collections::HashMap;
 use std::path::Path;
+use std::sync::Arc;
 
 /// The Beast framing byte.
 pub(crate) const BEAST_ESCAPE: u8 = 0x1a;
@@ -100,9 +102,26 @@ struct Aircraft {
 pub(crate) struct AircraftTracks {
     aircraft: Vec<Aircraft>,
     index: HashMap<u32, usize>,
+    /// Where the running counts go while a live source is read.
+    received: Option<Arc<Received>>,
 }
 
 impl AircraftTracks {
+    /// No tracks yet; the counts of frames and positions go to `received` as they grow.
+    pub(crate) fn counting(received: Option<Arc<Received>>) -> Self {
+        AircraftTracks {
+            received,
+            ..Default::default()
+        }
+    }
+
+    /// Pass the report's running counts (frames read, positions used) on to `received`.
+    pub(crate) fn tally(&self, report: &ReadReport) {
+        if let Some(r) = &self.received {
+            r.set_counts(report.rows as u64, report.used as u64);
+        }
+    }
+
     fn entry(&mut self, icao24: u32) -> &mut Aircraft {
         let i = *self.index.entry(icao24).or_insert_with(|| {
             self.aircraft.push(Aircraft {
@@ -149,6 +168,7 @@ impl AircraftTracks {
             position: Some((fix.lat, fix.lon, fix.altitude.map(|(h, _)| h))),
         });
         report.used += 1;
+        self.tally(report);
     }
 
     /// The tracks that have positions, with attributes `icao24`, `callsign`, `altitude`.
@@ -300,16 +320,17 @@ pub(crate) fn read_adsb(
     bad_rows: BadRows,
     options: &AdsbOptions,
     live: bool,
+    received: Option<Arc<Received>>,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
     match format {
-        AdsbFormat::Sbs => sbs::read_sbs(reader, path, bad_rows),
+        AdsbFormat::Sbs => sbs::read_sbs(reader, path, bad_rows, received),
         #[cfg(feature = "adsb")]
-        AdsbFormat::Beast => beast::read_beast(reader, path, bad_rows, options, live),
+        AdsbFormat::Beast => beast::read_beast(reader, path, bad_rows, options, live, received),
         #[cfg(feature = "adsb")]
-        AdsbFormat::Avr => avr::read_avr(reader, path, bad_rows, options, live),
+        AdsbFormat::Avr => avr::read_avr(reader, path, bad_rows, options, live, received),
         #[cfg(not(feature = "adsb"))]
         other => {
-            let _ = (options, live);
+            let _ = (options, live, received);
             Err(InputError::new(
                 path,
                 None,

@@ -223,6 +223,15 @@ impl DecodeToTracks {
         }
     }
 
+    /// Pass the running counts of frames and positions on to `received` as they grow.
+    pub(crate) fn counting(
+        mut self,
+        received: Option<std::sync::Arc<crate::received::Received>>,
+    ) -> Self {
+        self.tracks = super::AircraftTracks::counting(received);
+        self
+    }
+
     /// One frame received at `t`.
     pub(crate) fn frame(&mut self, t: f64, bytes: &[u8]) {
         match self.decoder.frame(t, bytes) {
@@ -234,6 +243,7 @@ impl DecodeToTracks {
 
     /// The tracks and the counts.
     pub(crate) fn finish(self) -> (Vec<crate::geodetic_rows::GeodeticTrack>, ReadReport) {
+        self.tracks.tally(&self.decoder.report);
         (self.tracks.finish(), self.decoder.report)
     }
 }

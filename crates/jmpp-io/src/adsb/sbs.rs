@@ -101,8 +101,9 @@ pub(crate) fn read_sbs(
     reader: impl BufRead,
     path: &Path,
     bad_rows: BadRows,
+    received: Option<std::sync::Arc<crate::received::Received>>,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
-    let mut tracks = AircraftTracks::default();
+    let mut tracks = AircraftTracks::counting(received);
     let mut report = ReadReport::default();
     let mut lines = crate::byte_lines::ByteLines::new(reader);
     while let Some((line_no, line)) = lines
@@ -136,6 +137,7 @@ pub(crate) fn read_sbs(
             }
         }
     }
+    tracks.tally(&report);
     Ok((tracks.finish(), report))
 }
 
@@ -205,7 +207,7 @@ STA,,5,179,400AE7,10103,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,RM
     #[test]
     fn positions_per_aircraft_with_callsign_time_and_altitude() {
         let (tracks, report) =
-            read_sbs(LINES.as_bytes(), Path::new("t.sbs"), BadRows::Fail).unwrap();
+            read_sbs(LINES.as_bytes(), Path::new("t.sbs"), BadRows::Fail, None).unwrap();
         assert_eq!(report.rows, 6);
         assert_eq!(report.used, 3);
         assert_eq!(report.skipped.get(&Problem::NotPosition), Some(&3));
@@ -232,10 +234,11 @@ STA,,5,179,400AE7,10103,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,RM
     #[test]
     fn bad_lines_name_line_and_field() {
         let bad = "MSG,3,1,1,4CA2D6,1,2019/05/24,10:00:01.500,,,,37000,,,51.1x,-0.1,,,0,0,0,0\n";
-        let err = read_sbs(bad.as_bytes(), Path::new("t.sbs"), BadRows::Fail).unwrap_err();
+        let err = read_sbs(bad.as_bytes(), Path::new("t.sbs"), BadRows::Fail, None).unwrap_err();
         assert_eq!(err.line, Some(1));
         assert_eq!(err.field.as_deref(), Some("lat"));
-        let (_, report) = read_sbs(bad.as_bytes(), Path::new("t.sbs"), BadRows::Skip).unwrap();
+        let (_, report) =
+            read_sbs(bad.as_bytes(), Path::new("t.sbs"), BadRows::Skip, None).unwrap();
         assert_eq!(report.skipped.get(&Problem::BadFrame), Some(&1));
     }
 }
