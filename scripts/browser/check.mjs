@@ -13,7 +13,13 @@ try {
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(url);
   await page.waitForSelector("body[data-ready='1']", { timeout: 20000 });
-  const stats = await (await fetch(new URL("/api/stats", url))).json();
+  // A static page (`jmpp map`) carries its data; a live one asks the server.
+  const isStatic = await page.evaluate(() => !!window.JMPP_SNAPSHOT);
+  const api = async (path) => isStatic
+    ? page.evaluate((p) => p === "/api/stats" ? window.JMPP_SNAPSHOT.stats
+        : window.JMPP_SNAPSHOT.details[decodeURIComponent(p.slice("/api/tracks/".length))], path)
+    : (await fetch(new URL(path, url))).json();
+  const stats = await api("/api/stats");
   const live = stats.live_tracks;
   if (!(live > 0)) fail(`the engine has no live tracks (${live})`);
   await page.waitForFunction((n) => document.getElementById("drawn-tracks").textContent === String(n), live, { timeout: 20000 })
@@ -29,12 +35,13 @@ try {
   await page.waitForSelector("#selected-class", { timeout: 10000 });
   const shown = (await page.textContent("#selected-class")).trim();
   const shownTrack = (await page.textContent("#selected-track")).trim();
-  const detail = await (await fetch(new URL("/api/tracks/" + encodeURIComponent(shownTrack), url))).json();
+  const detail = await api("/api/tracks/" + encodeURIComponent(key));
+  if (detail.track !== shownTrack) fail(`clicked ${key}, the panel shows track ${shownTrack}`);
   const expected = detail.class == null ? "unclassified" : detail.class;
   if (!shown.startsWith(expected)) fail(`the panel says class "${shown}" for ${shownTrack}, the API "${expected}"`);
   await page.screenshot({ path: screenshot });
   if (errors.length) fail("errors on the page: " + errors.join("; "));
-  console.log(`browser check: ${live} tracks drawn (= live), legend total ${legendTotal}, ` +
+  console.log(`browser check (${isStatic ? "static page" : "live"}): ${live} tracks drawn (= live), legend total ${legendTotal}, ` +
     `clicked ${shownTrack}: class "${shown}" as the API says; screenshot ${screenshot}`);
 } finally {
   await browser.close();
