@@ -124,7 +124,7 @@ pub struct LiveArgs {
     #[arg(long, requires = "http")]
     pub basemap: Option<PathBuf>,
     /// With --http: events kept for event-stream clients that reconnect with Last-Event-ID.
-    #[arg(long, default_value_t = 65_536, requires = "http")]
+    #[arg(long, default_value_t = 16_384, requires = "http")]
     pub http_replay: usize,
     /// With --http: events queued per event-stream client; one that falls further behind
     /// loses the oldest (counted in /metrics), and ingest never waits for it.

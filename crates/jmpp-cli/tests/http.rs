@@ -353,6 +353,9 @@ fn the_http_api_serves_what_the_engine_has() {
         .parse()
         .unwrap();
     assert!(rejected >= 5.0, "{metrics}");
+    let receiver = get_json(a, "/data/receiver.json");
+    assert_eq!(receiver["refresh"], 1000);
+    assert!(receiver["lat"].is_number() && receiver["lon"].is_number());
     let (status, page) = get(a, "/");
     assert_eq!(status, 200);
     assert!(page.contains("<canvas") && !page.contains("http://") && !page.contains("https://"));

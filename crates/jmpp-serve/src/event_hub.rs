@@ -27,6 +27,8 @@ pub struct StreamEvent {
 /// Where a new client starts.
 #[derive(Debug)]
 pub struct Subscription {
+    /// One past the newest event published when the client subscribed.
+    pub next_seq: u64,
     /// Buffered events after the client's last id, oldest first.
     pub backlog: Vec<Arc<StreamEvent>>,
     /// Events the client asked for that are no longer buffered.
@@ -38,6 +40,8 @@ pub struct Subscription {
 struct Buffer {
     events: VecDeque<Arc<StreamEvent>>,
     capacity: usize,
+    /// One past the newest sequence number published.
+    next_seq: u64,
 }
 
 /// The hub.
@@ -55,6 +59,7 @@ impl EventHub {
             buffer: Mutex::new(Buffer {
                 events: VecDeque::with_capacity(replay.clamp(1, 1 << 16)),
                 capacity: replay.max(1),
+                next_seq: 0,
             }),
             sender,
         }
@@ -68,6 +73,7 @@ impl EventHub {
             if buffer.events.len() == buffer.capacity {
                 buffer.events.pop_front();
             }
+            buffer.next_seq = e.seq + 1;
             buffer.events.push_back(e.clone());
             // No receivers is not an error: nobody is following the stream.
             let _ = self.sender.send(e);
@@ -80,6 +86,7 @@ impl EventHub {
         let live = self.sender.subscribe();
         let Some(last) = last_id else {
             return Subscription {
+                next_seq: buffer.next_seq,
                 backlog: Vec::new(),
                 missed: 0,
                 live,
@@ -97,10 +104,16 @@ impl EventHub {
             _ => 0,
         };
         Subscription {
+            next_seq: buffer.next_seq,
             backlog,
             missed,
             live,
         }
+    }
+
+    /// One past the newest sequence number published (0 before any).
+    pub fn next_seq(&self) -> u64 {
+        self.buffer.lock().expect("hub lock").next_seq
     }
 
     /// Clients following the stream now.

@@ -5,6 +5,7 @@
 //! * [`view`]: the live view the documents are rendered from, kept from the engine's events
 //!   (pure: no I/O, no clock);
 //! * [`event_hub`]: the event stream's bounded replay buffer and per-client queues;
+//! * [`json_text`]: JSON written by hand for `aircraft.json`, the one hot document;
 //! * [`metrics`]: the Prometheus exposition;
 //! * [`server`]: the endpoints, on axum and tokio in a thread of their own;
 //! * [`report`]: the map page as one self-contained file, with a view's data inside.
@@ -21,6 +22,7 @@
 #![warn(missing_docs)]
 
 pub mod event_hub;
+pub mod json_text;
 pub mod metrics;
 pub mod report;
 pub mod server;

@@ -8,8 +8,11 @@ use jmpp_engine::event::Stats;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+
+/// One sample of a metric: its labels (`{k="v"}`, or empty) and its value.
+type Sample = (String, f64);
 
 /// Upper bounds (s) of the event latency histogram's buckets.
 pub const LATENCY_BUCKETS: [f64; 10] = [1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 1.0];
@@ -36,8 +39,16 @@ pub struct Metrics {
     rejected: AtomicU64,
     /// Event-stream clients connected over the run.
     clients_total: AtomicU64,
-    /// Events dropped per connected client (by client number), while it is connected.
-    dropping: Mutex<BTreeMap<u64, u64>>,
+    /// The connected clients, by number.
+    clients: Mutex<BTreeMap<u64, Client>>,
+}
+
+/// A connected event-stream client.
+struct Client {
+    /// One past the sequence number of the last event sent to it (its stream stores it).
+    delivered: Arc<AtomicU64>,
+    /// Events it lost so far.
+    dropped: u64,
 }
 
 impl Metrics {
@@ -88,25 +99,33 @@ impl Metrics {
         self.rejected.fetch_add(1, Ordering::Relaxed);
     }
 
-    /// A new event-stream client: its number.
-    pub fn client_connected(&self) -> u64 {
-        self.clients_total.fetch_add(1, Ordering::Relaxed)
+    /// A new event-stream client that has been sent everything before `next_seq`: its number,
+    /// and where its stream records how far it has been sent.
+    pub fn client_connected(&self, next_seq: u64) -> (u64, Arc<AtomicU64>) {
+        let n = self.clients_total.fetch_add(1, Ordering::Relaxed);
+        let delivered = Arc::new(AtomicU64::new(next_seq));
+        self.clients.lock().expect("metrics lock").insert(
+            n,
+            Client {
+                delivered: delivered.clone(),
+                dropped: 0,
+            },
+        );
+        (n, delivered)
     }
 
     /// Client `client` lost `n` events.
     pub fn count_dropped(&self, client: u64, n: u64) {
         self.dropped_total.fetch_add(n, Ordering::Relaxed);
-        *self
-            .dropping
-            .lock()
-            .expect("metrics lock")
-            .entry(client)
-            .or_insert(0) += n;
+        if let Some(c) = self.clients.lock().expect("metrics lock").get_mut(&client) {
+            c.dropped += n;
+        }
     }
 
-    /// Client `client` went away.
-    pub fn client_gone(&self, client: u64) {
-        self.dropping.lock().expect("metrics lock").remove(&client);
+    /// Client `client` went away, `lost` events beyond its queue never sent to it.
+    pub fn client_gone(&self, client: u64, lost: u64) {
+        self.dropped_total.fetch_add(lost, Ordering::Relaxed);
+        self.clients.lock().expect("metrics lock").remove(&client);
     }
 
     /// Events dropped for slow clients so far.
@@ -114,8 +133,15 @@ impl Metrics {
         self.dropped_total.load(Ordering::Relaxed)
     }
 
-    /// The exposition text: the engine's `stats`, the live tracks, the stream's clients.
-    pub fn render(&self, stats: &Stats, live_tracks: usize, clients: usize) -> String {
+    /// The exposition text: the engine's `stats`, the live tracks, the stream's clients and
+    /// the next sequence number it will publish (for how far behind each client is).
+    pub fn render(
+        &self,
+        stats: &Stats,
+        live_tracks: usize,
+        clients: usize,
+        next_seq: u64,
+    ) -> String {
         let mut out = String::with_capacity(4096);
         let mut metric = |name: &str, kind: &str, help: &str, samples: &[(String, f64)]| {
             let _ = writeln!(out, "# HELP {name} {help}");
@@ -253,17 +279,30 @@ impl Metrics {
             "Events dropped for event-stream clients that fell behind their queue.",
             &[(String::new(), self.dropped_total() as f64)],
         );
-        let dropping: Vec<(String, f64)> = self
-            .dropping
+        let (behind, dropping): (Vec<Sample>, Vec<Sample>) = self
+            .clients
             .lock()
             .expect("metrics lock")
             .iter()
-            .map(|(c, n)| (format!("{{client=\"{c}\"}}"), *n as f64))
-            .collect();
+            .map(|(n, c)| {
+                let label = format!("{{client=\"{n}\"}}");
+                let sent = c.delivered.load(Ordering::Relaxed);
+                (
+                    (label.clone(), next_seq.saturating_sub(sent) as f64),
+                    (label, c.dropped as f64),
+                )
+            })
+            .unzip();
+        metric(
+            "jmpp_stream_client_behind_events",
+            "gauge",
+            "Events published and not yet sent, per connected client (beyond its queue they are lost).",
+            &behind,
+        );
         metric(
             "jmpp_stream_client_dropped_events",
             "gauge",
-            "Events dropped so far for each connected client that has fallen behind.",
+            "Events each connected client has lost so far (counted when it next reads).",
             &dropping,
         );
         metric(
@@ -295,13 +334,15 @@ mod tests {
         for us in [5, 50, 500, 5000] {
             m.observe_latency(Duration::from_micros(us));
         }
-        m.count_dropped(m.client_connected(), 7);
+        let (client, sent) = m.client_connected(0);
+        sent.store(3, Ordering::Relaxed);
+        m.count_dropped(client, 7);
         let mut stats = Stats {
             observations: 12,
             ..Default::default()
         };
         stats.skipped_input.insert("bad \"frame\"".into(), 3);
-        let text = m.render(&stats, 2, 1);
+        let text = m.render(&stats, 2, 1, 10);
         let mut typed = std::collections::BTreeSet::new();
         for line in text.lines() {
             if let Some(rest) = line.strip_prefix("# TYPE ") {
@@ -326,5 +367,6 @@ mod tests {
         assert!(text.contains("jmpp_event_latency_seconds_bucket{le=\"+Inf\"} 4\n"));
         assert!(text.contains("jmpp_stream_client_dropped_events{client=\"0\"} 7\n"));
         assert!(text.contains("jmpp_stream_dropped_events_total 7\n"));
+        assert!(text.contains("jmpp_stream_client_behind_events{client=\"0\"} 7\n"));
     }
 }

@@ -7,6 +7,7 @@
 //! |---|---|
 //! | `/` | the map page |
 //! | `/data/aircraft.json` | live tracks in the readsb/dump1090 layout, jmpp's fields under `jmpp` |
+//! | `/data/receiver.json` | dump1090's receiver metadata (the origin as its position) |
 //! | `/api/tracks` | every live track's summary |
 //! | `/api/tracks/{key}` | one track whole |
 //! | `/api/classes` | the classes, their live tracks, births and deaths |
@@ -50,11 +51,11 @@ pub struct ServerSettings {
 }
 
 impl ServerSettings {
-    /// Defaults: a replay buffer of 65,536 events, client queues of 4,096.
+    /// Defaults: a replay buffer of 16,384 events, client queues of 4,096.
     pub fn at(address: SocketAddr) -> Self {
         ServerSettings {
             address,
-            replay: 1 << 16,
+            replay: 16_384,
             client_queue: 4096,
             basemap: None,
         }
@@ -64,9 +65,15 @@ impl ServerSettings {
 /// What the handlers share with the engine's host.
 struct Shared {
     view: RwLock<LiveView>,
+    /// `aircraft.json` and `/api/tracks` as last rendered, with the view's revision then
+    /// (polled by map clients, as readsb's is every second: rendered once per change).
+    aircraft: DocumentCache,
+    tracks: DocumentCache,
     hub: EventHub,
     metrics: Metrics,
     basemap: Option<String>,
+    /// Events each client's queue holds (the channel's capacity: a power of two).
+    client_queue: usize,
 }
 
 /// A running server.
@@ -102,9 +109,12 @@ impl Server {
         let address = listener.local_addr()?;
         let shared = Arc::new(Shared {
             view: RwLock::new(view),
+            aircraft: DocumentCache::default(),
+            tracks: DocumentCache::default(),
             hub: EventHub::new(settings.replay, settings.client_queue),
             metrics: Metrics::default(),
             basemap: settings.basemap,
+            client_queue: settings.client_queue.max(1).next_power_of_two(),
         });
         let runtime = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(2)
@@ -219,6 +229,7 @@ fn router(shared: Arc<Shared>) -> Router {
         .route("/", get(page))
         .route("/index.html", get(page))
         .route("/data/aircraft.json", get(aircraft))
+        .route("/data/receiver.json", get(receiver))
         .route("/api/tracks", get(tracks))
         .route("/api/tracks/{key}", get(track))
         .route("/api/classes", get(classes))
@@ -288,12 +299,65 @@ async fn page() -> Response {
         .into_response()
 }
 
+/// A document rendered from the view, kept until the view changes.
+#[derive(Default)]
+struct DocumentCache(std::sync::Mutex<Option<(u64, Arc<str>)>>);
+
+impl DocumentCache {
+    /// The document at the view's revision now: the kept one, or `render`ed and kept.
+    fn get(&self, view: &RwLock<LiveView>, render: impl Fn(&LiveView) -> String) -> Response {
+        let revision = view.read().expect("view lock").revision();
+        let kept = self
+            .0
+            .lock()
+            .expect("cache lock")
+            .as_ref()
+            .filter(|(r, _)| *r == revision)
+            .map(|(_, text)| text.clone());
+        let text = match kept {
+            Some(text) => text,
+            None => {
+                let (revision, text) = {
+                    let view = view.read().expect("view lock");
+                    (view.revision(), Arc::<str>::from(render(&view)))
+                };
+                *self.0.lock().expect("cache lock") = Some((revision, text.clone()));
+                text
+            }
+        };
+        (
+            [
+                (
+                    header::CONTENT_TYPE,
+                    HeaderValue::from_static("application/json"),
+                ),
+                (header::CACHE_CONTROL, HeaderValue::from_static("no-cache")),
+            ],
+            axum::body::Body::from(axum::body::Bytes::from_owner(ArcText(text))),
+        )
+            .into_response()
+    }
+}
+
 async fn aircraft(State(shared): State<Arc<Shared>>) -> Response {
-    json(shared.view.read().expect("view lock").aircraft_json())
+    shared.aircraft.get(&shared.view, LiveView::aircraft_json)
+}
+
+/// Shared text as a response body without copying it.
+struct ArcText(Arc<str>);
+
+impl AsRef<[u8]> for ArcText {
+    fn as_ref(&self) -> &[u8] {
+        self.0.as_bytes()
+    }
+}
+
+async fn receiver(State(shared): State<Arc<Shared>>) -> Response {
+    json(shared.view.read().expect("view lock").receiver_json())
 }
 
 async fn tracks(State(shared): State<Arc<Shared>>) -> Response {
-    json(shared.view.read().expect("view lock").tracks_json())
+    shared.tracks.get(&shared.view, LiveView::tracks_json)
 }
 
 async fn track(State(shared): State<Arc<Shared>>, Path(key): Path<String>) -> Response {
@@ -316,7 +380,9 @@ async fn metrics(State(shared): State<Arc<Shared>>) -> Response {
         let view = shared.view.read().expect("view lock");
         (view.stats().clone(), view.live_tracks())
     };
-    let text = shared.metrics.render(&stats, live, shared.hub.clients());
+    let text = shared
+        .metrics
+        .render(&stats, live, shared.hub.clients(), shared.hub.next_seq());
     (
         [(
             header::CONTENT_TYPE,
@@ -390,7 +456,12 @@ async fn events(
         }
     }
     let subscription = shared.hub.subscribe(last_id);
-    let client = shared.metrics.client_connected();
+    // Sent so far, for `/metrics`: what the client had, or everything before now.
+    let start = match last_id {
+        Some(id) => (id + 1).min(subscription.next_seq),
+        None => subscription.next_seq,
+    };
+    let (client, delivered) = shared.metrics.client_connected(start);
     let state = StreamState {
         backlog: subscription.backlog.into_iter(),
         missed: subscription.missed,
@@ -398,6 +469,8 @@ async fn events(
         kinds,
         shared: shared.clone(),
         client,
+        delivered,
+        queue: shared.client_queue,
     };
     let stream = futures_util::stream::unfold(state, |mut s| async move {
         let e = s.next().await?;
@@ -430,11 +503,17 @@ struct StreamState {
     kinds: Option<Vec<String>>,
     shared: Arc<Shared>,
     client: u64,
+    /// One past the last event sent, for `/metrics`.
+    delivered: Arc<std::sync::atomic::AtomicU64>,
+    /// The queue's length (what the channel holds per receiver).
+    queue: usize,
 }
 
 impl Drop for StreamState {
     fn drop(&mut self) {
-        self.shared.metrics.client_gone(self.client);
+        // What was published beyond the queue while the client was not reading is lost.
+        let lost = self.live.len().saturating_sub(self.queue) as u64;
+        self.shared.metrics.client_gone(self.client, lost);
     }
 }
 
@@ -470,6 +549,8 @@ impl StreamState {
                     Err(RecvError::Closed) => return None,
                 },
             };
+            self.delivered
+                .store(e.seq + 1, std::sync::atomic::Ordering::Relaxed);
             if self.wanted(&e) {
                 return Some(
                     SseEvent::default()

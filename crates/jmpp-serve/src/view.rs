@@ -10,10 +10,12 @@
 //! units readsb writes (feet, knots, degrees, ft/min); jmpp's own fields, under `jmpp`, are
 //! SI.
 
+use crate::json_text::JsonText;
 use jmpp_core::model::geodesy::{EnuFrame, Geodetic};
 use jmpp_core::model::mobility::MotionProfile;
 use jmpp_engine::event::{ClassBy, Estimate, EventBody, Prediction, Stats, TrackName};
 use jmpp_engine::Event;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::{BTreeMap, VecDeque};
 
@@ -47,6 +49,10 @@ struct TrackView {
     states: u64,
     fixes: u64,
     estimate: Estimate,
+    /// The mean's WGS-84 position (when the run has a geodetic origin).
+    position: Option<Geodetic>,
+    /// The predicted means' WGS-84 positions, one per prediction.
+    predicted: Vec<Option<Geodetic>>,
     /// `(t, east, north, up)` of the recent filtered means, oldest first.
     history: VecDeque<[f64; 4]>,
     predictions: Vec<Prediction>,
@@ -90,6 +96,9 @@ pub struct LiveView {
     now: Option<f64>,
     events: u64,
     last_seq: Option<u64>,
+    /// Changes so far (events, counters, origin): a document rendered at one revision is
+    /// valid until the next.
+    revision: u64,
 }
 
 /// The key of a track in the API: its id, prefixed `N:` by its source's index when the run
@@ -126,17 +135,38 @@ impl LiveView {
             now: None,
             events: 0,
             last_seq: None,
+            revision: 0,
         }
     }
 
     /// Set the ENU origin (a feed's first position fixes it).
     pub fn set_origin(&mut self, origin: Geodetic) {
-        self.frame = Some(EnuFrame::new(origin));
+        let frame = EnuFrame::new(origin);
+        for t in self.tracks.values_mut() {
+            let m = &t.estimate.mean;
+            t.position = Some(frame.to_geodetic(&[m[0], m[1], m[2]]));
+            t.predicted = t
+                .predictions
+                .iter()
+                .map(|p| {
+                    let m = &p.estimate.mean;
+                    Some(frame.to_geodetic(&[m[0], m[1], m[2]]))
+                })
+                .collect();
+        }
+        self.frame = Some(frame);
+        self.revision += 1;
     }
 
     /// The engine's counters now.
     pub fn set_stats(&mut self, stats: Stats) {
         self.stats = stats;
+        self.revision += 1;
+    }
+
+    /// Changes so far: documents rendered at the same revision are the same.
+    pub fn revision(&self) -> u64 {
+        self.revision
     }
 
     /// Live tracks now.
@@ -157,6 +187,7 @@ impl LiveView {
     /// Take one event.
     pub fn apply(&mut self, e: &Event) {
         self.events += 1;
+        self.revision += 1;
         self.last_seq = Some(e.seq);
         self.now = Some(self.now.map_or(e.t, |n| n.max(e.t)));
         match &e.body {
@@ -171,6 +202,8 @@ impl LiveView {
                     states: 0,
                     fixes: 0,
                     estimate: s.estimate,
+                    position: None,
+                    predicted: Vec::new(),
                     history: VecDeque::with_capacity(history.min(1024)),
                     predictions: Vec::new(),
                     segments: 0,
@@ -186,8 +219,14 @@ impl LiveView {
                     track.last_fix_t = Some(e.t);
                 }
                 track.estimate = s.estimate;
+                let m = &s.estimate.mean;
+                track.position = self
+                    .frame
+                    .as_ref()
+                    .map(|f| f.to_geodetic(&[m[0], m[1], m[2]]));
                 // Predictions belong to the state they came from.
                 track.predictions.clear();
+                track.predicted.clear();
                 if history > 0 {
                     if track.history.len() == history {
                         track.history.pop_front();
@@ -199,6 +238,12 @@ impl LiveView {
             EventBody::Prediction(p) => {
                 if let Some(track) = self.tracks.get_mut(&track_key(&self.sources, &p.name)) {
                     track.predictions.clone_from(&p.predictions);
+                    let frame = self.frame.as_ref();
+                    track.predicted.clear();
+                    track.predicted.extend(p.predictions.iter().map(|p| {
+                        let m = &p.estimate.mean;
+                        frame.map(|f| f.to_geodetic(&[m[0], m[1], m[2]]))
+                    }));
                 }
             }
             EventBody::Profile(p) => {
@@ -240,51 +285,145 @@ impl LiveView {
         }
     }
 
-    fn geodetic(&self, enu: [f64; 3]) -> Option<Geodetic> {
-        self.frame.as_ref().map(|f| f.to_geodetic(&enu))
-    }
-
     /// `/data/aircraft.json`: the readsb/dump1090 layout, one entry per live track with a
     /// geodetic position, jmpp's fields under `jmpp`.
     pub fn aircraft_json(&self) -> String {
         let now = self.now.unwrap_or(0.0);
-        let aircraft: Vec<Aircraft> = self
+        let blocks = self.aircraft_blocks(now);
+        let mut j = JsonText::with_capacity(256 + blocks.iter().map(JsonText::len).sum::<usize>());
+        j.raw("{\"now\":");
+        j.fixed(now, 3);
+        j.raw(",\"messages\":");
+        j.unsigned(self.stats.observations);
+        j.raw(",\"jmpp_prediction_fields\":");
+        j.raw(PREDICTION_FIELDS);
+        j.raw(",\"aircraft\":[");
+        for (i, b) in blocks.iter().enumerate() {
+            if i > 0 && !b.is_empty() {
+                j.raw(",");
+            }
+            j.append(b);
+        }
+        j.raw("]}");
+        j.finish()
+    }
+
+    /// The entries of `aircraft.json`, rendered in parallel a block of tracks per task, in
+    /// track order.
+    fn aircraft_blocks(&self, now: f64) -> Vec<JsonText> {
+        let tracks: Vec<(&String, &TrackView)> = self
             .tracks
             .iter()
-            .filter_map(|(key, t)| {
-                let m = &t.estimate.mean;
-                let g = self.geodetic([m[0], m[1], m[2]])?;
-                let (gs, track) = ground_speed_and_track(m[3], m[4]);
-                Some(Aircraft {
-                    hex: readsb_hex(&t.name.track),
-                    kind: if is_icao(&t.name.track) {
-                        "adsb_icao"
-                    } else {
-                        "other"
-                    },
-                    lat: g.lat,
-                    lon: g.lon,
-                    alt_geom: (g.alt * FEET_PER_METRE).round(),
-                    gs: round_to(gs * KNOTS_PER_MPS, 1),
-                    track: round_to(track, 1),
-                    geom_rate: (m[5] * FEET_PER_METRE * 60.0).round(),
-                    seen_pos: t.last_fix_t.map(|f| round_to(now - f, 1)),
-                    seen: round_to(now - t.last_t, 1),
-                    messages: t.fixes,
-                    jmpp: self.jmpp_fields(key, t),
-                })
-            })
+            .filter(|(_, t)| t.position.is_some())
             .collect();
-        serde_json::to_string(&AircraftJson {
-            now,
-            messages: self.stats.observations,
-            aircraft,
-        })
-        .expect("serialisable")
+        tracks
+            .par_chunks(512)
+            .map(|block| {
+                let mut j = JsonText::with_capacity(2048 * block.len());
+                for (i, (key, t)) in block.iter().enumerate() {
+                    if i > 0 {
+                        j.raw(",");
+                    }
+                    self.write_aircraft(&mut j, now, key, t);
+                }
+                j
+            })
+            .collect()
+    }
+
+    /// One entry of `aircraft.json`.
+    fn write_aircraft(&self, j: &mut JsonText, now: f64, key: &str, t: &TrackView) {
+        let Some(g) = t.position else { return };
+        let m = &t.estimate.mean;
+        let (gs, track) = ground_speed_and_track(m[3], m[4]);
+        j.raw("{\"hex\":");
+        j.string(&readsb_hex(&t.name.track));
+        j.raw(if is_icao(&t.name.track) {
+            ",\"type\":\"adsb_icao\",\"lat\":"
+        } else {
+            ",\"type\":\"other\",\"lat\":"
+        });
+        j.fixed(g.lat, 6);
+        j.raw(",\"lon\":");
+        j.fixed(g.lon, 6);
+        j.raw(",\"alt_geom\":");
+        j.fixed(g.alt * FEET_PER_METRE, 0);
+        j.raw(",\"gs\":");
+        j.fixed(gs * KNOTS_PER_MPS, 1);
+        j.raw(",\"track\":");
+        j.fixed(track, 1);
+        j.raw(",\"geom_rate\":");
+        j.fixed(m[5] * FEET_PER_METRE * 60.0, 0);
+        if let Some(f) = t.last_fix_t {
+            j.raw(",\"seen_pos\":");
+            j.fixed(now - f, 1);
+        }
+        j.raw(",\"seen\":");
+        j.fixed(now - t.last_t, 1);
+        j.raw(",\"messages\":");
+        j.unsigned(t.fixes);
+        j.raw(",\"jmpp\":{\"key\":");
+        j.string(key);
+        j.raw(",\"source\":");
+        j.string(&t.name.source);
+        j.raw(",\"track\":");
+        j.string(&t.name.track);
+        j.raw(",\"t\":");
+        j.fixed(t.last_t, 3);
+        j.raw(",\"class\":");
+        match &t.class {
+            Some(c) => j.string(c),
+            None => j.raw("null"),
+        }
+        j.raw(",\"class_by\":");
+        j.raw(match t.class_by {
+            Some(ClassBy::Library) => "\"library\"",
+            Some(ClassBy::Discovery) => "\"discovery\"",
+            Some(ClassBy::Centres) => "\"centres\"",
+            None => "null",
+        });
+        j.raw(",\"posterior\":");
+        match self.posterior(t) {
+            Some(p) => {
+                j.raw("{");
+                for (i, (name, v)) in p.iter().enumerate() {
+                    if i > 0 {
+                        j.raw(",");
+                    }
+                    j.string(name);
+                    j.raw(":");
+                    j.fixed(*v, 6);
+                }
+                j.raw("}");
+            }
+            None => j.raw("null"),
+        }
+        j.raw(",\"position_ellipse\":");
+        write_ellipse(j, Ellipse::of(horizontal_cov(&t.estimate)));
+        j.raw(",\"predictions\":[");
+        // One array per horizon, in the order of `jmpp_prediction_fields`.
+        for (i, (p, g)) in t.predictions.iter().zip(&t.predicted).enumerate() {
+            j.raw(if i > 0 { ",[" } else { "[" });
+            j.fixed(p.t, 3);
+            j.raw(",");
+            j.fixed_or_null(g.map(|g| g.lat), 6);
+            j.raw(",");
+            j.fixed_or_null(g.map(|g| g.lon), 6);
+            j.raw(",");
+            j.fixed_or_null(g.map(|g| g.alt), 1);
+            let e = Ellipse::of(horizontal_cov(&p.estimate));
+            j.raw(",");
+            j.fixed(e.semi_major_m, 1);
+            j.raw(",");
+            j.fixed(e.semi_minor_m, 1);
+            j.raw(",");
+            j.fixed(e.orientation_deg, 1);
+            j.raw("]");
+        }
+        j.raw("]}}");
     }
 
     fn jmpp_fields<'a>(&'a self, key: &'a str, t: &'a TrackView) -> JmppFields<'a> {
-        let position_cov_en = horizontal_cov(&t.estimate);
         JmppFields {
             key,
             source: &t.name.source,
@@ -293,23 +432,18 @@ impl LiveView {
             class: t.class.as_deref(),
             class_by: t.class_by,
             posterior: self.posterior(t),
-            position_cov_en,
+            position_ellipse: Ellipse::of(horizontal_cov(&t.estimate)).rounded(),
             predictions: t
                 .predictions
                 .iter()
-                .map(|p| {
-                    let m = &p.estimate.mean;
-                    let g = self.geodetic([m[0], m[1], m[2]]);
-                    let cov = horizontal_cov(&p.estimate);
-                    PredictedPoint {
-                        horizon: p.horizon,
-                        t: p.t,
-                        enu: [m[0], m[1], m[2]],
-                        lat: g.map(|g| g.lat),
-                        lon: g.map(|g| g.lon),
-                        cov_en: cov,
-                        ellipse: Ellipse::of(cov),
-                    }
+                .zip(&t.predicted)
+                .map(|(p, g)| PredictedPoint {
+                    horizon: p.horizon,
+                    t: p.t,
+                    lat: g.map(|g| round_to(g.lat, 6)),
+                    lon: g.map(|g| round_to(g.lon, 6)),
+                    alt: g.map(|g| round_to(g.alt, 1)),
+                    ellipse: Ellipse::of(horizontal_cov(&p.estimate)).rounded(),
                 })
                 .collect(),
         }
@@ -321,7 +455,7 @@ impl LiveView {
                 self.library
                     .iter()
                     .map(String::as_str)
-                    .zip(t.posterior.iter().copied())
+                    .zip(t.posterior.iter().map(|&p| round_to(p, 6)))
                     .collect()
             },
         )
@@ -329,7 +463,7 @@ impl LiveView {
 
     fn summary<'a>(&'a self, key: &'a str, t: &'a TrackView) -> TrackSummary<'a> {
         let m = &t.estimate.mean;
-        let g = self.geodetic([m[0], m[1], m[2]]);
+        let g = t.position;
         TrackSummary {
             key,
             source: &t.name.source,
@@ -345,7 +479,11 @@ impl LiveView {
             lon: g.map(|g| g.lon),
             alt: g.map(|g| g.alt),
             class: t.class.as_deref(),
-            path: t.history.iter().map(|h| [h[1], h[2]]).collect(),
+            path: t
+                .history
+                .iter()
+                .map(|h| [round_to(h[1], 1), round_to(h[2], 1)])
+                .collect(),
             predictions: t
                 .predictions
                 .iter()
@@ -353,8 +491,11 @@ impl LiveView {
                     let cov = horizontal_cov(&p.estimate);
                     PathPoint {
                         t: p.t,
-                        enu: [p.estimate.mean[0], p.estimate.mean[1]],
-                        ellipse: Ellipse::of(cov),
+                        enu: [
+                            round_to(p.estimate.mean[0], 1),
+                            round_to(p.estimate.mean[1], 1),
+                        ],
+                        ellipse: Ellipse::of(cov).rounded(),
                     }
                 })
                 .collect(),
@@ -390,6 +531,7 @@ impl LiveView {
             summary: self.summary(key, t),
             estimate: &t.estimate,
             history: t.history.iter().collect(),
+            prediction_estimates: &t.predictions,
             segments: t.segments,
             profile: t.profile.as_ref(),
             class_by: t.class_by,
@@ -461,6 +603,22 @@ impl LiveView {
         .expect("serialisable")
     }
 
+    /// `/data/receiver.json` in dump1090's layout: the version, how often `aircraft.json` is
+    /// meant to be polled (ms), no history files, and the ENU origin as the receiver's
+    /// position when the run has one (tar1090 reads it once at start).
+    pub fn receiver_json(&self) -> String {
+        let mut doc = serde_json::json!({
+            "version": concat!("jmpp ", env!("CARGO_PKG_VERSION")),
+            "refresh": 1000,
+            "history": 0,
+        });
+        if let Some(f) = &self.frame {
+            doc["lat"] = serde_json::json!(f.origin.lat);
+            doc["lon"] = serde_json::json!(f.origin.lon);
+        }
+        doc.to_string()
+    }
+
     /// `/api/stats`: the engine's counters, the live tracks, the newest event time and
     /// sequence number.
     pub fn stats_json(&self) -> String {
@@ -481,6 +639,23 @@ impl LiveView {
     pub fn stats(&self) -> &Stats {
         &self.stats
     }
+}
+
+/// What each of `aircraft.json`'s predicted points holds, in order: time (s), WGS-84
+/// latitude and longitude (degrees) and height (m), and the 1σ ellipse of the horizontal
+/// position (semi-axes in m, major axis in degrees clockwise from north).
+pub const PREDICTION_FIELDS: &str =
+    r#"["t","lat","lon","alt","semi_major_m","semi_minor_m","orientation_deg"]"#;
+
+/// An ellipse as `aircraft.json` carries it: 0.1 m and 0.1°.
+fn write_ellipse(j: &mut JsonText, e: Ellipse) {
+    j.raw("{\"semi_major_m\":");
+    j.fixed(e.semi_major_m, 1);
+    j.raw(",\"semi_minor_m\":");
+    j.fixed(e.semi_minor_m, 1);
+    j.raw(",\"orientation_deg\":");
+    j.fixed(e.orientation_deg, 1);
+    j.raw("}");
 }
 
 /// Whether a track id is a 24-bit ICAO address in hex (as the ADS-B readers name tracks),
@@ -532,6 +707,15 @@ pub struct Ellipse {
 }
 
 impl Ellipse {
+    /// To 0.1 m and 0.1°, as documents carry it.
+    pub fn rounded(self) -> Self {
+        Ellipse {
+            semi_major_m: round_to(self.semi_major_m, 1),
+            semi_minor_m: round_to(self.semi_minor_m, 1),
+            orientation_deg: round_to(self.orientation_deg, 1),
+        }
+    }
+
     /// The ellipse of `cov` (east, north): eigen-decomposition of the symmetric 2×2 matrix.
     pub fn of(cov: [[f64; 2]; 2]) -> Self {
         let (a, b, c) = (cov[0][0], 0.5 * (cov[0][1] + cov[1][0]), cov[1][1]);
@@ -550,31 +734,6 @@ impl Ellipse {
 }
 
 #[derive(Serialize)]
-struct AircraftJson<'a> {
-    now: f64,
-    messages: u64,
-    aircraft: Vec<Aircraft<'a>>,
-}
-
-#[derive(Serialize)]
-struct Aircraft<'a> {
-    hex: String,
-    #[serde(rename = "type")]
-    kind: &'static str,
-    lat: f64,
-    lon: f64,
-    alt_geom: f64,
-    gs: f64,
-    track: f64,
-    geom_rate: f64,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    seen_pos: Option<f64>,
-    seen: f64,
-    messages: u64,
-    jmpp: JmppFields<'a>,
-}
-
-#[derive(Serialize)]
 struct JmppFields<'a> {
     key: &'a str,
     source: &'a str,
@@ -583,18 +742,20 @@ struct JmppFields<'a> {
     class: Option<&'a str>,
     class_by: Option<ClassBy>,
     posterior: Option<BTreeMap<&'a str, f64>>,
-    position_cov_en: [[f64; 2]; 2],
+    /// The 1σ ellipse of the position.
+    position_ellipse: Ellipse,
     predictions: Vec<PredictedPoint>,
 }
 
+/// A predicted point in `aircraft.json`: WGS-84, and its 1σ ellipse (the full Gaussian is in
+/// `/api/tracks/{key}`).
 #[derive(Serialize)]
 struct PredictedPoint {
     horizon: usize,
     t: f64,
-    enu: [f64; 3],
     lat: Option<f64>,
     lon: Option<f64>,
-    cov_en: [[f64; 2]; 2],
+    alt: Option<f64>,
     ellipse: Ellipse,
 }
 
@@ -642,6 +803,8 @@ struct TrackDetail<'a> {
     estimate: &'a Estimate,
     /// `[t, east, north, up]`.
     history: Vec<&'a [f64; 4]>,
+    /// The predictive Gaussians, whole.
+    prediction_estimates: &'a [Prediction],
     segments: usize,
     profile: Option<&'a MotionProfile>,
     class_by: Option<ClassBy>,
