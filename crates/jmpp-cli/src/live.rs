@@ -517,6 +517,10 @@ pub fn run(args: LiveArgs) -> anyhow::Result<()> {
         outputs.push(("--save-classes", c.as_path()));
     }
     jmpp_args::output::check_outputs(&file_inputs, &outputs)?;
+    // The basemap is checked before anything is read or written (and read again to serve).
+    if let Some(b) = &args.basemap {
+        crate::live_http::read_basemap(b)?;
+    }
 
     let inputs = if feeds == 0 {
         read_files(&args, &file_inputs)?

@@ -31,7 +31,6 @@ pub struct Http {
 }
 
 /// Read and check a `--basemap` file: GeoJSON, as text.
-#[cfg_attr(not(feature = "http"), allow(dead_code))]
 pub fn read_basemap(path: &Path) -> anyhow::Result<String> {
     use anyhow::Context;
     let text = std::fs::read_to_string(path)

@@ -218,7 +218,10 @@ fn the_http_api_serves_what_the_engine_has() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     geodetic_recording(d);
-    let served = Served::start(d, &["--http-replay", "100"]);
+    let basemap = r#"{"type":"FeatureCollection","features":[{"type":"Feature","properties":{},
+        "geometry":{"type":"LineString","coordinates":[[4.7,52.3],[4.8,52.31]]}}]}"#;
+    std::fs::write(d.join("coast.geojson"), basemap).unwrap();
+    let served = Served::start(d, &["--http-replay", "100", "--basemap", "coast.geojson"]);
     let a = served.address;
 
     let stats = get_json(a, "/api/stats");
@@ -353,6 +356,7 @@ fn the_http_api_serves_what_the_engine_has() {
         .parse()
         .unwrap();
     assert!(rejected >= 5.0, "{metrics}");
+    assert_eq!(get(a, "/basemap.geojson"), (200, basemap.to_string()));
     let receiver = get_json(a, "/data/receiver.json");
     assert_eq!(receiver["refresh"], 1000);
     assert!(receiver["lat"].is_number() && receiver["lon"].is_number());
@@ -411,4 +415,26 @@ fn jmpp_map_writes_a_self_contained_page() {
         assert_eq!(snapshot["details"][key]["t"], 30.0);
     }
     assert!(snapshot["tracks"]["origin"].is_array());
+}
+
+/// A basemap that is not GeoJSON is refused before anything is served or written, naming the
+/// file and where it went wrong.
+#[test]
+fn a_bad_basemap_is_refused_with_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    geodetic_recording(d);
+    std::fs::write(d.join("bad.geojson"), "{\"type\": \"FeatureCollection\",\n  \"features\": [,]}\n").unwrap();
+    std::fs::write(d.join("list.geojson"), "[1, 2]\n").unwrap();
+    for (file, says) in [("bad.geojson", "line 2"), ("list.geojson", "field type")] {
+        let out = common::jmpp(
+            &["live", "geo.csv", "--http", "127.0.0.1:0", "--basemap", file, "-o", "e.jsonl"],
+            d,
+        );
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(file) && err.contains(says), "{err}");
+        assert!(!err.contains("serving"), "{err}");
+        assert!(!d.join("e.jsonl").exists(), "nothing written");
+    }
 }
