@@ -424,11 +424,24 @@ fn a_bad_basemap_is_refused_with_its_line() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     geodetic_recording(d);
-    std::fs::write(d.join("bad.geojson"), "{\"type\": \"FeatureCollection\",\n  \"features\": [,]}\n").unwrap();
+    std::fs::write(
+        d.join("bad.geojson"),
+        "{\"type\": \"FeatureCollection\",\n  \"features\": [,]}\n",
+    )
+    .unwrap();
     std::fs::write(d.join("list.geojson"), "[1, 2]\n").unwrap();
     for (file, says) in [("bad.geojson", "line 2"), ("list.geojson", "field type")] {
         let out = common::jmpp(
-            &["live", "geo.csv", "--http", "127.0.0.1:0", "--basemap", file, "-o", "e.jsonl"],
+            &[
+                "live",
+                "geo.csv",
+                "--http",
+                "127.0.0.1:0",
+                "--basemap",
+                file,
+                "-o",
+                "e.jsonl",
+            ],
             d,
         );
         assert!(!out.status.success());
