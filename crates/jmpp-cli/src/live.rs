@@ -1009,6 +1009,15 @@ where
             if run.origin.is_none() {
                 run.origin = origin;
             }
+            if let Some(http) = &run.http {
+                for (t, &f) in tracks.iter().zip(&track_file) {
+                    if let Some((_, c)) = t.attributes.iter().find(|(k, _)| k == "callsign") {
+                        if !c.is_empty() {
+                            http.set_callsign(&files[f], &t.id, c);
+                        }
+                    }
+                }
+            }
             let start = Instant::now();
             let mut first_t = None;
             let skip = run.replayed as usize;

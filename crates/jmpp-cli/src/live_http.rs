@@ -120,6 +120,14 @@ impl Http {
         }
     }
 
+    /// A track's callsign from its source (ADS-B identification), for `flight`.
+    #[cfg_attr(not(feature = "http"), allow(unused_variables))]
+    pub fn set_callsign(&self, source: &str, track: &str, callsign: &str) {
+        #[cfg(feature = "http")]
+        self.server
+            .with_view(|v| v.set_callsign(source, track, callsign));
+    }
+
     /// A feed's first position set the ENU origin.
     #[cfg_attr(not(feature = "http"), allow(unused_variables))]
     pub fn set_origin(&self, origin: Geodetic) {

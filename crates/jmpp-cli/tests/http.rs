@@ -46,23 +46,31 @@ struct Served {
 }
 
 impl Served {
+    /// `jmpp live geo.csv --http …` with the paper's classes and 5-step predictions.
     fn start(dir: &Path, extra: &[&str]) -> Served {
+        let mut args = vec![
+            "live",
+            "geo.csv",
+            "--http",
+            "127.0.0.1:0",
+            "--horizon",
+            "5",
+            "--classes",
+            "paper",
+            "--segment",
+            "20",
+            "-o",
+            "events.jsonl",
+        ];
+        args.extend_from_slice(extra);
+        Served::start_with(dir, &args)
+    }
+
+    /// `jmpp ARGS` (a `live --http` command), once it has said where it serves and that its
+    /// input has ended.
+    fn start_with(dir: &Path, args: &[&str]) -> Served {
         let mut child = Command::new(env!("CARGO_BIN_EXE_jmpp"))
-            .args([
-                "live",
-                "geo.csv",
-                "--http",
-                "127.0.0.1:0",
-                "--horizon",
-                "5",
-                "--classes",
-                "paper",
-                "--segment",
-                "20",
-                "-o",
-                "events.jsonl",
-            ])
-            .args(extra)
+            .args(args)
             .current_dir(dir)
             .stderr(Stdio::piped())
             .stdout(Stdio::null())
@@ -450,4 +458,38 @@ fn a_bad_basemap_is_refused_with_its_line() {
         assert!(!err.contains("serving"), "{err}");
         assert!(!d.join("e.jsonl").exists(), "nothing written");
     }
+}
+
+/// ADS-B tracks are listed as readsb lists them: the ICAO address as `hex`, `adsb_icao`, and
+/// the callsign the recording identified, padded to 8 characters, as `flight`.
+#[test]
+fn adsb_tracks_have_their_address_and_callsign() {
+    let dir = tempfile::tempdir().unwrap();
+    let sbs = common::data("adsb/two_aircraft.sbs");
+    let served = Served::start_with(
+        dir.path(),
+        &["live", sbs.to_str().unwrap(), "--http", "127.0.0.1:0"],
+    );
+    let doc = get_json(served.address, "/data/aircraft.json");
+    let mut seen: Vec<(String, Option<String>, String)> = doc["aircraft"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| {
+            (
+                a["hex"].as_str().unwrap().to_string(),
+                a["flight"].as_str().map(str::to_string),
+                a["type"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    seen.sort();
+    assert_eq!(
+        seen,
+        vec![
+            ("40621d".into(), None, "adsb_icao".into()),
+            ("4ca2d6".into(), Some("RYR1AB  ".into()), "adsb_icao".into()),
+        ]
+    );
+    served.stop();
 }

@@ -87,6 +87,9 @@ pub struct LiveView {
     tracks: BTreeMap<String, TrackView>,
     /// Names of the sources, in the run's order, for the keys.
     sources: Vec<String>,
+    /// Callsigns by source and track id (the id before any `#k` piece suffix), where the
+    /// source gave them.
+    callsigns: std::collections::HashMap<(String, String), String>,
     /// The classes of the library in use, in its order.
     library: Vec<String>,
     /// Discovered classes alive now, with their members at the last round.
@@ -128,6 +131,7 @@ impl LiveView {
             frame: origin.map(EnuFrame::new),
             tracks: BTreeMap::new(),
             sources,
+            callsigns: std::collections::HashMap::new(),
             library,
             discovered: BTreeMap::new(),
             class_log: VecDeque::new(),
@@ -156,6 +160,25 @@ impl LiveView {
         }
         self.frame = Some(frame);
         self.revision += 1;
+    }
+
+    /// A track's callsign, as its source gave it (ADS-B identification); `aircraft.json`
+    /// shows it as readsb does, in `flight`.
+    pub fn set_callsign(&mut self, source: &str, track: &str, callsign: &str) {
+        let base = track.split('#').next().unwrap_or(track);
+        self.callsigns
+            .insert((source.to_string(), base.to_string()), callsign.to_string());
+        self.revision += 1;
+    }
+
+    fn callsign(&self, name: &TrackName) -> Option<&str> {
+        if self.callsigns.is_empty() {
+            return None;
+        }
+        let base = name.track.split('#').next().unwrap_or(&name.track);
+        self.callsigns
+            .get(&(name.source.to_string(), base.to_string()))
+            .map(String::as_str)
     }
 
     /// The engine's counters now.
@@ -338,6 +361,11 @@ impl LiveView {
         let (gs, track) = ground_speed_and_track(m[3], m[4]);
         j.raw("{\"hex\":");
         j.string(&readsb_hex(&t.name.track));
+        if let Some(c) = self.callsign(&t.name) {
+            // readsb pads the callsign to its 8 characters.
+            j.raw(",\"flight\":");
+            j.string(&format!("{c:<8}"));
+        }
         j.raw(if is_icao(&t.name.track) {
             ",\"type\":\"adsb_icao\",\"lat\":"
         } else {
@@ -912,6 +940,10 @@ mod tests {
         assert!((a["lat"].as_f64().unwrap() - 52.0).abs() < 1e-9);
         assert!((a["lon"].as_f64().unwrap() - 4.0).abs() < 1e-9);
         assert_eq!(doc["aircraft"][1]["hex"], "~other");
+        assert!(a.get("flight").is_none(), "no callsign given");
+        v.set_callsign("a.csv", "4CA2D6", "RYR1AB");
+        let doc: serde_json::Value = serde_json::from_str(&v.aircraft_json()).unwrap();
+        assert_eq!(doc["aircraft"][0]["flight"], "RYR1AB  ");
         assert_eq!(doc["aircraft"][1]["type"], "other");
     }
 
