@@ -776,7 +776,8 @@ where
     F::State: Serialize + for<'de> Deserialize<'de>,
 {
     fn push(&mut self, source: &str, track: &str, row: &Observation) -> anyhow::Result<()> {
-        let arrived = Instant::now();
+        // The clock is read only for the map's latency histogram.
+        let arrived = self.http.as_ref().map(|_| Instant::now());
         self.engine.push(source, track, row, &mut self.events);
         self.drain_at(arrived, false)?;
         if let (Some(path), Some(t)) = (&self.args.checkpoint, self.engine.newest()) {
@@ -794,12 +795,13 @@ where
     }
 
     fn drain(&mut self) -> anyhow::Result<()> {
-        self.drain_at(Instant::now(), true)
+        self.drain_at(None, true)
     }
 
     /// Send the events made since the last call; `arrived`: when their observation came
-    /// (the map's latency histogram); `force`: give the map the engine's counters now.
-    fn drain_at(&mut self, arrived: Instant, force: bool) -> anyhow::Result<()> {
+    /// (the map's latency histogram; `None` for events no observation brought, and without
+    /// --http); `force`: give the map the engine's counters now.
+    fn drain_at(&mut self, arrived: Option<Instant>, force: bool) -> anyhow::Result<()> {
         for e in &self.events {
             self.sinks.send(e)?;
         }

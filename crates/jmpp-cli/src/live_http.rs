@@ -106,7 +106,7 @@ impl Http {
         &mut self,
         events: &[Event],
         stats: impl FnOnce() -> Stats,
-        arrived: Instant,
+        arrived: Option<Instant>,
         force: bool,
     ) {
         #[cfg(feature = "http")]
@@ -116,7 +116,7 @@ impl Http {
                 self.stats_at = Some(Instant::now());
                 stats()
             });
-            self.server.publish(events, stats.as_ref(), Some(arrived));
+            self.server.publish(events, stats.as_ref(), arrived);
         }
     }
 

@@ -174,6 +174,29 @@ fn metric(address: SocketAddr, name: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// Wait (at most 30 s) until `n` event-stream clients are connected.
+fn wait_for_clients(address: SocketAddr, n: f64) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while metric(address, "jmpp_stream_clients") < n && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Wait (at most 30 s) until the readers' count stops growing: they have drained what was
+/// queued for them.
+fn wait_until_drained(received: &AtomicU64) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let mut last = 0;
+    while Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(500));
+        let now = received.load(Ordering::Relaxed);
+        if now == last && now > 0 {
+            break;
+        }
+        last = now;
+    }
+}
+
 fn main() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let names: Vec<TrackName> = (0..TRACKS)
@@ -241,10 +264,7 @@ fn main() {
         "GET /api/events HTTP/1.1\r\nHost: localhost\r\n\r\n"
     )
     .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while metric(address, "jmpp_stream_clients") < 1.0 && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_clients(address, 1.0);
     let with_stalled = publish_rate(&server, &rounds[third..2 * third], None);
     let dropped_stalled = metric(address, "jmpp_stream_dropped_events_total");
 
@@ -256,25 +276,12 @@ fn main() {
             std::thread::spawn(move || reader(address, r, s))
         })
         .collect();
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while metric(address, "jmpp_stream_clients") < (CLIENTS + 1) as f64 && Instant::now() < deadline
-    {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_clients(address, (CLIENTS + 1) as f64);
     let paced_rounds = &rounds[2 * third..];
     let paced = publish_rate(&server, paced_rounds, Some(PACED));
     let sent_states = (paced_rounds.len() * TRACKS) as u64;
     // Let the readers drain what is queued.
-    let deadline = Instant::now() + Duration::from_secs(30);
-    let mut last = 0;
-    while Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(500));
-        let now = received.load(Ordering::Relaxed);
-        if now == last && now > 0 {
-            break;
-        }
-        last = now;
-    }
+    wait_until_drained(&received);
     let got = received.load(Ordering::Relaxed);
     let dropped = metric(address, "jmpp_stream_dropped_events_total");
     // The slower phase: 10,000 events (5,000 states) at 2,000 events/s.
@@ -286,16 +293,7 @@ fn main() {
         &mut rng,
     )];
     let slow = publish_rate(&server, &slow_round, Some(SLOW));
-    let deadline = Instant::now() + Duration::from_secs(30);
-    let mut last = 0;
-    while Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(500));
-        let now = received.load(Ordering::Relaxed);
-        if now == last && now > 0 {
-            break;
-        }
-        last = now;
-    }
+    wait_until_drained(&received);
     let got_slow = received.load(Ordering::Relaxed);
     stop.store(true, Ordering::Relaxed);
     for r in readers {

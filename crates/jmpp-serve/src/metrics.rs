@@ -143,39 +143,37 @@ impl Metrics {
         next_seq: u64,
     ) -> String {
         let mut out = String::with_capacity(4096);
-        let mut metric = |name: &str, kind: &str, help: &str, samples: &[(String, f64)]| {
-            let _ = writeln!(out, "# HELP {name} {help}");
-            let _ = writeln!(out, "# TYPE {name} {kind}");
-            for (labels, value) in samples {
-                let _ = writeln!(out, "{name}{labels} {value}");
-            }
-        };
         let one = |v: f64| vec![(String::new(), v)];
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_observations_total",
             "counter",
             "Observations pushed into the engine.",
             &one(stats.observations as f64),
         );
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_ingest_observations_per_second",
             "gauge",
             "Observations per second of wall-clock time over the last 10 s.",
             &one(self.ingest_rate()),
         );
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_states_total",
             "counter",
             "Filtered states made.",
             &one(stats.states as f64),
         );
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_live_tracks",
             "gauge",
             "Tracks live now.",
             &one(live_tracks as f64),
         );
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_tracks_started_total",
             "counter",
             "Tracks started.",
@@ -201,33 +199,26 @@ impl Metrics {
             ),
         ];
         dropped_rows.sort_by(|a, b| a.0.cmp(&b.0));
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_rows_dropped_total",
             "counter",
             "Observations the engine did not filter, by reason.",
             &dropped_rows,
         );
-        let skipped: Vec<(String, f64)> = stats
-            .skipped_input
-            .iter()
-            .map(|(k, v)| (format!("{{kind=\"{}\"}}", label_value(k)), *v as f64))
-            .collect();
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_skipped_input_total",
             "counter",
             "Input the sources skipped (bad frames and rows, frames without a position), by kind.",
-            &skipped,
+            &labelled("kind", &stats.skipped_input),
         );
-        let feeds: Vec<(String, f64)> = stats
-            .feeds
-            .iter()
-            .map(|(k, v)| (format!("{{event=\"{}\"}}", label_value(k)), *v as f64))
-            .collect();
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_feed_events_total",
             "counter",
             "Feed connections and disconnections.",
-            &feeds,
+            &labelled("event", &stats.feeds),
         );
         {
             let l = self.latency.lock().expect("metrics lock");
@@ -251,20 +242,15 @@ impl Metrics {
             let _ = writeln!(out, "jmpp_event_latency_seconds_sum {}", l.sum);
             let _ = writeln!(out, "jmpp_event_latency_seconds_count {}", l.count);
         }
-        let mut metric = |name: &str, kind: &str, help: &str, samples: &[(String, f64)]| {
-            let _ = writeln!(out, "# HELP {name} {help}");
-            let _ = writeln!(out, "# TYPE {name} {kind}");
-            for (labels, value) in samples {
-                let _ = writeln!(out, "{name}{labels} {value}");
-            }
-        };
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_stream_clients",
             "gauge",
             "Event-stream clients connected now.",
             &[(String::new(), clients as f64)],
         );
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_stream_clients_total",
             "counter",
             "Event-stream clients connected over the run.",
@@ -273,7 +259,8 @@ impl Metrics {
                 self.clients_total.load(Ordering::Relaxed) as f64,
             )],
         );
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_stream_dropped_events_total",
             "counter",
             "Events dropped for event-stream clients that fell behind their queue.",
@@ -293,19 +280,22 @@ impl Metrics {
                 )
             })
             .unzip();
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_stream_client_behind_events",
             "gauge",
             "Events published and not yet sent, per connected client (beyond its queue they are lost).",
             &behind,
         );
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_stream_client_dropped_events",
             "gauge",
             "Events each connected client has lost so far (counted when it next reads).",
             &dropping,
         );
-        metric(
+        write_metric(
+            &mut out,
             "jmpp_http_rejected_total",
             "counter",
             "HTTP requests answered with a 4xx status.",
@@ -313,6 +303,23 @@ impl Metrics {
         );
         out
     }
+}
+
+/// One metric family: its HELP and TYPE lines, then a line per sample.
+fn write_metric(out: &mut String, name: &str, kind: &str, help: &str, samples: &[Sample]) {
+    let _ = writeln!(out, "# HELP {name} {help}");
+    let _ = writeln!(out, "# TYPE {name} {kind}");
+    for (labels, value) in samples {
+        let _ = writeln!(out, "{name}{labels} {value}");
+    }
+}
+
+/// A counter map as samples labelled `key="…"`.
+fn labelled(key: &str, counts: &BTreeMap<String, u64>) -> Vec<Sample> {
+    counts
+        .iter()
+        .map(|(k, v)| (format!("{{{key}=\"{}\"}}", label_value(k)), *v as f64))
+        .collect()
 }
 
 /// A label value with `\`, `"` and newlines escaped, as the format requires.

@@ -451,32 +451,6 @@ impl LiveView {
         j.raw("]}}");
     }
 
-    fn jmpp_fields<'a>(&'a self, key: &'a str, t: &'a TrackView) -> JmppFields<'a> {
-        JmppFields {
-            key,
-            source: &t.name.source,
-            track: &t.name.track,
-            t: t.last_t,
-            class: t.class.as_deref(),
-            class_by: t.class_by,
-            posterior: self.posterior(t),
-            position_ellipse: Ellipse::of(horizontal_cov(&t.estimate)).rounded(),
-            predictions: t
-                .predictions
-                .iter()
-                .zip(&t.predicted)
-                .map(|(p, g)| PredictedPoint {
-                    horizon: p.horizon,
-                    t: p.t,
-                    lat: g.map(|g| round_to(g.lat, 6)),
-                    lon: g.map(|g| round_to(g.lon, 6)),
-                    alt: g.map(|g| round_to(g.alt, 1)),
-                    ellipse: Ellipse::of(horizontal_cov(&p.estimate)).rounded(),
-                })
-                .collect(),
-        }
-    }
-
     fn posterior(&self, t: &TrackView) -> Option<BTreeMap<&str, f64>> {
         (t.class_by == Some(ClassBy::Library) && t.posterior.len() == self.library.len()).then(
             || {
@@ -565,7 +539,6 @@ impl LiveView {
             class_by: t.class_by,
             posterior: self.posterior(t),
             posterior_raw: &t.posterior,
-            jmpp: self.jmpp_fields(key, t),
         };
         Some(serde_json::to_string(&detail).expect("serialisable"))
     }
@@ -762,32 +735,6 @@ impl Ellipse {
 }
 
 #[derive(Serialize)]
-struct JmppFields<'a> {
-    key: &'a str,
-    source: &'a str,
-    track: &'a str,
-    t: f64,
-    class: Option<&'a str>,
-    class_by: Option<ClassBy>,
-    posterior: Option<BTreeMap<&'a str, f64>>,
-    /// The 1σ ellipse of the position.
-    position_ellipse: Ellipse,
-    predictions: Vec<PredictedPoint>,
-}
-
-/// A predicted point in `aircraft.json`: WGS-84, and its 1σ ellipse (the full Gaussian is in
-/// `/api/tracks/{key}`).
-#[derive(Serialize)]
-struct PredictedPoint {
-    horizon: usize,
-    t: f64,
-    lat: Option<f64>,
-    lon: Option<f64>,
-    alt: Option<f64>,
-    ellipse: Ellipse,
-}
-
-#[derive(Serialize)]
 struct PathPoint {
     t: f64,
     enu: [f64; 2],
@@ -838,7 +785,6 @@ struct TrackDetail<'a> {
     class_by: Option<ClassBy>,
     posterior: Option<BTreeMap<&'a str, f64>>,
     posterior_raw: &'a [f64],
-    jmpp: JmppFields<'a>,
 }
 
 #[derive(Serialize)]
