@@ -306,23 +306,22 @@ fn the_http_api_serves_what_the_engine_has() {
             *expected
         );
     }
-    // Only class events, from the query (a first connection): the same as filtering the file.
+    // Only state events, from the query (a first connection): the same as filtering the file.
     let from = last - 99;
-    let class_events: Vec<&serde_json::Value> = events[from as usize + 1..]
+    let state_events: Vec<&serde_json::Value> = events[from as usize + 1..]
         .iter()
-        .filter(|e| e["kind"] == "class")
+        .filter(|e| e["kind"] == "state")
         .collect();
-    if !class_events.is_empty() {
-        let got = sse(
-            a,
-            &format!("/api/events?last_event_id={from}&kinds=class"),
-            "",
-            class_events.len(),
-        );
-        for (g, e) in got.iter().zip(&class_events) {
-            assert_eq!(g.event, "class");
-            assert_eq!(g.id, e["seq"].as_u64());
-        }
+    assert!(!state_events.is_empty(), "the last 99 events hold states");
+    let got = sse(
+        a,
+        &format!("/api/events?last_event_id={from}&kinds=state"),
+        "",
+        state_events.len(),
+    );
+    for (g, e) in got.iter().zip(&state_events) {
+        assert_eq!(g.event, "state");
+        assert_eq!(g.id, e["seq"].as_u64());
     }
     // Older than the 100 events kept: told how many are gone, then the oldest kept.
     let gone = sse(a, "/api/events", "Last-Event-ID: 0\r\n", 2);
