@@ -9,6 +9,7 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 jmpp="${JMPP:-${CARGO_TARGET_DIR:-$root/target}/debug/jmpp}"
 [ -x "$jmpp" ] || { echo "browser-check: no $jmpp (cargo build -p jmpp-cli)"; exit 1; }
+jmpp="$(cd "$(dirname "$jmpp")" && pwd)/$(basename "$jmpp")"  # the script changes directory
 if ! [ -x /usr/bin/chromium ]; then
   if command -v apt-get >/dev/null 2>&1; then
     echo "browser-check: installing Debian's chromium"
