@@ -116,7 +116,13 @@ pub fn run(args: DemoArgs) -> anyhow::Result<()> {
 
     let f7 = fig7::compute(args.seed, &model, args.model.input_variance)?;
     fig7::plot(&f7, 0, dir)?;
-    let f8 = fig8::summarise(&[fig8::compute(&scenario, &model, args.seed, false)?]);
+    let f8 = fig8::summarise(&[fig8::compute(
+        &scenario,
+        &model,
+        args.seed,
+        false,
+        &fig8::RATES,
+    )?]);
     fig8::write(&f8, dir, "Fig. 8: prediction RMSE against update rate r")?;
 
     let files = [

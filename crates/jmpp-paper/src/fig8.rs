@@ -44,6 +44,10 @@ pub struct Fig8Args {
     /// calibrated mixture) and with the true class.
     #[arg(long)]
     pub class_aware: bool,
+    /// Observation rates r to run, each in (0, 1] (default: the figure's 1, 0.8, 0.5, 0.2).
+    /// Each rate's results do not depend on which other rates are run.
+    #[arg(long, value_delimiter = ',', default_values_t = RATES)]
+    pub rates: Vec<f64>,
     #[command(flatten)]
     pub output: crate::OutputArgs,
     #[command(flatten)]
@@ -149,13 +153,18 @@ pub struct Fig8Run {
     pub region_scales: Vec<(f64, usize, usize, f64)>,
 }
 
-/// Run the experiment on `scenario` (its rate is replaced by each of [`RATES`]).
+/// Run the experiment on `scenario`, its rate replaced by each of `rates` in turn (the figure's
+/// are [`RATES`]); a rate's results do not depend on the others.
 pub fn compute(
     scenario: &Scenario,
     model: &LinearModel,
     seed: u64,
     class_aware: bool,
+    rates: &[f64],
 ) -> anyhow::Result<Fig8Run> {
+    if let Some(r) = rates.iter().find(|r| !(**r > 0.0 && **r <= 1.0)) {
+        anyhow::bail!("--rates: each rate must be in (0, 1], got {r}");
+    }
     let predictor = predictor_for(model);
     let classes = scenario.classes.len();
     let library = ClassLibrary::from_scenario(scenario);
@@ -172,9 +181,9 @@ pub fn compute(
         MIXTURE_DRAWS,
         &mut rng,
     );
-    let bar = progress(RATES.len() as u64, "fig8");
+    let bar = progress(rates.len() as u64, "fig8");
     let mut run = Fig8Run::default();
-    for rate in RATES {
+    for &rate in rates {
         let mut s = scenario.clone();
         s.observation_rate = rate;
         let tracks = simulate(&s, seed)?;
@@ -480,8 +489,9 @@ pub fn print_table(rows: &[Fig8Cell]) {
         );
     }
     println!();
+    let rates = distinct_rates(rows.iter().map(|r| r.rate));
     for p in &predictors {
-        for rate in RATES {
+        for &rate in &rates {
             for h in HORIZONS {
                 print!("{p:<24} {rate:>5} {h:>3}");
                 for c in 1..=classes {
@@ -506,19 +516,34 @@ pub fn print_table(rows: &[Fig8Cell]) {
     }
 }
 
+/// The distinct rates of `rates`, in their first order.
+fn distinct_rates(rates: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for r in rates {
+        if !out.contains(&r) {
+            out.push(r);
+        }
+    }
+    out
+}
+
 /// Per rate, mean and std over seeds of the class estimate's accuracy.
 pub fn class_accuracy(per_seed: &[Fig8Run]) -> Vec<(f64, (f64, f64))> {
-    RATES
-        .iter()
-        .filter_map(|&rate| {
-            let v: Vec<f64> = per_seed
-                .iter()
-                .flat_map(|run| run.class_accuracy.iter().filter(|(r, _)| *r == rate))
-                .map(|(_, a)| *a)
-                .collect();
-            (!v.is_empty()).then(|| (rate, crate::mean_std(&v)))
-        })
-        .collect()
+    distinct_rates(
+        per_seed
+            .iter()
+            .flat_map(|run| run.rows.iter().map(|r| r.rate)),
+    )
+    .iter()
+    .filter_map(|&rate| {
+        let v: Vec<f64> = per_seed
+            .iter()
+            .flat_map(|run| run.class_accuracy.iter().filter(|(r, _)| *r == rate))
+            .map(|(_, a)| *a)
+            .collect();
+        (!v.is_empty()).then(|| (rate, crate::mean_std(&v)))
+    })
+    .collect()
 }
 
 pub fn run(args: Fig8Args) -> anyhow::Result<()> {
@@ -526,7 +551,15 @@ pub fn run(args: Fig8Args) -> anyhow::Result<()> {
     let seeds = args.seeds.list();
     let per_seed = seeds
         .iter()
-        .map(|&seed| compute(&Scenario::paper(), &model, seed, args.class_aware))
+        .map(|&seed| {
+            compute(
+                &Scenario::paper(),
+                &model,
+                seed,
+                args.class_aware,
+                &args.rates,
+            )
+        })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let rows = summarise(&per_seed);
     create_dir(&args.output.out)?;

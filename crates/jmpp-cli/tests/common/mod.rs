@@ -29,3 +29,64 @@ pub fn stdout_json(out: &Output) -> serde_json::Value {
     );
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }
+
+/// Fig. 8's target as stated, at the observation rates `rates` (comma-separated), mean over
+/// seeds 1–5: the calibrated class-aware predictor's 95% ellipsoids cover 93–97% for every
+/// class, horizon and rate, and class-aware RMSE is no worse than class-blind anywhere. Each
+/// rate's results do not depend on the other rates run, so the figure's four rates are
+/// checked in two test binaries (`fig8.rs`, `fig8_low_rates.rs`) that run one after another.
+pub fn check_fig8_class_aware(rates: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let v = stdout_json(&jmpp(
+        &[
+            "reproduce",
+            "fig8",
+            "--class-aware",
+            "--seeds",
+            "1..5",
+            "--rates",
+            rates,
+            "--format",
+            "json",
+        ],
+        dir.path(),
+    ));
+    let rows = v["rows"].as_array().unwrap();
+    let n = rates.split(',').count();
+    // rates × 5 predictors × 3 horizons × 3 classes.
+    assert_eq!(rows.len(), n * 5 * 3 * 3);
+    let calibrated: Vec<_> = rows
+        .iter()
+        .filter(|r| r["predictor"] == "class-aware-calibrated")
+        .collect();
+    assert_eq!(calibrated.len(), n * 9);
+    for r in calibrated {
+        assert_eq!(r["seeds"], 5);
+        let cov = r["coverage95"].as_f64().unwrap();
+        assert!((0.93..=0.97).contains(&cov), "{r}");
+    }
+    for blind in rows.iter().filter(|r| r["predictor"] == "class-blind") {
+        for name in [
+            "class-aware",
+            "class-aware-mixture",
+            "class-aware-calibrated",
+        ] {
+            let aware = rows
+                .iter()
+                .find(|r| {
+                    r["predictor"] == name
+                        && r["rate"] == blind["rate"]
+                        && r["class"] == blind["class"]
+                        && r["horizon"] == blind["horizon"]
+                })
+                .unwrap();
+            assert!(
+                aware["rmse"].as_f64().unwrap() <= blind["rmse"].as_f64().unwrap() * 1.01,
+                "{aware} vs {blind}"
+            );
+        }
+    }
+    let accuracy = v["class_accuracy"].as_array().unwrap();
+    assert_eq!(accuracy.len(), n);
+    assert_eq!(v["region_scales"].as_array().unwrap().len(), 5 * n * 3 * 3);
+}
