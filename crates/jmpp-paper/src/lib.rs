@@ -58,7 +58,7 @@ impl SeedArgs {
     }
 }
 
-fn parse_seed_range(s: &str) -> Result<(u64, u64), String> {
+pub(crate) fn parse_seed_range(s: &str) -> Result<(u64, u64), String> {
     let (a, b) = s
         .split_once("..")
         .ok_or_else(|| format!("'{s}' is not a range A..B (one seed: --seed {s})"))?;

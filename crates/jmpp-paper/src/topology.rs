@@ -8,7 +8,13 @@
 //!
 //! * **class-aware**: the link probability of the class-aware predictive Gaussians (the
 //!   object's true class known; [`ProfileAwareKalman`] with the class's input moments);
-//! * **class-blind**: the same from the class-blind predictor;
+//! * **class-sampled**: the fraction of trajectory pairs in range at `t + h`, each trajectory
+//!   drawn from the paper's motion model itself (a profile from the true class's prior,
+//!   spike-and-slab pulses; [`SpikeAndSlabSteps`]), started from a draw of the class-blind
+//!   filtered state (the class-aware filter's moment-matched state is itself miscalibrated:
+//!   its worst reliability bin at 1 s, where the state's error dominates, is 0.14 on the open
+//!   swarm, against 0.03 for the class-blind state);
+//! * **class-blind**: the same as class-aware, from the class-blind predictor;
 //! * **LET**: up while the link expiration time of the estimated positions and velocities
 //!   lasts (probability 1 or 0);
 //! * **persists**: the link state at `t` by the estimates, unchanged;
@@ -21,7 +27,7 @@
 //! first whole second at which it is out of range, capped at 61 s ("outlived the 60 s
 //! horizon"); the predicted median and 90 % interval come from
 //! [`jmpp_core::topology::link_lifetime`] (trajectories sampled by the class-aware and the
-//! class-blind one-step models), the LET rounded up to the second, and "persists" says 61 s.
+//! class-blind one-step Gaussians, and by the motion model), the LET rounded up to the second, and "persists" says 61 s.
 
 use clap::Args;
 use jmpp_args::model::ModelArgs;
@@ -34,8 +40,11 @@ use jmpp_core::predict::class_aware::{InputMoments, ProfileAwareKalman};
 use jmpp_core::sim::simulation::{simulate, Scenario};
 use jmpp_core::topology::forecast::{position_of, velocity_of};
 use jmpp_core::topology::link_expiration::link_expiration_time;
-use jmpp_core::topology::link_lifetime::{link_lifetime, sample_paths, LifetimeSettings};
+use jmpp_core::topology::link_lifetime::{
+    link_lifetime, sample_paths, sample_paths_with, sampled_link_probability, LifetimeSettings,
+};
 use jmpp_core::topology::link_probability::LinkQuadrature;
+use jmpp_core::topology::motion_sampler::SpikeAndSlabSteps;
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -66,13 +75,31 @@ pub const SCENARIOS: [(&str, &str); 4] = [
 /// Horizons scored (s).
 pub const HORIZONS: [f64; 4] = [1.0, 5.0, 10.0, 30.0];
 /// The methods, in report order.
-pub const METHODS: [&str; 5] = ["class-aware", "class-blind", "LET", "persists", "base rate"];
+pub const METHODS: [&str; 6] = [
+    "class-aware",
+    "class-sampled",
+    "class-blind",
+    "LET",
+    "persists",
+    "base rate",
+];
+/// Index of each method in [`METHODS`] (and, but for the base rate, in the lifetimes).
+const AWARE: usize = 0;
+const SAMPLED: usize = 1;
+const BLIND: usize = 2;
+const LET: usize = 3;
+const PERSISTS: usize = 4;
+const BASE_RATE: usize = 5;
+/// The methods with a predictive distribution: the reliability diagram's.
+const PREDICTIVE: [usize; 3] = [AWARE, SAMPLED, BLIND];
 /// Seconds between snapshots.
 const SNAPSHOT_EVERY: usize = 10;
 /// Lifetimes are resolved to this many seconds; a longer one is reported as one more.
 const LIFETIME_HORIZON: f64 = 60.0;
 /// Seed offset of the trajectory samples.
 const LIFETIME_SEED_OFFSET: u64 = 5_000_011;
+/// Seed offset of the trajectories of the motion model itself.
+const MOTION_SEED_OFFSET: u64 = 7_000_003;
 /// Seed offset of the Monte Carlo draws behind the class moments.
 const CLASS_MOMENTS_SEED_OFFSET: u64 = 3_000_017;
 
@@ -88,9 +115,14 @@ pub struct TopologyArgs {
     /// Trajectories per object for the lifetimes.
     #[arg(long, default_value_t = 300)]
     pub lifetime_samples: usize,
-    /// Random seed (simulation and trajectory samples).
-    #[arg(long, default_value_t = 1)]
+    /// Random seed of a single run (simulation and trajectory samples).
+    #[arg(long, default_value_t = 1, conflicts_with = "seeds")]
     pub seed: u64,
+    /// An inclusive range of seeds, `A..B`: the pair-instants and links of every seed are
+    /// pooled into one set of scores (reliability bins fill up; a bin's error shrinks as
+    /// 1/√n).
+    #[arg(long, value_parser = crate::parse_seed_range)]
+    pub seeds: Option<(u64, u64)>,
     #[command(flatten)]
     pub output: crate::OutputArgs,
     #[command(flatten)]
@@ -171,11 +203,19 @@ impl LinkScore {
 
     /// The largest |observed − predicted| over bins with at least 100 pair-instants.
     pub fn worst_bin(&self) -> f64 {
+        self.worst_bin_detail().map_or(0.0, |w| w.0)
+    }
+
+    /// The bin of [`worst_bin`](Self::worst_bin): its |observed − predicted|, its count, and
+    /// the binomial standard error `√(p(1 − p)/n)` of its observed frequency were the
+    /// predictions calibrated (an independent-pairs figure: pairs that share a node are
+    /// correlated, so the true error is larger).
+    pub fn worst_bin_detail(&self) -> Option<(f64, usize, f64)> {
         self.reliability()
             .iter()
             .filter(|b| b.0 >= 100)
-            .map(|b| (b.2 - b.1).abs())
-            .fold(0.0, f64::max)
+            .map(|&(n, p, o)| ((o - p).abs(), n, (p * (1.0 - p) / n as f64).sqrt()))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
     }
 }
 
@@ -226,6 +266,20 @@ pub struct ScenarioResult {
     pub lifetimes: Vec<LifetimeScore>,
 }
 
+impl ScenarioResult {
+    /// Pool another run's pair-instants and links (another seed) into these.
+    pub fn merge(&mut self, o: &ScenarioResult) {
+        for (a, b) in self.links.iter_mut().zip(&o.links) {
+            for (x, y) in a.iter_mut().zip(b) {
+                x.merge(y);
+            }
+        }
+        for (a, b) in self.lifetimes.iter_mut().zip(&o.lifetimes) {
+            a.merge(b);
+        }
+    }
+}
+
 /// Run one scenario.
 pub fn compute(
     scenario: &Scenario,
@@ -252,6 +306,11 @@ pub fn compute(
         })
         .collect();
     let blind = predictor_for(model);
+    let motion: Vec<SpikeAndSlabSteps> = library
+        .priors
+        .iter()
+        .map(|p| SpikeAndSlabSteps::new(*p, library.gamma, model, dt))
+        .collect();
     // Filtered states by row, class-aware (true class) and class-blind.
     let states: Vec<[Vec<Option<Gaussian>>; 2]> = tracks
         .par_iter()
@@ -290,9 +349,10 @@ pub fn compute(
         .par_iter()
         .map(|&k| {
             let mut links = vec![vec![LinkScore::default(); HORIZONS.len()]; METHODS.len()];
-            let mut lifetimes = vec![LifetimeScore::default(); 4];
-            lifetimes[0].has_interval = true;
-            lifetimes[1].has_interval = true;
+            let mut lifetimes = vec![LifetimeScore::default(); BASE_RATE];
+            for m in PREDICTIVE {
+                lifetimes[m].has_interval = true;
+            }
             let live: Vec<usize> = (0..tracks.len())
                 .filter(|&i| states[i][0][k].is_some() && states[i][1][k].is_some())
                 .collect();
@@ -322,18 +382,27 @@ pub fn compute(
                 .collect();
             let mut sample_rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(LIFETIME_SEED_OFFSET));
             sample_rng.set_stream(k as u64);
-            let paths: Vec<[_; 2]> = live
+            let mut motion_rng = ChaCha8Rng::seed_from_u64(seed.wrapping_add(MOTION_SEED_OFFSET));
+            motion_rng.set_stream(k as u64);
+            // Sampled trajectories per method, indexed as the methods are (aware, sampled,
+            // blind).
+            let paths: Vec<[_; 3]> = live
                 .iter()
                 .map(|&i| {
-                    [
-                        sample_paths(
-                            &aware[tracks[i].class],
-                            &now(i, 0),
-                            &lifetime,
-                            &mut sample_rng,
-                        ),
-                        sample_paths(&blind, &now(i, 1), &lifetime, &mut sample_rng),
-                    ]
+                    let aware_paths = sample_paths(
+                        &aware[tracks[i].class],
+                        &now(i, 0),
+                        &lifetime,
+                        &mut sample_rng,
+                    );
+                    let blind_paths = sample_paths(&blind, &now(i, 1), &lifetime, &mut sample_rng);
+                    let motion_paths = sample_paths_with(
+                        &motion[tracks[i].class],
+                        &now(i, 1),
+                        &lifetime,
+                        &mut motion_rng,
+                    );
+                    [aware_paths, motion_paths, blind_paths]
                 })
                 .collect();
             let truth =
@@ -351,14 +420,22 @@ pub fn compute(
                     for (hi, &h) in HORIZONS.iter().enumerate() {
                         let at = k + h as usize;
                         let up = (truth(i, at) - truth(j, at)).norm() <= range;
-                        for m in 0..2 {
-                            let (fa, fb) = (&forecast[a][m][hi], &forecast[b][m][hi]);
+                        for (m, f) in [(AWARE, 0), (BLIND, 1)] {
+                            let (fa, fb) = (&forecast[a][f][hi], &forecast[b][f][hi]);
                             let p =
                                 quadrature.disk(&(fa.mean - fb.mean), &(fa.cov + fb.cov), range);
                             links[m][hi].add(p, up);
                         }
-                        links[2][hi].add(if let_s >= h { 1.0 } else { 0.0 }, up);
-                        links[3][hi].add(if up_now { 1.0 } else { 0.0 }, up);
+                        let step = (h / dt).round() as usize;
+                        let p = sampled_link_probability(
+                            &paths[a][SAMPLED],
+                            &paths[b][SAMPLED],
+                            range,
+                            step,
+                        );
+                        links[SAMPLED][hi].add(p, up);
+                        links[LET][hi].add(if let_s >= h { 1.0 } else { 0.0 }, up);
+                        links[PERSISTS][hi].add(if up_now { 1.0 } else { 0.0 }, up);
                     }
                     // Lifetimes of pairs in range now in the truth.
                     if (truth(i, k) - truth(j, k)).norm() > range {
@@ -367,7 +444,7 @@ pub fn compute(
                     let true_life = (1..=LIFETIME_HORIZON as usize)
                         .find(|&s| (truth(i, k + s) - truth(j, k + s)).norm() > range)
                         .map_or(cap, |s| s as f64 * dt);
-                    for m in 0..2 {
+                    for m in PREDICTIVE {
                         let l = link_lifetime(&paths[a][m], &paths[b][m], range, &lifetime);
                         let (median, lo, hi) = match l {
                             Some(l) => (
@@ -382,7 +459,7 @@ pub fn compute(
                         lifetimes[m].covered += (lo <= true_life && true_life <= hi) as usize;
                     }
                     let let_life = (let_s / dt).ceil().max(0.0) * dt;
-                    for (m, predicted) in [(2, let_life.min(cap)), (3, cap)] {
+                    for (m, predicted) in [(LET, let_life.min(cap)), (PERSISTS, cap)] {
                         lifetimes[m].links += 1;
                         lifetimes[m].error_sum += (predicted - true_life).abs();
                     }
@@ -394,7 +471,7 @@ pub fn compute(
         .collect();
     bar.finish_and_clear();
     let mut links = vec![vec![LinkScore::default(); HORIZONS.len()]; METHODS.len()];
-    let mut lifetimes = vec![LifetimeScore::default(); 4];
+    let mut lifetimes = vec![LifetimeScore::default(); BASE_RATE];
     for (l, t) in &per_snapshot {
         for (a, b) in links.iter_mut().zip(l) {
             for (x, y) in a.iter_mut().zip(b) {
@@ -406,8 +483,8 @@ pub fn compute(
         }
     }
     // The base rate: the fraction up over all scored pair-instants, as one constant answer.
-    let blind: Vec<(usize, usize)> = links[1].iter().map(|s| (s.pairs, s.up)).collect();
-    for (base, (n, up)) in links[4].iter_mut().zip(blind) {
+    let counts: Vec<(usize, usize)> = links[BLIND].iter().map(|s| (s.pairs, s.up)).collect();
+    for (base, (n, up)) in links[BASE_RATE].iter_mut().zip(counts) {
         *base = LinkScore::constant(n, up);
     }
     Ok(ScenarioResult {
@@ -419,6 +496,11 @@ pub fn compute(
 
 pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     let model = args.model.model()?;
+    let seeds = crate::SeedArgs {
+        seed: args.seed,
+        seeds: args.seeds,
+    }
+    .list();
     anyhow::ensure!(
         args.range.is_finite() && args.range > 0.0,
         "--range must be positive"
@@ -436,7 +518,17 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     };
     let results: Vec<ScenarioResult> = scenarios
         .iter()
-        .map(|s| compute(s, &model, args.range, args.lifetime_samples, args.seed))
+        .map(|s| {
+            let mut pooled: Option<ScenarioResult> = None;
+            for &seed in &seeds {
+                let r = compute(s, &model, args.range, args.lifetime_samples, seed)?;
+                match &mut pooled {
+                    Some(p) => p.merge(&r),
+                    None => pooled = Some(r),
+                }
+            }
+            Ok(pooled.expect("at least one seed"))
+        })
         .collect::<anyhow::Result<_>>()?;
     let dir = &args.output.out;
     create_dir(dir)?;
@@ -489,19 +581,19 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
             colour: 8,
         }];
         for (hi, h) in HORIZONS.iter().enumerate() {
-            for (m, method) in METHODS.iter().enumerate().take(2) {
+            for m in PREDICTIVE {
                 series.push(Series {
-                    name: format!("{method}, {h} s"),
+                    name: format!("{}, {h} s", METHODS[m]),
                     points: r.links[m][hi]
                         .reliability()
                         .iter()
                         .filter(|b| b.0 >= 100)
                         .map(|b| (b.1, b.2))
                         .collect(),
-                    style: if m == 0 {
-                        Style::LinePoints
-                    } else {
-                        Style::Dashed
+                    style: match m {
+                        SAMPLED => Style::LinePoints,
+                        AWARE => Style::Points,
+                        _ => Style::Dashed,
                     },
                     colour: hi,
                 });
@@ -529,7 +621,7 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     match args.output.format {
         Format::Json => print_json(&serde_json::json!({
             "range_m": args.range,
-            "seed": args.seed,
+            "seeds": seeds,
             "scenarios": results.iter().map(|r| serde_json::json!({
                 "scenario": r.scenario,
                 "links": METHODS.iter().enumerate().map(|(m, name)| serde_json::json!({
@@ -547,37 +639,37 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
         Format::Table => {
             for r in &results {
                 println!("{} (disk of {} m)", r.scenario, args.range);
-                println!(
-                    "{:>12} {:>8} {:>8} {:>8} {:>8} {:>8}",
-                    "Brier", "pairs", METHODS[0], METHODS[1], "LET", "persists"
-                );
-                for (hi, h) in HORIZONS.iter().enumerate() {
-                    println!(
-                        "{:>10} s {:>8} {:>11.4} {:>11.4} {:>8.4} {:>8.4}   base rate {:.4}",
-                        h,
-                        r.links[1][hi].pairs,
-                        r.links[0][hi].brier(),
-                        r.links[1][hi].brier(),
-                        r.links[2][hi].brier(),
-                        r.links[3][hi].brier(),
-                        r.links[4][hi].brier()
-                    );
+                print!("{:>12} {:>8}", "Brier", "pairs");
+                for name in METHODS {
+                    print!(" {name:>13}");
                 }
-                for (m, method) in METHODS.iter().enumerate().take(2) {
+                println!();
+                for (hi, h) in HORIZONS.iter().enumerate() {
+                    print!("{:>10} s {:>8}", h, r.links[BLIND][hi].pairs);
+                    for m in 0..METHODS.len() {
+                        print!(" {:>13.4}", r.links[m][hi].brier());
+                    }
+                    println!();
+                }
+                for m in PREDICTIVE {
                     println!(
-                        "  worst reliability bin (≥ 100 pairs), {method}: {}",
+                        "  worst reliability bin (≥ 100 pairs; its count, binomial error), {}: {}",
+                        METHODS[m],
                         HORIZONS
                             .iter()
                             .enumerate()
-                            .map(|(hi, h)| format!("{h} s {:.3}", r.links[m][hi].worst_bin()))
+                            .map(|(hi, h)| match r.links[m][hi].worst_bin_detail() {
+                                Some((d, n, se)) => format!("{h} s {d:.3} ({n}, {se:.3})"),
+                                None => format!("{h} s -"),
+                            })
                             .collect::<Vec<_>>()
                             .join(", ")
                     );
                 }
-                println!("  lifetimes of {} live links:", r.lifetimes[0].links);
+                println!("  lifetimes of {} live links:", r.lifetimes[AWARE].links);
                 for (m, s) in r.lifetimes.iter().enumerate() {
                     println!(
-                        "    {:>12}: median error {:>5.1} s, 90% interval coverage {}",
+                        "    {:>13}: median error {:>5.1} s, 90% interval coverage {}",
                         METHODS[m],
                         s.mean_absolute_error(),
                         if s.coverage().is_nan() {
@@ -616,8 +708,8 @@ mod tests {
     }
 
     /// A small swarm: the same seed gives the same scores; every method scores the same
-    /// pairs; the predictive methods beat the base rate at 5 s, and the class-aware one beats
-    /// "persists" (the class-blind one, too narrow, does not on so few pairs); the lifetimes
+    /// pairs; the predictive methods beat the base rate at 5 s, and the class-aware and
+    /// class-sampled ones beat "persists" (the class-blind one, too narrow, does not on so few pairs); the lifetimes
     /// are scored on the same live links.
     #[test]
     fn a_small_swarm_is_scored_alike_by_every_method() {
@@ -643,16 +735,15 @@ mod tests {
                 .all(|m| m[hi].pairs == n && m[hi].up == a.links[0][hi].up));
         }
         let five = 1;
-        for m in 0..2 {
-            assert!(a.links[m][five].brier() < a.links[4][five].brier());
+        for m in PREDICTIVE {
+            assert!(a.links[m][five].brier() < a.links[BASE_RATE][five].brier());
         }
-        {
-            let m = 0;
+        for m in [AWARE, SAMPLED] {
             assert!(
-                a.links[m][five].brier() < a.links[3][five].brier(),
+                a.links[m][five].brier() < a.links[PERSISTS][five].brier(),
                 "{m}: {} against {}",
                 a.links[m][five].brier(),
-                a.links[3][five].brier()
+                a.links[PERSISTS][five].brier()
             );
         }
         assert!(a.lifetimes[0].links > 0);

@@ -1,14 +1,13 @@
 //! The residual lifetime of a link that is up: the time until the two nodes are first out of
 //! range, by sampling each node's trajectory from its motion model.
 //!
-//! Each node's trajectory starts from a draw of its filtered state and moves by steps of the
-//! motion model: from a state `x` the next is a draw from the predictor's one-step Gaussian
-//! given `x` exactly (its mean `E[x' | x]` and covariance `Cov[x' | x]`). For the class-blind
-//! predictor that is the linear model's step with its process noise; for the class-aware one
-//! ([`crate::predict::class_aware::ProfileAwareKalman`]) it is the step with the class's input
-//! statistics, the spike-and-slab pulses replaced by the Gaussian of their first two moments
-//! (where this departs from the simulator, which draws the pulses). The two nodes are drawn
-//! independently, as in [`crate::topology::link_probability`].
+//! Each node's trajectory starts from a draw of its filtered state and moves by the steps of a
+//! [`MotionSampler`]: the predictor's one-step Gaussian given the state exactly
+//! ([`sample_paths`]; for the class-aware predictor the spike-and-slab pulses are then replaced
+//! by the Gaussian of their first two moments), or the paper's motion model itself
+//! ([`crate::topology::motion_sampler::SpikeAndSlabSteps`] with [`sample_paths_with`]). The
+//! two nodes are drawn independently, as in [`crate::topology::link_probability`]. The same
+//! samples give `P(link up at t + h)` ([`sampled_link_probability`]).
 //!
 //! A sample's lifetime is the first step at which the nodes are farther apart than the range,
 //! among the samples in range at the start (the lifetime is conditional on the link being up
@@ -18,10 +17,9 @@
 //! baseline that ignores uncertainty and manoeuvres.
 
 use crate::filter::kalman::{Filter, Gaussian};
-use crate::model::linear::{StateCovariance, StateVector};
+use crate::topology::motion_sampler::{draw_gaussian, GaussianSteps, MotionSampler};
 use nalgebra::Vector3;
 use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 /// How trajectories are sampled.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -92,21 +90,21 @@ impl SampledPaths {
     }
 }
 
-/// A draw from `N(mean, cov)`; a covariance that is not positive definite is taken by its
-/// diagonal.
-fn draw(g: &Gaussian, rng: &mut impl Rng) -> StateVector {
-    let sym = 0.5 * (g.cov + g.cov.transpose()) + StateCovariance::identity() * 1e-12;
-    let l = sym.cholesky().map(|c| c.l()).unwrap_or_else(|| {
-        StateCovariance::from_diagonal(&g.cov.diagonal().map(|v| v.max(0.0).sqrt()))
-    });
-    let z = StateVector::from_fn(|_, _| StandardNormal.sample(rng));
-    g.mean + l * z
-}
-
 /// Sample `settings.samples` trajectories of a node from its state `start` (at the snapshot
-/// time) with the one-step Gaussians of `filter`.
+/// time) with the one-step Gaussians of `filter` ([`GaussianSteps`]).
 pub fn sample_paths<F: Filter<State = Gaussian>>(
     filter: &F,
+    start: &Gaussian,
+    settings: &LifetimeSettings,
+    rng: &mut impl Rng,
+) -> SampledPaths {
+    sample_paths_with(&GaussianSteps(filter), start, settings, rng)
+}
+
+/// Sample `settings.samples` trajectories of a node from its state `start` with `sampler`:
+/// each starts from a draw of `start` and moves by the sampler's steps.
+pub fn sample_paths_with<S: MotionSampler>(
+    sampler: &S,
     start: &Gaussian,
     settings: &LifetimeSettings,
     rng: &mut impl Rng,
@@ -114,19 +112,27 @@ pub fn sample_paths<F: Filter<State = Gaussian>>(
     let steps = settings.steps();
     let mut positions = Vec::with_capacity(settings.samples * (steps + 1));
     for _ in 0..settings.samples {
-        let mut x = draw(start, rng);
+        let mut x = draw_gaussian(start, rng);
+        let path = sampler.begin(rng);
         positions.push(Vector3::new(x[0], x[1], x[2]));
         for _ in 0..steps {
-            let mut g = Gaussian {
-                mean: x,
-                cov: StateCovariance::zeros(),
-            };
-            filter.predict(&mut g, settings.step);
-            x = draw(&g, rng);
+            x = sampler.step(&path, &x, settings.step, rng);
             positions.push(Vector3::new(x[0], x[1], x[2]));
         }
     }
     SampledPaths { steps, positions }
+}
+
+/// `P(link up at step k)` from sampled trajectories: the fraction of sample pairs (sample `s`
+/// of one node with sample `s` of the other) within `range` of each other at step `k`. Its
+/// sampling error is at most `0.5 / √samples`.
+pub fn sampled_link_probability(a: &SampledPaths, b: &SampledPaths, range: f64, k: usize) -> f64 {
+    let samples = a.samples().min(b.samples());
+    let r2 = range * range;
+    let up = (0..samples)
+        .filter(|&s| (a.at(s, k) - b.at(s, k)).norm_squared() <= r2)
+        .count();
+    up as f64 / samples.max(1) as f64
 }
 
 /// The residual lifetime of one link.
@@ -197,6 +203,7 @@ mod tests {
     use super::*;
     use crate::filter::tracking::predictor_for;
     use crate::model::linear::LinearModel;
+    use crate::model::linear::{StateCovariance, StateVector};
     use crate::topology::link_expiration::link_expiration_time;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;

@@ -12,6 +12,8 @@
 //!   baseline that ignores uncertainty and manoeuvres.
 //! * [`link_lifetime`]: the residual lifetime of a link that is up, by sampling both nodes'
 //!   trajectories from the motion model: survival, median and 90 % interval.
+//! * [`motion_sampler`]: how those trajectories are drawn: the filter's one-step Gaussians, or
+//!   the paper's motion model itself (a profile per trajectory, spike-and-slab pulses).
 //! * [`neighbour_graph`]: every link of a snapshot at a horizon, degrees, components, and
 //!   the probability that the graph is connected; [`forecast`]: each node's predictive
 //!   position at a horizon.
@@ -21,4 +23,5 @@ pub mod link_expiration;
 pub mod link_lifetime;
 pub mod link_model;
 pub mod link_probability;
+pub mod motion_sampler;
 pub mod neighbour_graph;
