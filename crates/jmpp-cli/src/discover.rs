@@ -11,6 +11,7 @@ use jmpp_core::discover::batch::{
     classify_by_centres, discover, score_against_labels, DiscoverySettings, FEATURE_NAMES,
 };
 use jmpp_core::filter::tracking::Gate;
+use jmpp_core::model::geodesy::EnuFrame;
 use jmpp_core::model::linear::LinearModel;
 use jmpp_core::model::observation::Track;
 use jmpp_core::sim::simulation::Scenario;
@@ -182,13 +183,28 @@ pub fn run(
     if let Some(path) = &settings.map {
         let mut series = Vec::new();
         let mut named = vec![false; classes];
+        // Geodetic tracks are each in a frame of their own: the map draws them in one, about
+        // the centre of their origins.
+        let map_frame = jmpp_core::model::geodesy::centre_of(
+            tracks
+                .iter()
+                .filter_map(|t| t.frame_origin.map(|o| (o.lat, o.lon))),
+        )
+        .map(EnuFrame::new);
         for (&i, &c) in used.iter().zip(&found.assignment) {
+            let own = tracks[i].frame_origin.map(EnuFrame::new);
             let points: Vec<(f64, f64)> = tracks[i]
                 .rows
                 .iter()
                 .filter_map(|r| {
-                    r.measurement
-                        .map(|m| (m.position.x / 1e3, m.position.y / 1e3))
+                    r.measurement.map(|m| {
+                        let p = [m.position.x, m.position.y, m.position.z];
+                        let p = match (&own, &map_frame) {
+                            (Some(own), Some(map)) => map.to_enu(&own.to_geodetic(&p)),
+                            _ => p,
+                        };
+                        (p[0] / 1e3, p[1] / 1e3)
+                    })
                 })
                 .collect();
             series.push(jmpp_plot::Series {

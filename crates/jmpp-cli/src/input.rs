@@ -9,7 +9,7 @@ use jmpp_core::model::geodesy::Geodetic;
 use jmpp_core::model::observation::Track;
 use jmpp_io::adsb::AdsbOptions;
 use jmpp_io::read_report::{BadRows, ReadReport};
-use jmpp_io::tracks::{read_tracks, ReadOptions};
+use jmpp_io::tracks::{read_tracks, FramePolicy, ReadOptions};
 use std::path::PathBuf;
 
 /// Input files and how to read and clean them.
@@ -24,14 +24,19 @@ pub struct InputArgs {
     /// ENU origin `LAT,LON[,ALT]` for geodetic input (default: the data's centroid, height 0).
     #[arg(long, value_parser = parse_origin)]
     pub origin: Option<Geodetic>,
-    /// ADS-B: receiver position `LAT,LON` for local CPR decoding (single frames, surface
-    /// positions).
+    /// ADS-B: receiver position `LAT,LON` for local CPR decoding of surface positions, and of
+    /// single airborne frames where that is valid (the aircraft known to be within 180 NM, or
+    /// the result within 30 NM).
     #[arg(long, value_parser = parse_origin)]
     pub reference: Option<Geodetic>,
     /// ADS-B: time of the first Beast/AVR frame, Unix seconds or `YYYY-MM-DDTHH:MM:SSZ`
     /// (receiver counters have no epoch; default: the wall clock for live sources, 0 for files).
     #[arg(long, value_parser = jmpp_io::parse_start_time)]
     pub start_time: Option<f64>,
+    /// ADS-B: untimed AVR lines (`*…;`) in a file are taken to arrive at this many frames per
+    /// second from `--start-time` (their times are otherwise unknown, and they are bad frames).
+    #[arg(long)]
+    pub assume_rate: Option<f64>,
     /// `tcp://` sources: listen for this many seconds (or until the peer closes); required
     /// with one, as a feed does not end by itself (`jmpp live` follows feeds as they arrive).
     #[arg(long)]
@@ -46,14 +51,30 @@ pub struct InputArgs {
     /// Skip bad rows (counted and reported) instead of stopping at the first.
     #[arg(long)]
     pub skip_bad: bool,
+    /// One ENU frame for all geodetic tracks (the default), or one per track, which a command
+    /// that computes only per-track quantities sets (`jmpp profile`).
+    #[arg(skip)]
+    pub frame: FramePolicy,
 }
 
-/// ADS-B decoding options from `--reference` and `--start-time` (shared with `jmpp live`).
-pub fn adsb_options(reference: Option<Geodetic>, start_time: Option<f64>) -> AdsbOptions {
-    AdsbOptions {
+/// ADS-B decoding options from `--reference`, `--start-time` and `--assume-rate` (shared with
+/// `jmpp live`), checked.
+pub fn adsb_options(
+    reference: Option<Geodetic>,
+    start_time: Option<f64>,
+    assume_rate: Option<f64>,
+) -> anyhow::Result<AdsbOptions> {
+    if let Some(r) = assume_rate {
+        anyhow::ensure!(
+            r.is_finite() && r > 0.0 && r <= 1e7,
+            "--assume-rate must be within (0, 1e7] frames per second, got {r}"
+        );
+    }
+    Ok(AdsbOptions {
         reference: reference.map(|g| (g.lat, g.lon)),
         start_time,
-    }
+        untimed_interval: assume_rate.map(|r| 1.0 / r),
+    })
 }
 
 /// Cleaning settings from `--max-gap` and `--keep-repeated`, checked (shared with `jmpp
@@ -139,7 +160,8 @@ impl InputArgs {
             &ReadOptions {
                 bad_rows: BadRows::skip_if(self.skip_bad),
                 origin: self.origin,
-                adsb: adsb_options(self.reference, self.start_time),
+                frame: self.frame,
+                adsb: adsb_options(self.reference, self.start_time, self.assume_rate)?,
                 listen: self.listen,
                 received,
             },
@@ -190,7 +212,8 @@ impl InputArgs {
         let options = ReadOptions {
             bad_rows: BadRows::skip_if(self.skip_bad),
             origin: self.origin,
-            adsb: adsb_options(self.reference, self.start_time),
+            frame: self.frame,
+            adsb: adsb_options(self.reference, self.start_time, self.assume_rate)?,
             listen: self.listen,
             received,
         };
@@ -241,6 +264,7 @@ fn clean_pieces(
         },
         rows,
         attributes: t.attributes.clone(),
+        frame_origin: t.frame_origin,
     })
 }
 

@@ -159,12 +159,17 @@ pub struct LiveArgs {
     /// ENU origin `LAT,LON[,ALT]` (default: files, their centroid; feeds, the first position).
     #[arg(long, value_parser = crate::input::parse_origin)]
     pub origin: Option<Geodetic>,
-    /// ADS-B: receiver position `LAT,LON` for local CPR decoding.
+    /// ADS-B: receiver position `LAT,LON` for local CPR decoding (where valid; `jmpp help
+    /// track`).
     #[arg(long, value_parser = crate::input::parse_origin)]
     pub reference: Option<Geodetic>,
     /// ADS-B: time of the first Beast/AVR frame (Unix seconds or `YYYY-MM-DDTHH:MM:SSZ`).
     #[arg(long, value_parser = jmpp_io::parse_start_time)]
     pub start_time: Option<f64>,
+    /// ADS-B: untimed AVR lines (`*…;`) in a file are taken to arrive at this many frames per
+    /// second from `--start-time` (their times are otherwise unknown, and they are bad frames).
+    #[arg(long)]
+    pub assume_rate: Option<f64>,
     /// Split a track where consecutive rows are more than this many seconds apart.
     #[arg(long, default_value_t = 600.0)]
     pub max_gap: f64,
@@ -545,7 +550,7 @@ fn read_files(args: &LiveArgs, paths: &[PathBuf]) -> anyhow::Result<Inputs> {
         &ReadOptions {
             bad_rows: BadRows::skip_if(args.skip_bad),
             origin: args.origin,
-            adsb: crate::input::adsb_options(args.reference, args.start_time),
+            adsb: crate::input::adsb_options(args.reference, args.start_time, args.assume_rate)?,
             ..Default::default()
         },
     )?;
@@ -1081,7 +1086,7 @@ where
     F::State: Serialize + for<'de> Deserialize<'de>,
 {
     let options = FeedOptions {
-        adsb: crate::input::adsb_options(args.reference, args.start_time),
+        adsb: crate::input::adsb_options(args.reference, args.start_time, args.assume_rate)?,
         reconnect: !args.no_reconnect,
         ..FeedOptions::default()
     };

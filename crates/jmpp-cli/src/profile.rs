@@ -16,6 +16,7 @@ use jmpp_core::model::observation::Track;
 use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
 use jmpp_core::sim::simulation::{Dimensions, Scenario};
 use jmpp_io::csv_text::report_field;
+use jmpp_io::tracks::FramePolicy;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -143,7 +144,15 @@ pub struct ProfileArgs {
     pub model: ModelArgs,
 }
 
-pub fn run(args: ProfileArgs) -> anyhow::Result<()> {
+pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.input.origin.is_none(),
+        "--origin: jmpp profile computes every track in an East-North-Up frame of its own (about \
+         the centre of its positions), so that a track's profile and class do not depend on the \
+         other tracks and files read with it; --origin sets the common frame of `jmpp track`, \
+         `topology`, `mobility` and `live`"
+    );
+    args.input.frame = FramePolicy::PerTrack;
     let model = args.model.model()?;
     let (library, record): (ClassLibrary, _) = if args.classes == "paper" {
         (ClassLibrary::from_scenario(&Scenario::paper()), None)

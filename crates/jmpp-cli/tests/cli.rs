@@ -769,3 +769,92 @@ fn grouped_and_interleaved_files_give_the_same_outputs() {
     assert!(a.1 == b.1, "predictions differ");
     assert!(a.2 == b.2, "profiles differ");
 }
+
+/// Every value of `file`'s rows in a `jmpp profile` CSV, by track id.
+fn profile_rows(
+    path: &std::path::Path,
+    file: &str,
+) -> std::collections::BTreeMap<String, Vec<String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut rows = std::collections::BTreeMap::new();
+    for line in text.lines().skip(1) {
+        let fields: Vec<String> = line.split(',').map(str::to_string).collect();
+        if fields[0] == file {
+            rows.insert(fields[1].clone(), fields[2..].to_vec());
+        }
+    }
+    rows
+}
+
+/// A track's profile and class do not depend on which other files are read with it: two
+/// simulated recordings 3,300 km apart (the Netherlands and Egypt), profiled alone and
+/// together, give the same values to 1e-9 for every track. (With one ENU frame about the
+/// centroid of all rows, 63 of 300 tracks changed class this way.)
+#[test]
+fn profiles_do_not_depend_on_the_other_files_in_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = String::from_utf8(jmpp(&["simulate", "--print-scenario"], dir.path()).stdout)
+        .unwrap()
+        .replace("objects = 100", "objects = 8");
+    assert_eq!(scenario.matches("objects = 8").count(), 3, "{scenario}");
+    std::fs::write(dir.path().join("small.toml"), scenario).unwrap();
+    for (name, origin, seed) in [("a.csv", "52.3,4.76", "3"), ("b.csv", "25.0,33.0", "4")] {
+        let out = jmpp(
+            &[
+                "simulate",
+                "--scenario",
+                "small.toml",
+                "--origin",
+                origin,
+                "--steps",
+                "150",
+                "--seed",
+                seed,
+                "-o",
+                name,
+            ],
+            dir.path(),
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for (inputs, out) in [
+        (vec!["a.csv"], "alone.csv"),
+        (vec!["a.csv", "b.csv"], "both.csv"),
+    ] {
+        let mut args = vec!["profile"];
+        args.extend(inputs);
+        args.extend(["-o", out]);
+        let run = jmpp(&args, dir.path());
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    let alone = profile_rows(&dir.path().join("alone.csv"), "a.csv");
+    let both = profile_rows(&dir.path().join("both.csv"), "a.csv");
+    assert_eq!(alone.len(), 24);
+    assert_eq!(
+        alone.keys().collect::<Vec<_>>(),
+        both.keys().collect::<Vec<_>>()
+    );
+    for (id, a) in &alone {
+        for (x, y) in a.iter().zip(&both[id]) {
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(x), Ok(y)) => assert!(
+                    (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300),
+                    "track {id}: {x} alone, {y} with b.csv"
+                ),
+                _ => assert_eq!(x, y, "track {id}"),
+            }
+        }
+    }
+    // --origin has no meaning where every track has its own frame.
+    let refused = jmpp(&["profile", "a.csv", "--origin", "52,4"], dir.path());
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("frame of its own"));
+}

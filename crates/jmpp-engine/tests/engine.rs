@@ -28,6 +28,7 @@ fn tracks(seed: u64, steps: usize, per_class: usize) -> (Scenario, Vec<Track>) {
             id: t.id.to_string(),
             rows: t.rows,
             attributes: Vec::new(),
+            frame_origin: None,
         })
         .collect();
     (scenario, tracks)
@@ -285,6 +286,7 @@ fn a_parting_pair_comes_up_is_predicted_to_break_and_goes_down() {
             id: id.to_string(),
             rows: Vec::new(),
             attributes: Vec::new(),
+            frame_origin: None,
         })
         .collect();
     let mut rows = Vec::new();

@@ -36,9 +36,14 @@ pub enum Problem {
     /// replies, SBS-1 messages other than positions): counted, never fatal.
     NotPosition,
     /// A position message whose CPR position could not be resolved: no partner of the other
-    /// parity within 30 s and no usable reference, or refused by the decoder's plausibility
-    /// checks (speed above 1200 km/h). Counted, never fatal.
+    /// parity within 30 s, no recent position of the aircraft, and no receiver reference
+    /// valid for it; or refused by `rs1090`'s plausibility check (1200 km/h from its last
+    /// position). Counted, never fatal.
     PositionUnresolved,
+    /// A decoded position that implies a speed above 1200 km/h from the aircraft's last one
+    /// (a corrupt frame that passed the parity check, or a wrong CPR zone). Counted, never
+    /// fatal.
+    ImpossibleSpeed,
     /// A line longer than the readers' bound (64 KiB): skipped up to its end.
     LineTooLong,
     /// A text line that is not UTF-8.
@@ -63,6 +68,7 @@ impl Problem {
             Problem::Undecodable => "undecodable",
             Problem::NotPosition => "not_position",
             Problem::PositionUnresolved => "position_unresolved",
+            Problem::ImpossibleSpeed => "impossible_speed",
             Problem::LineTooLong => "line_too_long",
             Problem::NotUtf8 => "not_utf8",
         }

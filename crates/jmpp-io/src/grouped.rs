@@ -11,12 +11,12 @@
 
 use crate::csv_records::{for_each_row, open_csv};
 use crate::error::InputError;
-use crate::geodetic_rows::GeodeticRow;
+use crate::geodetic_rows::{GeodeticRow, GeodeticTrack};
 use crate::observations::{local_columns, parse_row};
 use crate::read_report::{BadRows, ReadReport};
-use crate::tracks::{geodetic_measurement, open_input, GeodeticColumns, ReadOptions};
+use crate::tracks::{open_input, to_local_track, FramePolicy, GeodeticColumns, ReadOptions};
 use jmpp_core::model::geodesy::{EnuFrame, Geodetic};
-use jmpp_core::model::observation::{Observation, Track};
+use jmpp_core::model::observation::Track;
 use std::collections::HashSet;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -81,10 +81,13 @@ pub fn for_each_track<E: From<InputError>>(
     let any_geodetic = kinds.contains(&true);
     let origin = match options.origin {
         Some(o) => o,
-        None if any_geodetic => match centroid(paths, &kinds, options.bad_rows)? {
-            Some(o) => o,
-            None => return Ok(Grouped::Unsupported("a bad row".into())),
-        },
+        // Each track's own frame needs no common origin (nor the pass that finds it).
+        None if any_geodetic && options.frame == FramePolicy::Common => {
+            match centroid(paths, &kinds, options.bad_rows)? {
+                Some(o) => o,
+                None => return Ok(Grouped::Unsupported("a bad row".into())),
+            }
+        }
         None => Geodetic {
             lat: 0.0,
             lon: 0.0,
@@ -103,7 +106,7 @@ pub fn for_each_track<E: From<InputError>>(
             }
         };
         let read = if geodetic {
-            stream_geodetic(path, options.bad_rows, &frame, &mut emit)
+            stream_geodetic(path, options.bad_rows, &frame, options.frame, &mut emit)
         } else {
             stream_local(path, options.bad_rows, &mut emit)
         };
@@ -125,7 +128,7 @@ pub fn for_each_track<E: From<InputError>>(
     }
     Ok(Grouped::Done {
         files,
-        origin: any_geodetic.then_some(origin),
+        origin: (any_geodetic && options.frame == FramePolicy::Common).then_some(origin),
     })
 }
 
@@ -163,35 +166,33 @@ fn stream_geodetic(
     path: &Path,
     bad_rows: BadRows,
     frame: &EnuFrame,
+    policy: FramePolicy,
     emit: &mut dyn FnMut(Track) -> bool,
 ) -> Result<Option<ReadReport>, InputError> {
-    geodetic_rows(path, bad_rows, &mut |_| {}, Some(frame), emit)
+    geodetic_rows(path, bad_rows, &mut |_| {}, Some((frame, policy)), emit)
 }
 
-/// Read a geodetic file by track: `each_row` sees every row used; with a `frame`, each track
-/// is converted and passed to `emit` when it ends. `Ok(None)` when the file is not grouped
+/// Read a geodetic file by track: `each_row` sees every row used; with a `frame` (and its
+/// policy), each track is converted and passed to `emit` when it ends. `Ok(None)` when the file is not grouped
 /// (or `emit` stops).
 fn geodetic_rows(
     path: &Path,
     bad_rows: BadRows,
     each_row: &mut dyn FnMut(&GeodeticRow),
-    frame: Option<&EnuFrame>,
+    frame: Option<(&EnuFrame, FramePolicy)>,
     emit: &mut dyn FnMut(Track) -> bool,
 ) -> Result<Option<ReadReport>, InputError> {
     let (mut csv, headers) = open_csv(open_input(path)?, path)?;
+    let mut emit_geodetic = |t: GeodeticTrack| match frame {
+        Some((f, policy)) => emit(to_local_track(t, f, policy)),
+        None => true,
+    };
     let cols = GeodeticColumns::of(&headers, path)?;
     let mut report = ReadReport::default();
     let mut done: HashSet<String> = HashSet::new();
-    let mut current: Option<Track> = None;
+    let mut current: Option<GeodeticTrack> = None;
     let mut last: Option<GeodeticRow> = None;
     let mut grouped = true;
-    let to_local = |row: &GeodeticRow| Observation {
-        t: row.t,
-        measurement: frame.and_then(|f| {
-            row.position
-                .map(|(lat, lon, alt)| geodetic_measurement(f, lat, lon, alt))
-        }),
-    };
     for_each_row(
         &mut csv,
         &headers,
@@ -211,12 +212,12 @@ fn geodetic_rows(
             if !same {
                 if let Some(t) = current.take() {
                     done.insert(t.id.clone());
-                    if frame.is_some() && !emit(t) {
+                    if !emit_geodetic(t) {
                         grouped = false;
                         return Ok(false);
                     }
                 }
-                current = Some(Track {
+                current = Some(GeodeticTrack {
                     id: id.to_string(),
                     rows: Vec::new(),
                     attributes: cols.attributes(&headers, record),
@@ -224,7 +225,10 @@ fn geodetic_rows(
             }
             if frame.is_some() {
                 if let Some(t) = current.as_mut() {
-                    t.rows.push(to_local(&row));
+                    t.rows.push(GeodeticRow {
+                        t: row.t,
+                        position: row.position,
+                    });
                 }
             }
             last = Some(row);
@@ -235,7 +239,7 @@ fn geodetic_rows(
         return Ok(None);
     }
     if let Some(t) = current.take() {
-        if frame.is_some() && !emit(t) {
+        if !emit_geodetic(t) {
             return Ok(None);
         }
     }
@@ -284,6 +288,7 @@ fn stream_local(
                     id: id.to_string(),
                     rows: Vec::new(),
                     attributes: Vec::new(),
+                    frame_origin: None,
                 });
             }
             if let Some(t) = current.as_mut() {

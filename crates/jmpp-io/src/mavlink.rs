@@ -254,6 +254,7 @@ pub(crate) fn read_tlog(
                         id: fix.track.clone(),
                         rows: Vec::new(),
                         attributes: vec![("source".into(), "mavlink-local".into())],
+                        frame_origin: None,
                     });
                 }
                 local[i].rows.push(Observation {

@@ -49,6 +49,7 @@ pub fn read_observations_from(
                     id: id.to_string(),
                     rows: Vec::new(),
                     attributes: Vec::new(),
+                    frame_origin: None,
                 });
                 tracks.len() - 1
             });

@@ -99,6 +99,7 @@ mod tests {
                 })
                 .collect(),
             attributes: Vec::new(),
+            frame_origin: None,
         }
     }
 

@@ -172,7 +172,7 @@ impl StreamDecoder {
             #[cfg(feature = "adsb")]
             live,
             #[cfg(feature = "adsb")]
-            clock: FrameClock::new(adsb.start_time, live),
+            clock: FrameClock::new(adsb.start_time, live).assume_interval(adsb.untimed_interval),
             #[cfg(feature = "adsb")]
             decoder: crate::adsb::mode_s::ModeSDecoder::new(adsb.reference),
             #[cfg(feature = "adsb")]
@@ -383,7 +383,10 @@ impl StreamDecoder {
                 Some(t) => self.decoded(t, &frame, out),
                 None => self.bad(
                     Problem::BadFrame,
-                    format!("'{}' has no timestamp", quote(text)),
+                    format!(
+                        "'{}' has no timestamp (--assume-rate spaces untimed lines evenly)",
+                        quote(text)
+                    ),
                 ),
             },
             Err(m) => self.bad(Problem::BadFrame, quote(&m)),

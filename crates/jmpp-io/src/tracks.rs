@@ -28,6 +28,20 @@ use std::collections::HashMap;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
+/// Which East-North-Up frame geodetic tracks are converted to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FramePolicy {
+    /// One frame for every track, about [`ReadOptions::origin`] or the centroid of all
+    /// geodetic rows: what maps, topology and state outputs need.
+    #[default]
+    Common,
+    /// Each track in a frame of its own, about the centre of its own positions
+    /// ([`jmpp_core::model::geodesy::centre_of`]; `ReadOptions::origin` is not used): its
+    /// speeds, headings and profile then do not depend on which other tracks or files are read
+    /// with it, where a common frame far from a track tilts its local horizontal.
+    PerTrack,
+}
+
 /// How to read.
 #[derive(Clone, Debug, Default)]
 pub struct ReadOptions {
@@ -36,6 +50,8 @@ pub struct ReadOptions {
     /// Origin of the ENU frame for geodetic files; `None`: the centroid of all geodetic rows
     /// (mean latitude and longitude, height 0).
     pub origin: Option<Geodetic>,
+    /// One frame for all geodetic tracks, or one each.
+    pub frame: FramePolicy,
     /// ADS-B decoding: receiver reference and start time.
     pub adsb: AdsbOptions,
     /// How long to listen to a live `tcp://HOST:PORT` source (seconds), or until the peer
@@ -318,7 +334,7 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
         }
     });
     let frame = EnuFrame::new(origin);
-    if !geodetic.is_empty() {
+    if !geodetic.is_empty() && options.frame == FramePolicy::Common {
         set.origin = Some(origin);
     }
     for (fi, file) in per_file.into_iter().enumerate() {
@@ -326,25 +342,47 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
             .extend(std::iter::repeat_n(fi, file.local.len()));
         set.tracks.extend(file.local);
         for t in file.geodetic {
-            let rows = t
-                .rows
-                .iter()
-                .map(|r| Observation {
-                    t: r.t,
-                    measurement: r
-                        .position
-                        .map(|(lat, lon, alt)| geodetic_measurement(&frame, lat, lon, alt)),
-                })
-                .collect();
-            set.tracks.push(Track {
-                id: t.id,
-                rows,
-                attributes: t.attributes,
-            });
+            set.tracks.push(to_local_track(t, &frame, options.frame));
             set.track_file.push(fi);
         }
     }
     Ok(set)
+}
+
+/// A geodetic track in `common` or, with [`FramePolicy::PerTrack`], in the frame about the
+/// centre of its own positions.
+pub(crate) fn to_local_track(t: GeodeticTrack, common: &EnuFrame, policy: FramePolicy) -> Track {
+    let own = match policy {
+        FramePolicy::Common => None,
+        FramePolicy::PerTrack => jmpp_core::model::geodesy::centre_of(
+            t.rows
+                .iter()
+                .filter_map(|r| r.position.map(|(lat, lon, _)| (lat, lon))),
+        )
+        .map(EnuFrame::new),
+    };
+    let frame = own.as_ref().unwrap_or(common);
+    // A track without a position has no frame of its own (nor needs one).
+    let frame_origin = match policy {
+        FramePolicy::Common => Some(common.origin),
+        FramePolicy::PerTrack => own.as_ref().map(|f| f.origin),
+    };
+    let rows = t
+        .rows
+        .iter()
+        .map(|r| Observation {
+            t: r.t,
+            measurement: r
+                .position
+                .map(|(lat, lon, alt)| geodetic_measurement(frame, lat, lon, alt)),
+        })
+        .collect();
+    Track {
+        id: t.id,
+        rows,
+        attributes: t.attributes,
+        frame_origin,
+    }
 }
 
 /// A number in column `index` within `±range`, `None` when empty.

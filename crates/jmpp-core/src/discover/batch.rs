@@ -720,6 +720,7 @@ mod tests {
                 id: s.id.to_string(),
                 rows: s.rows,
                 attributes: Vec::new(),
+                frame_origin: None,
             })
             .collect();
         let saved = SavedClasses {

@@ -27,6 +27,28 @@ pub struct Geodetic {
     pub alt: f64,
 }
 
+/// The centre of a set of positions on the sphere: the direction of the mean of their unit
+/// vectors, as latitude and longitude (degrees), height 0; `None` for no positions or
+/// positions that cancel out (antipodes). Unlike the mean of latitudes and longitudes it does
+/// not break across the antimeridian. It depends on the positions alone, so a frame about it is
+/// the same whatever else is read with them.
+pub fn centre_of(positions: impl Iterator<Item = (f64, f64)>) -> Option<Geodetic> {
+    let mut s = [0.0f64; 3];
+    for (lat, lon) in positions {
+        let (sp, cp) = lat.to_radians().sin_cos();
+        let (sl, cl) = lon.to_radians().sin_cos();
+        s[0] += cp * cl;
+        s[1] += cp * sl;
+        s[2] += sp;
+    }
+    let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+    (n > 1e-9).then(|| Geodetic {
+        lat: (s[2] / n).clamp(-1.0, 1.0).asin().to_degrees(),
+        lon: s[1].atan2(s[0]).to_degrees(),
+        alt: 0.0,
+    })
+}
+
 /// Geodetic to ECEF (m).
 pub fn geodetic_to_ecef(p: &Geodetic) -> [f64; 3] {
     let (phi, lam) = (p.lat.to_radians(), p.lon.to_radians());

@@ -67,6 +67,10 @@ pub struct Track {
     pub rows: Vec<Observation>,
     /// Extra columns (beyond the position columns) of the track's first row, e.g. a label.
     pub attributes: Vec<(String, String)>,
+    /// The WGS-84 origin of the East-North-Up frame the rows are in, when they came from
+    /// geodetic data (one origin for a whole run, or the track's own); `None` for data recorded
+    /// in a local frame.
+    pub frame_origin: Option<crate::model::geodesy::Geodetic>,
 }
 
 impl Track {

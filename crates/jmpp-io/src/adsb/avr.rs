@@ -49,7 +49,8 @@ pub(crate) fn read_avr(
     received: Option<std::sync::Arc<crate::received::Received>>,
 ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
     let mut decoder = DecodeToTracks::new(options.reference).counting(received);
-    let mut clock = FrameClock::new(options.start_time, live);
+    let mut clock =
+        FrameClock::new(options.start_time, live).assume_interval(options.untimed_interval);
     let mut frame = Vec::with_capacity(14);
     let mut lines = crate::byte_lines::ByteLines::new(reader);
     while let Some((line_no, line)) = lines
@@ -81,8 +82,8 @@ pub(crate) fn read_avr(
         };
         let Some(t) = clock.time(ticks) else {
             let message = format!(
-                "'{}' has no timestamp: a file needs the '@' form (receiver timestamps); \
-                 untimed lines are only read from a live stream",
+                "'{}' has no timestamp: a file needs the '@' form (receiver timestamps), or \
+                 --assume-rate FRAMES_PER_S (with --start-time) to space untimed lines evenly",
                 quote(text)
             );
             bad_rows.reject(&mut decoder.decoder.report, bad(message))?;
@@ -147,5 +148,27 @@ mod tests {
         assert_eq!(row.t, 1_457_996_402.0);
         let (lat, lon, _) = row.position.unwrap();
         assert!((lat - 52.25720).abs() < 1e-5 && (lon - 3.91937).abs() < 1e-5);
+    }
+
+    /// With `--assume-rate`, untimed lines in a file are spaced evenly from the start time.
+    #[test]
+    fn untimed_lines_take_the_assumed_rate() {
+        let text = "*8D40621D58C386435CC412692AD6;\n*8D40621D58C382D690C8AC2863A7;\n";
+        let options = AdsbOptions {
+            start_time: Some(1_457_996_400.0),
+            untimed_interval: Some(0.5),
+            ..Default::default()
+        };
+        let (tracks, report) = read_avr(
+            text.as_bytes(),
+            Path::new("r.avr"),
+            BadRows::Fail,
+            &options,
+            false,
+            None,
+        )
+        .unwrap();
+        assert_eq!((report.rows, report.used), (2, 1));
+        assert_eq!(tracks[0].rows[0].t, 1_457_996_400.5);
     }
 }

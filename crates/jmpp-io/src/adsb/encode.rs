@@ -101,4 +101,61 @@ mod tests {
             assert!((alt.unwrap() - 35_000.0 * crate::adsb::FOOT).abs() < 1e-6);
         }
     }
+
+    /// A receiver 300 NM from the aircraft: local decoding against it would land a whole
+    /// latitude zone off (about 360 NM) and look plausible. Lone frames of an aircraft never
+    /// placed give nothing; pairs decode globally; every position given is right to CPR's
+    /// resolution, and a corrupt-looking jump is counted as an impossible speed.
+    #[test]
+    fn a_receiver_300_nm_away_decodes_nothing_wrong() {
+        let reference = (52.0, 4.0);
+        let mut d = DecodeToTracks::new(Some(reference));
+        // Aircraft A: 300 NM north of the receiver, flying east at 250 m/s, both parities.
+        let truth = |t: f64| {
+            (
+                57.0,
+                4.0 + 250.0 * t / (111_320.0 * 57f64.to_radians().cos()),
+            )
+        };
+        // Aircraft B: 300 NM north too, even frames only (never a pair).
+        for k in 0..120 {
+            let t = 0.5 * k as f64;
+            let (lat, lon) = truth(t);
+            d.frame(
+                t,
+                &airborne_position_frame(0xA00001, lat, lon, 36_000.0, k % 2 == 1),
+            );
+            d.frame(
+                t,
+                &airborne_position_frame(0xB00002, 57.0, 5.0, 36_000.0, false),
+            );
+        }
+        // A corrupt frame's position (valid parity, 2° off) between good ones.
+        let (lat, lon) = truth(60.0);
+        d.frame(
+            60.0,
+            &airborne_position_frame(0xA00001, lat + 2.0, lon, 36_000.0, true),
+        );
+        let (tracks, report) = d.finish();
+        assert_eq!(
+            tracks.len(),
+            1,
+            "only the aircraft heard in pairs is placed"
+        );
+        let rows = &tracks[0].rows;
+        assert!(rows.len() >= 118, "{} positions of 120 frames", rows.len());
+        for r in rows {
+            let (la, lo, _) = r.position.unwrap();
+            let (tl, tn) = truth(r.t);
+            let err = crate::adsb::mode_s::distance_m((la, lo), (tl, tn));
+            assert!(err < 20.0, "{err} m off at t = {}", r.t);
+        }
+        assert!(report.skipped[&crate::error::Problem::PositionUnresolved] >= 120);
+        let jumps = report
+            .skipped
+            .get(&crate::error::Problem::ImpossibleSpeed)
+            .copied();
+        let rejected_by_rs1090 = report.skipped[&crate::error::Problem::PositionUnresolved] > 121;
+        assert!(jumps == Some(1) || rejected_by_rs1090, "{report:?}");
+    }
 }

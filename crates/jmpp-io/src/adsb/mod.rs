@@ -65,11 +65,15 @@ pub(crate) const FOOT: f64 = 0.3048;
 /// Options of the ADS-B readers.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AdsbOptions {
-    /// Receiver position (latitude, longitude in degrees) for local CPR decoding of airborne
-    /// positions without a partner, and of surface positions (within 180 NM and 45 NM).
+    /// Receiver position (latitude, longitude in degrees) for local CPR decoding of surface
+    /// positions, and of airborne positions without a partner where that is valid
+    /// (`mode_s`'s rules).
     pub reference: Option<(f64, f64)>,
     /// Unix time of the first frame, for receiver-counter timestamps.
     pub start_time: Option<f64>,
+    /// Seconds between untimed AVR lines in a file, counted from `start_time` (the user's
+    /// assumption: such lines carry no time). `None`: they are bad frames.
+    pub untimed_interval: Option<f64>,
 }
 
 /// Where the altitude of a position came from.
@@ -225,6 +229,8 @@ pub fn frame_from_hex(hex: &str) -> Result<Vec<u8>, String> {
 pub(crate) struct FrameClock {
     start: Option<f64>,
     live: bool,
+    /// Seconds between untimed frames in a file, and how many were timed so.
+    untimed: Option<(f64, u64)>,
     /// The first stamped frame's ticks and the Unix time given to them.
     first: Option<(u64, f64)>,
 }
@@ -240,15 +246,29 @@ impl FrameClock {
         FrameClock {
             start,
             live,
+            untimed: None,
             first: None,
         }
     }
 
+    /// Untimed frames of a file are `interval` seconds apart from `start` (else unknown).
+    pub(crate) fn assume_interval(mut self, interval: Option<f64>) -> Self {
+        self.untimed = interval.map(|i| (i, 0));
+        self
+    }
+
     /// The time of a frame stamped `ticks` (`start + (ticks − first ticks) / 12 MHz`), or of an
-    /// untimed frame (`None`: the wall clock when live, else unknown).
+    /// untimed frame (`None`: the wall clock when live, else `start + n · interval` for the
+    /// n-th untimed frame when an interval is assumed, else unknown).
     pub(crate) fn time(&mut self, ticks: Option<u64>) -> Option<f64> {
         let Some(ticks) = ticks else {
-            return self.live.then(wall_clock);
+            if self.live {
+                return Some(wall_clock());
+            }
+            let (interval, n) = self.untimed.as_mut()?;
+            let t = self.start.unwrap_or(0.0) + *n as f64 * *interval;
+            *n += 1;
+            return Some(t);
         };
         let (start, live) = (self.start, self.live);
         let (first_ticks, first_time) = *self.first.get_or_insert_with(|| {

@@ -2,10 +2,21 @@
 //! (`rs1090::decode::Message`, which checks the parity), and airborne and surface positions of
 //! ADS-B (DF 17) and TIS-B (DF 18) extended squitters are resolved by
 //! `rs1090::decode::cpr::decode_position`: globally from an even/odd pair less than 30 s
-//! apart, else locally against the aircraft's last position; failing both, airborne positions
-//! are resolved locally against the receiver reference when one is given
-//! (`airborne_position_with_reference`, valid within 180 NM). Identification messages give
-//! the callsign.
+//! apart, else locally against the aircraft's last position (both refused above 1200 km/h
+//! from the last position). Failing both, an airborne position is resolved locally against the
+//! receiver reference only where that is valid. Local decoding always lands within half a zone
+//! (180 NM) of its reference, and is right only if the aircraft is within that half zone: a
+//! frame of an aircraft 300 NM from the receiver decodes a whole zone (about 360 NM) off, 60 NM
+//! on the other side, and looks plausible. So the receiver is used when the aircraft's last
+//! known position, moved at [`MAX_SPEED`] for the time since, is still within
+//! [`LOCAL_VALIDITY`] of it; or, for an aircraft not yet placed, when the result lies within
+//! [`LONE_FRAME_RANGE`] (30 NM) of the receiver, since a wrong zone would then put the aircraft
+//! at least 330 NM away, beyond the radio horizon of a receiver near the ground for aircraft
+//! up to FL450 (297 NM with refraction, receiver at 300 m). Other lone frames are not decoded
+//! (`position_unresolved`). Surface positions are resolved against the
+//! receiver by `rs1090` (valid within 45 NM). A position that implies more than [`MAX_SPEED`]
+//! from the aircraft's last one is rejected and counted (`impossible_speed`). Identification
+//! messages give the callsign.
 
 use super::{AircraftFix, AltitudeSource, FOOT};
 use crate::error::Problem;
@@ -19,6 +30,28 @@ use std::collections::{BTreeMap, HashMap};
 
 /// Seconds without a position message after which an aircraft's CPR state is forgotten.
 const FORGET_AFTER: f64 = 60.0;
+
+/// The fastest an aircraft is taken to move (m/s): 1200 km/h, `rs1090`'s own bound.
+pub const MAX_SPEED: f64 = 1200.0 / 3.6;
+
+/// How far from its reference local CPR decoding of an airborne position is valid (m): half a
+/// latitude zone, 180 NM.
+pub const LOCAL_VALIDITY: f64 = 180.0 * 1852.0;
+
+/// How close to the receiver a lone frame's receiver-local position must be to be trusted (m):
+/// 30 NM (see the module documentation).
+pub const LONE_FRAME_RANGE: f64 = 30.0 * 1852.0;
+
+/// Great-circle distance (m) between two WGS-84 points in degrees, on the mean sphere
+/// (haversine; the CPR bounds it is compared with are far coarser than its 0.5 % error).
+pub(crate) fn distance_m(a: (f64, f64), b: (f64, f64)) -> f64 {
+    const R: f64 = 6_371_008.8;
+    let (p1, p2) = (a.0.to_radians(), b.0.to_radians());
+    let dp = p2 - p1;
+    let dl = (b.1 - a.1).to_radians();
+    let h = (dp / 2.0).sin().powi(2) + p1.cos() * p2.cos() * (dl / 2.0).sin().powi(2);
+    2.0 * R * h.sqrt().min(1.0).asin()
+}
 
 /// What one frame gave.
 pub(crate) enum Decoded {
@@ -35,6 +68,9 @@ pub(crate) struct ModeSDecoder {
     aircraft: BTreeMap<ICAO, AircraftState>,
     /// Time of each aircraft's last position message, for [`Self::forget_silent`].
     last_position: HashMap<u32, f64>,
+    /// Each aircraft's last accepted fix: time, latitude, longitude (degrees). Kept while the
+    /// aircraft is heard; the speed check and the validity of receiver-local decoding use it.
+    last_fix: HashMap<u32, (f64, f64, f64)>,
     /// When the silent aircraft are next forgotten.
     next_forget: f64,
     receiver: Option<Position>,
@@ -52,6 +88,7 @@ impl ModeSDecoder {
         ModeSDecoder {
             aircraft: BTreeMap::new(),
             last_position: HashMap::new(),
+            last_fix: HashMap::new(),
             next_forget: f64::NEG_INFINITY,
             receiver,
             reference: receiver,
@@ -100,6 +137,17 @@ impl ModeSDecoder {
         let last = &mut self.last_position;
         last.retain(|_, seen| t - *seen <= FORGET_AFTER);
         self.aircraft.retain(|icao, _| last.contains_key(&icao.0));
+        self.last_fix.retain(|icao, _| last.contains_key(icao));
+    }
+
+    /// Whether decoding locally against the receiver `r` is valid for aircraft `icao` at `t`:
+    /// its last fix, moved at [`MAX_SPEED`] since, cannot have left [`LOCAL_VALIDITY`] of the
+    /// receiver. An aircraft never placed is not decoded so.
+    fn receiver_local_is_valid(&self, icao: u32, t: f64, r: &Position) -> bool {
+        self.last_fix.get(&icao).is_some_and(|&(t0, lat, lon)| {
+            distance_m((r.latitude, r.longitude), (lat, lon)) + MAX_SPEED * (t - t0).abs()
+                < LOCAL_VALIDITY
+        })
     }
 
     /// An extended squitter's message field, decoded.
@@ -115,8 +163,11 @@ impl ModeSDecoder {
                 let position = match (inner.latitude, inner.longitude) {
                     (Some(lat), Some(lon)) => Some((lat, lon)),
                     _ => self.receiver.and_then(|r| {
-                        airborne_position_with_reference(inner, r.latitude, r.longitude)
-                            .map(|p| (p.latitude, p.longitude))
+                        let p = airborne_position_with_reference(inner, r.latitude, r.longitude)?;
+                        let p = (p.latitude, p.longitude);
+                        (self.receiver_local_is_valid(icao.0, t, &r)
+                            || distance_m((r.latitude, r.longitude), p) <= LONE_FRAME_RANGE)
+                            .then_some(p)
                     }),
                 };
                 let source = match inner.source {
@@ -137,6 +188,17 @@ impl ModeSDecoder {
             }
             _ => None,
         };
+        if let Some((lat, lon, _)) = fix {
+            if let Some(&(t0, lat0, lon0)) = self.last_fix.get(&icao.0) {
+                let dt = (t - t0).abs();
+                // CPR's resolution (about 5 m airborne) is allowed for besides the speed.
+                if distance_m((lat0, lon0), (lat, lon)) > MAX_SPEED * dt + 50.0 {
+                    self.report.count(Problem::ImpossibleSpeed);
+                    return Decoded::Nothing;
+                }
+            }
+            self.last_fix.insert(icao.0, (t, lat, lon));
+        }
         match fix {
             Some((lat, lon, altitude)) => Decoded::Fix(AircraftFix {
                 icao24: icao.0,
