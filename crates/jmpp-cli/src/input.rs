@@ -15,11 +15,15 @@ use std::path::PathBuf;
 /// Input files and how to read and clean them.
 #[derive(Args, Debug, Clone)]
 pub struct InputArgs {
-    /// Observation files: local `track_id,t,x,y,z` (empty x,y,z where missing, empty z for
-    /// 2D), geodetic `track_id,t,lat,lon[,alt_m],...` (WGS-84; empty alt_m for 2D), or ADS-B
-    /// (SBS-1 text, Beast binary, AVR hex; told apart by their first bytes), plain or gzip, or
-    /// a live source `tcp://HOST:PORT` (dump1090/readsb: Beast 30005, AVR 30002, SBS-1 30003).
-    /// Several inputs share one ENU frame.
+    /// Observation files, told apart by content, plain or gzip: local `track_id,t,x,y,z`
+    /// (empty x,y,z where missing, empty z for 2D); geodetic CSV (WGS-84): jmpp's
+    /// `track_id,t,lat,lon[,alt_m],...` (empty alt_m for 2D), OpenSky state vectors
+    /// (`time,icao24,lat,lon,…,geoaltitude,lastposupdate`), the traffic library's columns
+    /// (`timestamp,icao24,latitude,longitude,altitude`, feet) or MarineCadastre AIS
+    /// (`MMSI,BaseDateTime,LAT,LON,…`); readsb `trace_full` JSON; jet1090 JSON lines; ADS-B
+    /// (SBS-1 text, Beast binary, AVR hex); MAVLink `.tlog`; or a live source
+    /// `tcp://HOST:PORT` (dump1090/readsb: Beast 30005, AVR 30002, SBS-1 30003). Several
+    /// inputs share one ENU frame (`jmpp profile`: each track has its own).
     pub files: Vec<PathBuf>,
     /// ENU origin `LAT,LON[,ALT]` for geodetic input (default: the data's centroid, height 0).
     #[arg(long, value_parser = parse_origin)]

@@ -139,7 +139,8 @@ pub fn seeds(target: Target) -> Vec<Vec<u8>> {
                 "../../jmpp-cli/tests/data/bad/time_not_increasing.csv"
             )),
         ],
-        Target::Geodetic => vec![geodetic_seed()],
+        // jmpp's layout and the recorded ones read as geodetic (told apart by content).
+        Target::Geodetic => [vec![geodetic_seed()], recorded_layout_seeds()].concat(),
         Target::Sbs => vec![fixture(include_bytes!(
             "../../jmpp-cli/tests/data/adsb/two_aircraft.sbs"
         ))],
@@ -277,6 +278,46 @@ fn geodetic_seed() -> Vec<u8> {
         s += &format!("b,{t},{},{},,ship,ais\n", 51.9, 4.4 + i as f64 * 1e-5);
     }
     s.into_bytes()
+}
+
+/// One small file of each recorded layout: OpenSky state vectors, the traffic library's
+/// columns, MarineCadastre AIS, a readsb trace and jet1090 lines.
+fn recorded_layout_seeds() -> Vec<Vec<u8>> {
+    let mut opensky = String::from(
+        "time,icao24,lat,lon,velocity,heading,vertrate,callsign,onground,alert,spi,squawk,\
+         baroaltitude,geoaltitude,lastposupdate,lastcontact\n",
+    );
+    let mut traffic = String::from("timestamp,icao24,callsign,latitude,longitude,altitude\n");
+    let mut ais = String::from("MMSI,BaseDateTime,LAT,LON,SOG,COG,Heading,VesselName\n");
+    let mut trace = String::from(r#"{"icao":"3c4b26","timestamp":1663275600,"trace":["#);
+    let mut jet = String::new();
+    for i in 0..30 {
+        let t = 1_700_000_000 + i;
+        let lat = 52.0 + f64::from(i) * 1e-3;
+        opensky += &format!(
+            "{t},3c6444,{lat},4.0,200,0,0,DLH4,False,False,False,1000,10000,10100,{t},{t}\n"
+        );
+        traffic += &format!(
+            "2023-11-14 22:13:{:02}+00:00,39b415,AFR1,{lat},2.0,30000\n",
+            20 + i
+        );
+        ais += &format!(
+            "367000001,2023-01-01T00:{:02}:00,40.7,{},5,90,90,TUG\n",
+            30 - i,
+            -74.0 + f64::from(i) * 1e-4
+        );
+        trace += &format!(
+            "{}[{i},{lat},4.5,35000,450,90,{},0,null,\"adsb_icao\",35100]",
+            if i == 0 { "" } else { "," },
+            i % 7 / 6
+        );
+        jet += &format!("{{\"timestamp\":{t},\"icao24\":\"4ca7b4\",\"latitude\":{lat},\"longitude\":3.9,\"altitude\":38000}}\n");
+    }
+    trace += "]}";
+    vec![opensky, traffic, ais, trace, jet]
+        .into_iter()
+        .map(String::into_bytes)
+        .collect()
 }
 
 fn beast_seed() -> Vec<u8> {

@@ -44,6 +44,8 @@ pub enum Problem {
     /// (a corrupt frame that passed the parity check, or a wrong CPR zone). Counted, never
     /// fatal.
     ImpossibleSpeed,
+    /// A line of a JSON-lines file that is not a JSON object.
+    NotJson,
     /// A line longer than the readers' bound (64 KiB): skipped up to its end.
     LineTooLong,
     /// A text line that is not UTF-8.
@@ -69,6 +71,7 @@ impl Problem {
             Problem::NotPosition => "not_position",
             Problem::PositionUnresolved => "position_unresolved",
             Problem::ImpossibleSpeed => "impossible_speed",
+            Problem::NotJson => "not_json",
             Problem::LineTooLong => "line_too_long",
             Problem::NotUtf8 => "not_utf8",
         }

@@ -49,7 +49,7 @@ fn csv_kind(path: &Path) -> Result<Option<bool>, InputError> {
     let head = reader
         .fill_buf()
         .map_err(|e| InputError::new(path, None, None, crate::error::Problem::Io, e.to_string()))?;
-    if crate::adsb::AdsbFormat::sniff(head).is_some() {
+    if crate::adsb::AdsbFormat::sniff(head).is_some() || crate::json_tracks::looks_like_json(head) {
         return Ok(None);
     }
     let end = head.iter().position(|&b| b == b'\n').unwrap_or(head.len());
@@ -188,6 +188,10 @@ fn geodetic_rows(
         None => true,
     };
     let cols = GeodeticColumns::of(&headers, path)?;
+    if !cols.ordered() {
+        // Its rows are sorted per track after a whole read.
+        return Ok(None);
+    }
     let mut report = ReadReport::default();
     let mut done: HashSet<String> = HashSet::new();
     let mut current: Option<GeodeticTrack> = None;

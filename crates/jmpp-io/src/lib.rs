@@ -31,6 +31,7 @@ pub mod error;
 pub mod feeds;
 mod geodetic_rows;
 pub mod grouped;
+mod json_tracks;
 pub mod library;
 #[cfg(feature = "mavlink")]
 pub mod mavlink;

@@ -203,13 +203,15 @@ fn is_tlog(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("tlog"))
 }
 
-/// Whether a CSV header line (`first`) is that of a geodetic file: it has a `lat` or a `lon`
-/// column.
+/// Whether a CSV header line (`first`) is that of a geodetic file: one of the [`CsvLayout`]s,
+/// or a header with a `lat` or a `lon` column.
 pub(crate) fn is_geodetic_header(first: &str) -> bool {
-    first
+    let names: Vec<&str> = first
         .trim_end()
         .split(',')
-        .any(|h| matches!(h.trim(), "lat" | "lon"))
+        .map(|h| h.trim().trim_matches('"'))
+        .collect();
+    CsvLayout::of(&names).is_some()
 }
 
 /// A geodetic position as a measurement in `frame`: full with a height, horizontal-only
@@ -290,6 +292,17 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
                 live.is_some(),
                 options.received.clone().filter(|_| live.is_some()),
             )?;
+            set.files.push((path.clone(), report));
+            per_file.push(FileTracks::geodetic(raw));
+            continue;
+        }
+        if crate::json_tracks::looks_like_json(head) {
+            let mut text = String::new();
+            reader
+                .read_to_string(&mut text)
+                .map_err(|e| InputError::new(path, None, None, Problem::Io, e.to_string()))?;
+            let (raw, report) =
+                crate::json_tracks::read_json_tracks(&text, path, options.bad_rows)?;
             set.files.push((path.clone(), report));
             per_file.push(FileTracks::geodetic(raw));
             continue;
@@ -409,31 +422,145 @@ fn bounded_number(
 
 /// The columns of a geodetic file: `track_id`, `t`, `lat`, `lon`, `alt_m` if present, and
 /// every other column (carried as attributes).
+/// The geodetic CSV layouts jmpp reads, told apart by their header.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum CsvLayout {
+    /// jmpp's own: `track_id,t,lat,lon[,alt_m][,more]`, times in seconds, heights in metres;
+    /// every other column is a track attribute.
+    Jmpp,
+    /// OpenSky Network state vectors (`time,icao24,lat,lon,velocity,heading,vertrate,callsign,
+    /// onground,…,baroaltitude,geoaltitude,lastposupdate,lastcontact`): one track per `icao24`,
+    /// the time of the position `lastposupdate` (else `time`), Unix seconds; the height
+    /// `geoaltitude` (m, GNSS) when the column is there, else `baroaltitude` (m).
+    OpenSky,
+    /// The `traffic` library's columns (`timestamp,icao24,latitude,longitude,altitude,…`, as
+    /// its CSV and Parquet exports write them): one track per `flight_id` when there is one,
+    /// else per `icao24`; `timestamp` an ISO 8601 time (an offset such as `+00:00` allowed) or
+    /// Unix seconds; the height `geoaltitude`, else `altitude`, both in feet.
+    Traffic,
+    /// The U.S. MarineCadastre AIS CSV (`MMSI,BaseDateTime,LAT,LON,SOG,COG,…`): one track per
+    /// `MMSI`, `BaseDateTime` in UTC, no height (horizontal-only rows). Its rows are in time
+    /// order across vessels, not necessarily per vessel: each track's rows are sorted by time.
+    MarineCadastre,
+}
+
+impl CsvLayout {
+    /// The layout a header names, if any (`None`: not a geodetic CSV jmpp reads).
+    pub(crate) fn of(headers: &[&str]) -> Option<CsvLayout> {
+        let has = |n: &str| headers.iter().any(|h| h.trim() == n);
+        if has("lat") && has("lon") && has("track_id") {
+            Some(CsvLayout::Jmpp)
+        } else if has("icao24") && has("time") && has("lat") && has("lon") {
+            Some(CsvLayout::OpenSky)
+        } else if has("timestamp") && has("latitude") && has("longitude") {
+            Some(CsvLayout::Traffic)
+        } else if has("MMSI") && has("BaseDateTime") && has("LAT") && has("LON") {
+            Some(CsvLayout::MarineCadastre)
+        } else if has("lat") || has("lon") {
+            // jmpp's layout with a column missing: its error names the column.
+            Some(CsvLayout::Jmpp)
+        } else {
+            None
+        }
+    }
+
+    fn source(self) -> Option<&'static str> {
+        match self {
+            CsvLayout::Jmpp => None,
+            CsvLayout::OpenSky => Some("opensky"),
+            CsvLayout::Traffic => Some("traffic"),
+            CsvLayout::MarineCadastre => Some("marinecadastre"),
+        }
+    }
+}
+
+/// The columns of a geodetic file in one of the [`CsvLayout`]s.
 pub(crate) struct GeodeticColumns {
+    layout: CsvLayout,
     id: usize,
     t: usize,
+    /// OpenSky: `time`, the time of a row without `lastposupdate`.
+    t_fallback: Option<usize>,
     lat: usize,
     lon: usize,
     alt: Option<usize>,
+    /// Metres per unit of the height column.
+    alt_unit: f64,
+    /// Columns carried as attributes (jmpp: every other column).
     extra: Vec<usize>,
 }
 
 impl GeodeticColumns {
     pub(crate) fn of(headers: &csv::StringRecord, path: &Path) -> Result<Self, InputError> {
-        let col = |name: &str| column(headers, name, path, "track_id,t,lat,lon[,alt_m]");
-        let (id, t, lat, lon) = (col("track_id")?, col("t")?, col("lat")?, col("lon")?);
-        let alt = headers.iter().position(|h| h.trim() == "alt_m");
-        let extra: Vec<usize> = (0..headers.len())
-            .filter(|i| ![Some(id), Some(t), Some(lat), Some(lon), alt].contains(&Some(*i)))
-            .collect();
+        let names: Vec<&str> = headers.iter().collect();
+        let layout = CsvLayout::of(&names).unwrap_or(CsvLayout::Jmpp);
+        let find = |n: &str| headers.iter().position(|h| h.trim() == n);
+        let (expected, id, t, lat, lon) = match layout {
+            CsvLayout::Jmpp => ("track_id,t,lat,lon[,alt_m]", "track_id", "t", "lat", "lon"),
+            CsvLayout::OpenSky => ("time,icao24,lat,lon", "icao24", "time", "lat", "lon"),
+            CsvLayout::Traffic => (
+                "timestamp,icao24,latitude,longitude",
+                if find("flight_id").is_some() {
+                    "flight_id"
+                } else {
+                    "icao24"
+                },
+                "timestamp",
+                "latitude",
+                "longitude",
+            ),
+            CsvLayout::MarineCadastre => (
+                "MMSI,BaseDateTime,LAT,LON",
+                "MMSI",
+                "BaseDateTime",
+                "LAT",
+                "LON",
+            ),
+        };
+        let col = |name: &str| column(headers, name, path, expected);
+        let (id, mut t, lat, lon) = (col(id)?, col(t)?, col(lat)?, col(lon)?);
+        let mut t_fallback = None;
+        if layout == CsvLayout::OpenSky {
+            if let Some(p) = find("lastposupdate") {
+                t_fallback = Some(t);
+                t = p;
+            }
+        }
+        let (alt, alt_unit) = match layout {
+            CsvLayout::Jmpp => (find("alt_m"), 1.0),
+            CsvLayout::OpenSky => (find("geoaltitude").or(find("baroaltitude")), 1.0),
+            CsvLayout::Traffic => (find("geoaltitude").or(find("altitude")), 0.3048),
+            CsvLayout::MarineCadastre => (None, 1.0),
+        };
+        let extra: Vec<usize> = match layout {
+            CsvLayout::Jmpp => (0..headers.len())
+                .filter(|i| ![Some(id), Some(t), Some(lat), Some(lon), alt].contains(&Some(*i)))
+                .collect(),
+            CsvLayout::OpenSky | CsvLayout::Traffic => ["callsign", "typecode"]
+                .iter()
+                .filter_map(|n| find(n))
+                .collect(),
+            CsvLayout::MarineCadastre => ["VesselName", "VesselType"]
+                .iter()
+                .filter_map(|n| find(n))
+                .collect(),
+        };
         Ok(GeodeticColumns {
+            layout,
             id,
             t,
+            t_fallback,
             lat,
             lon,
             alt,
+            alt_unit,
             extra,
         })
+    }
+
+    /// Whether each track's rows come in time order (else they are sorted after reading).
+    pub(crate) fn ordered(&self) -> bool {
+        self.layout != CsvLayout::MarineCadastre
     }
 
     /// The track id of a row, as [`GeodeticColumns::parse`] reads it.
@@ -441,8 +568,39 @@ impl GeodeticColumns {
         record.get(self.id).unwrap_or("").trim()
     }
 
+    /// The time of a row: seconds, or (traffic, MarineCadastre) a UTC time.
+    fn time_of(
+        &self,
+        record: &csv::StringRecord,
+        path: &Path,
+        line: u64,
+    ) -> Result<f64, InputError> {
+        let column = match self.t_fallback {
+            Some(f) if record.get(self.t).is_none_or(|v| v.trim().is_empty()) => f,
+            _ => self.t,
+        };
+        match self.layout {
+            CsvLayout::Jmpp | CsvLayout::OpenSky => time(record, column, path, line),
+            CsvLayout::Traffic | CsvLayout::MarineCadastre => {
+                let raw = record.get(column).unwrap_or("").trim();
+                crate::utc_time::parse_timestamp(raw).ok_or_else(|| {
+                    InputError::new(
+                        path,
+                        Some(line),
+                        Some(if self.layout == CsvLayout::Traffic { "timestamp" } else { "BaseDateTime" }),
+                        Problem::NotNumeric,
+                        format!(
+                            "'{}' is neither a UTC time (YYYY-MM-DDTHH:MM:SS[.fff][Z|±HH:MM]) nor Unix seconds",
+                            crate::byte_lines::quote(raw)
+                        ),
+                    )
+                })
+            }
+        }
+    }
+
     /// One row; `previous` is the row before it of the same track, if any (a time before it is
-    /// an error).
+    /// an error, in the layouts whose tracks are in time order).
     pub(crate) fn parse<'r>(
         &self,
         record: &'r csv::StringRecord,
@@ -451,12 +609,13 @@ impl GeodeticColumns {
         previous: Option<&GeodeticRow>,
     ) -> Result<(&'r str, GeodeticRow), InputError> {
         let id = track_id(record, self.id, path, line)?;
-        let t = time(record, self.t, path, line)?;
+        let t = self.time_of(record, path, line)?;
         let lat = bounded_number(record, self.lat, "lat", path, line, 90.0)?;
         let lon = bounded_number(record, self.lon, "lon", path, line, 180.0)?;
         let alt = match self.alt {
             // Above 1000 km is not a height of anything this reads.
-            Some(c) => bounded_number(record, c, "alt_m", path, line, 1e6)?,
+            Some(c) => bounded_number(record, c, "alt_m", path, line, 1e6 / self.alt_unit)?
+                .map(|h| h * self.alt_unit),
             None => None,
         };
         let position = match (lat, lon) {
@@ -472,7 +631,7 @@ impl GeodeticColumns {
                 ))
             }
         };
-        if let Some(last) = previous {
+        if let Some(last) = previous.filter(|_| self.ordered()) {
             if t < last.t {
                 return Err(InputError::new(
                     path,
@@ -496,7 +655,8 @@ impl GeodeticColumns {
         headers: &csv::StringRecord,
         record: &csv::StringRecord,
     ) -> Vec<(String, String)> {
-        self.extra
+        let mut attributes: Vec<(String, String)> = self
+            .extra
             .iter()
             .map(|&c| {
                 (
@@ -504,7 +664,11 @@ impl GeodeticColumns {
                     record.get(c).unwrap_or("").trim().to_string(),
                 )
             })
-            .collect()
+            .collect();
+        if let Some(source) = self.layout.source() {
+            attributes.push(("source".into(), source.into()));
+        }
+        attributes
     }
 }
 
@@ -540,6 +704,11 @@ fn read_geodetic(
             Ok(true)
         },
     )?;
+    if !cols.ordered() {
+        for t in &mut tracks {
+            t.rows.sort_by(|a, b| a.t.total_cmp(&b.t));
+        }
+    }
     Ok((tracks, report))
 }
 
@@ -690,5 +859,101 @@ STA,,5,179,400AE7,10103,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,RM
         assert_eq!(r.skipped.get(&Problem::OutOfRange), Some(&1));
         assert_eq!(r.skipped.get(&Problem::PartialPosition), Some(&1));
         assert_eq!(r.skipped.get(&Problem::NotNumeric), Some(&1));
+    }
+
+    /// The recorded layouts people have read as jmpp's own: OpenSky state vectors (position
+    /// time `lastposupdate`, GNSS height in metres), the traffic library's columns (ISO times
+    /// with an offset, feet, `flight_id` as the track), MarineCadastre AIS (per-vessel rows
+    /// out of time order sorted, no height), a readsb trace gzipped, and jet1090 lines.
+    #[test]
+    fn recorded_layouts_read_as_tracks() {
+        let dir = tempfile::tempdir().unwrap();
+        let opensky = write(
+            dir.path(),
+            "states.csv",
+            "time,icao24,lat,lon,velocity,heading,vertrate,callsign,onground,alert,spi,squawk,baroaltitude,geoaltitude,lastposupdate,lastcontact\n\
+             1500000010,3c6444,52.0,4.0,200,90,0,DLH400  ,False,False,False,1000,10000,10100,1500000009.5,1500000010\n\
+             1500000010,4ca7b4,53.0,5.0,200,90,0,,False,False,False,1000,9000,,1500000008.0,1500000010\n\
+             1500000020,3c6444,52.0,4.03,200,90,0,DLH400  ,False,False,False,1000,10000,10100,,1500000020\n",
+            false,
+        );
+        let traffic = write(
+            dir.path(),
+            "traffic.csv",
+            "timestamp,flight_id,icao24,callsign,latitude,longitude,altitude,groundspeed\n\
+             2022-07-01 12:00:00+00:00,AFR1_1,39b415,AFR1,48.0,2.0,10000,300\n\
+             2022-07-01 14:00:01+02:00,AFR1_1,39b415,AFR1,48.001,2.0,10025,300\n",
+            false,
+        );
+        let ais = write(
+            dir.path(),
+            "AIS_2023_01_01.csv",
+            "MMSI,BaseDateTime,LAT,LON,SOG,COG,Heading,VesselName,IMO,CallSign,VesselType,Status,Length,Width,Draft,Cargo,TransceiverClass\n\
+             367000001,2023-01-01T00:00:10,40.70,-74.00,5.0,90,90,TUG ONE,,,31,0,20,8,3,,A\n\
+             367000001,2023-01-01T00:00:00,40.69,-74.00,5.0,90,90,TUG ONE,,,31,0,20,8,3,,A\n",
+            false,
+        );
+        let trace = write(
+            dir.path(),
+            "trace_full_3c4b26.json",
+            r#"{"icao":"3c4b26","timestamp":1663275600,"trace":[[0,52.1,4.5,35000,450,90,0,0,null,"adsb_icao",null],[1,52.1,4.51,35000,450,90,0,0,null,"adsb_icao",null]]}"#,
+            true,
+        );
+        let jet = write(
+            dir.path(),
+            "jet1090.jsonl",
+            "{\"timestamp\":1700000000,\"icao24\":\"4ca7b4\",\"latitude\":52.25,\"longitude\":3.92,\"altitude\":38000}\n",
+            false,
+        );
+        let set = read_tracks(
+            &[opensky, traffic, ais, trace, jet],
+            &ReadOptions::default(),
+        )
+        .unwrap();
+        let by_id = |id: &str| set.tracks.iter().find(|t| t.id == id).unwrap();
+        let attribute = |t: &Track, k: &str| {
+            t.attributes
+                .iter()
+                .find(|(a, _)| a == k)
+                .map(|(_, v)| v.clone())
+        };
+        let lufthansa = by_id("3c6444");
+        assert_eq!(
+            lufthansa.rows[0].t, 1_500_000_009.5,
+            "lastposupdate is the position's time"
+        );
+        assert_eq!(
+            lufthansa.rows[1].t, 1_500_000_020.0,
+            "time where lastposupdate is empty"
+        );
+        assert_eq!(attribute(lufthansa, "callsign").as_deref(), Some("DLH400"));
+        assert_eq!(attribute(lufthansa, "source").as_deref(), Some("opensky"));
+        let air_france = by_id("AFR1_1");
+        assert_eq!(air_france.rows[0].t, 1_656_676_800.0);
+        assert_eq!(
+            air_france.rows[1].t, 1_656_676_801.0,
+            "the +02:00 offset applied"
+        );
+        let vessel = by_id("367000001");
+        assert!(vessel.rows[0].t < vessel.rows[1].t, "sorted by time");
+        assert!(vessel.is_horizontal_only());
+        assert_eq!(attribute(vessel, "VesselName").as_deref(), Some("TUG ONE"));
+        assert_eq!(by_id("3c4b26").rows.len(), 2);
+        assert_eq!(
+            attribute(by_id("4ca7b4"), "source").as_deref(),
+            Some("opensky")
+        );
+        assert_eq!(
+            set.files.iter().map(|(_, r)| r.used).sum::<usize>(),
+            3 + 2 + 2 + 2 + 1
+        );
+        // The heights: OpenSky's geoaltitude in metres, traffic's altitude in feet.
+        let frame = EnuFrame::new(set.origin.unwrap());
+        let up = |t: &Track| {
+            let m = t.rows[0].measurement.unwrap().position;
+            frame.to_geodetic(&[m.x, m.y, m.z]).alt
+        };
+        assert!((up(lufthansa) - 10_100.0).abs() < 1e-3);
+        assert!((up(air_france) - 3048.0).abs() < 1e-3);
     }
 }

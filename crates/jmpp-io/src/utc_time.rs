@@ -78,6 +78,38 @@ pub fn parse_start_time(text: &str) -> Result<f64, String> {
     })
 }
 
+/// A time field of a recorded table: Unix seconds, or an ISO 8601 time
+/// (`2023-01-01T00:00:06`, `2022-07-01 12:00:00.5+00:00`, `…Z`) taken as UTC unless it carries
+/// an offset `±HH:MM` or `±HHMM`, which is applied. `None` when it is neither.
+pub(crate) fn parse_timestamp(text: &str) -> Option<f64> {
+    let text = text.trim();
+    if let Ok(s) = text.parse::<f64>() {
+        return s.is_finite().then_some(s);
+    }
+    let (d, rest) = text.split_once(['T', ' '])?;
+    let (time, offset) = match rest.strip_suffix('Z') {
+        Some(t) => (t, 0.0),
+        None => match rest.rfind(['+', '-']) {
+            Some(i) => {
+                let (t, off) = rest.split_at(i);
+                let sign = if off.starts_with('-') { -1.0 } else { 1.0 };
+                let digits: String = off[1..].chars().filter(|c| *c != ':').collect();
+                if digits.len() != 4 || !digits.chars().all(|c| c.is_ascii_digit()) {
+                    return None;
+                }
+                let h: f64 = digits[..2].parse().ok()?;
+                let m: f64 = digits[2..].parse().ok()?;
+                if h > 23.0 || m > 59.0 {
+                    return None;
+                }
+                (t, sign * (h * 3600.0 + m * 60.0))
+            }
+            None => (rest, 0.0),
+        },
+    };
+    Some(unix_seconds(d, time)? - offset)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,5 +130,20 @@ mod tests {
         assert_eq!(parse_start_time("1457994000.5").unwrap(), 1_457_994_000.5);
         assert!(parse_start_time("2016-13-01T00:00:00").is_err());
         assert!(parse_start_time("2016-03-14T22:20:00+01:00").is_err());
+        assert_eq!(
+            parse_timestamp("2016-03-14T22:20:00"),
+            Some(1_457_994_000.0)
+        );
+        assert_eq!(
+            parse_timestamp("2016-03-14 23:20:00+01:00"),
+            Some(1_457_994_000.0)
+        );
+        assert_eq!(
+            parse_timestamp("2016-03-14 21:50:00.5-0030"),
+            Some(1_457_994_000.5)
+        );
+        assert_eq!(parse_timestamp("1457994000"), Some(1_457_994_000.0));
+        assert_eq!(parse_timestamp("2016-03-14T22:20:00+1:00"), None);
+        assert_eq!(parse_timestamp("yesterday"), None);
     }
 }
