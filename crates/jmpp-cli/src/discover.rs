@@ -289,6 +289,11 @@ pub fn run(
                 "labels": settings.score_labels, "tracks": n,
                 "purity": p, "ari": a,
             })),
+            "baselines": scores.as_ref().map(|s| s.baselines.iter().map(|(name, all, sub)| serde_json::json!({
+                "answer": name, "purity": all.purity, "ari": all.ari,
+                "labelled_subset": sub.map(|b| serde_json::json!({"purity": b.purity, "ari": b.ari})),
+            })).collect::<Vec<_>>()),
+            "completeness": scores.as_ref().map(|s| &s.completeness),
         })),
         Format::Table => {
             println!(
@@ -331,6 +336,29 @@ pub fn run(
                     settings.score_labels.join(", "),
                     p.map_or("n/a".into(), |p| format!("{p:.3}")),
                     a.map_or("n/a".into(), |a| format!("{a:.3}"))
+                );
+            }
+            if let Some(s) = &scores {
+                let f = |x: Option<f64>| x.map_or("n/a".into(), |x| format!("{x:.3}"));
+                for (name, all, sub) in &s.baselines {
+                    print!(
+                        "  trivial answer '{name}': purity {}, ARI {}",
+                        f(all.purity),
+                        f(all.ari)
+                    );
+                    match sub {
+                        Some(b) => println!(" (labelled subset: {}, {})", f(b.purity), f(b.ari)),
+                        None => println!(),
+                    }
+                }
+                let c: Vec<String> = s
+                    .completeness
+                    .iter()
+                    .map(|(l, v)| format!("{l} {v:.2}"))
+                    .collect();
+                println!(
+                    "  completeness (share of a label's tracks in its largest class): {}",
+                    c.join(", ")
                 );
             }
             if let Some(g) = &settings.gate {

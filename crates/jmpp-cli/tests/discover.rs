@@ -93,6 +93,17 @@ fn discovers_two_movers_and_saves_a_library_that_loads() {
     assert_eq!(v["scored_tracks"], 24);
     assert!(v["purity"].as_f64().unwrap() >= 0.95, "{v}");
     assert!(v["ari"].as_f64().unwrap() >= 0.9, "{v}");
+    // Two kinds, 12 tracks each, all with an altitude: one class for all scores purity 1/2
+    // and ARI 0, and so does the air/surface split; each kind is whole in one class.
+    let baselines = v["baselines"].as_array().unwrap();
+    assert_eq!(baselines.len(), 2);
+    for b in baselines {
+        assert_eq!(b["purity"].as_f64().unwrap(), 0.5, "{b}");
+        assert!(b["ari"].as_f64().unwrap().abs() < 1e-12, "{b}");
+    }
+    for (kind, c) in v["completeness"].as_object().unwrap() {
+        assert_eq!(c.as_f64().unwrap(), 1.0, "{kind}");
+    }
     let classes = v["classes"].as_array().unwrap();
     assert!(classes.len() >= 2);
     for c in classes {

@@ -509,6 +509,14 @@ pub struct LabelScores {
     pub overall: AgreementScore,
     /// The same over the scored tracks whose label is one of a chosen set, when one is given.
     pub subset: Option<AgreementScore>,
+    /// What two trivial answers score over the same tracks (overall, and the subset when one
+    /// is given): every track in one class; tracks with an altitude in one class and tracks
+    /// without (surface movers) in another. Purity rewards splitting (one class per track
+    /// scores 1), so the adjusted Rand index beside these is the figure that counts.
+    pub baselines: Vec<(&'static str, AgreementScore, Option<AgreementScore>)>,
+    /// Per label over the scored tracks: the share of its tracks in its largest class (1 when
+    /// a kind is not split; it does not see kinds merged, which ARI and purity do).
+    pub completeness: BTreeMap<String, f64>,
 }
 
 /// Score `found` against `labels` (one per input track, `None` where a track has none) over
@@ -541,11 +549,58 @@ pub fn score_against_labels(
         .filter(|(_, l)| subset.iter().any(|s| s == l))
         .collect();
     let (sub_classes, sub_names): (Vec<usize>, Vec<&str>) = chosen.into_iter().unzip();
+    // The trivial answers, over the same tracks in the same order.
+    let scored_tracks: Vec<usize> = found
+        .used
+        .iter()
+        .filter(|&&i| tracks[i].rows.len() >= min_rows && labels[i].is_some())
+        .copied()
+        .collect();
+    let in_subset = |i: usize| {
+        labels[i]
+            .as_deref()
+            .is_some_and(|l| subset.iter().any(|s| s == l))
+    };
+    let baseline = |class_of: &dyn Fn(usize) -> usize| {
+        let overall: Vec<usize> = scored_tracks.iter().map(|&i| class_of(i)).collect();
+        let sub: Vec<usize> = scored_tracks
+            .iter()
+            .filter(|&&i| in_subset(i))
+            .map(|&i| class_of(i))
+            .collect();
+        (
+            AgreementScore::of(&overall, &names),
+            (!subset.is_empty()).then(|| AgreementScore::of(&sub, &sub_names)),
+        )
+    };
+    let (one, one_sub) = baseline(&|_| 0);
+    let (split, split_sub) = baseline(&|i| usize::from(tracks[i].is_horizontal_only()));
+    let mut per_label: BTreeMap<String, BTreeMap<usize, usize>> = BTreeMap::new();
+    for &(c, l) in &scored {
+        *per_label
+            .entry(l.to_string())
+            .or_default()
+            .entry(c)
+            .or_default() += 1;
+    }
+    let completeness = per_label
+        .into_iter()
+        .map(|(l, by_class)| {
+            let total: usize = by_class.values().sum();
+            let largest = by_class.values().copied().max().unwrap_or(0);
+            (l, largest as f64 / total.max(1) as f64)
+        })
+        .collect();
     LabelScores {
         members,
         scored: scored.len(),
         overall: AgreementScore::of(&classes, &names),
         subset: (!subset.is_empty()).then(|| AgreementScore::of(&sub_classes, &sub_names)),
+        baselines: vec![
+            ("one class", one, one_sub),
+            ("air against surface", split, split_sub),
+        ],
+        completeness,
     }
 }
 
