@@ -110,6 +110,22 @@ mod tests {
         assert!(parse_line("*8D40621D58C382D690C8AC2863Aé;", &mut frame).is_err());
     }
 
+    /// `text` read as the file `r.avr`.
+    fn read_file(
+        text: &str,
+        bad_rows: BadRows,
+        options: &AdsbOptions,
+    ) -> Result<(Vec<GeodeticTrack>, ReadReport), InputError> {
+        read_avr(
+            text.as_bytes(),
+            Path::new("r.avr"),
+            bad_rows,
+            options,
+            false,
+            None,
+        )
+    }
+
     #[test]
     fn timestamped_lines_decode_and_untimed_lines_in_files_are_bad() {
         // 24,000,000 ticks = 0x16E3600 = 2 s.
@@ -121,27 +137,10 @@ mod tests {
             start_time: Some(1_457_996_400.0),
             ..Default::default()
         };
-        let err = read_avr(
-            text.as_bytes(),
-            Path::new("r.avr"),
-            BadRows::Fail,
-            &options,
-            false,
-            None,
-        )
-        .unwrap_err();
+        let err = read_file(text, BadRows::Fail, &options).unwrap_err();
         assert_eq!(err.line, Some(3), "{err}");
         assert!(err.to_string().contains("r.avr:3"), "{err}");
-        let fixed = text;
-        let (tracks, report) = read_avr(
-            fixed.as_bytes(),
-            Path::new("r.avr"),
-            BadRows::Skip,
-            &options,
-            false,
-            None,
-        )
-        .unwrap();
+        let (tracks, report) = read_file(text, BadRows::Skip, &options).unwrap();
         assert_eq!((report.rows, report.used), (4, 1));
         assert_eq!(report.skipped.get(&Problem::BadFrame), Some(&2));
         let row = &tracks[0].rows[0];
@@ -159,15 +158,7 @@ mod tests {
             untimed_interval: Some(0.5),
             ..Default::default()
         };
-        let (tracks, report) = read_avr(
-            text.as_bytes(),
-            Path::new("r.avr"),
-            BadRows::Fail,
-            &options,
-            false,
-            None,
-        )
-        .unwrap();
+        let (tracks, report) = read_file(text, BadRows::Fail, &options).unwrap();
         assert_eq!((report.rows, report.used), (2, 1));
         assert_eq!(tracks[0].rows[0].t, 1_457_996_400.5);
     }
