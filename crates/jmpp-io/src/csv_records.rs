@@ -240,18 +240,19 @@ pub(crate) fn number(
     Ok(Some(v))
 }
 
-/// The time in column `index`, which must be given.
+/// The time in column `index`, named `name`, which must be given.
 pub(crate) fn time(
     record: &csv::StringRecord,
     index: usize,
+    name: &str,
     path: &Path,
     line: u64,
 ) -> Result<f64, InputError> {
-    number(record, index, "t", path, line)?.ok_or_else(|| {
+    number(record, index, name, path, line)?.ok_or_else(|| {
         InputError::new(
             path,
             Some(line),
-            Some("t"),
+            Some(name),
             Problem::NotNumeric,
             "empty time",
         )

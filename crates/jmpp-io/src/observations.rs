@@ -79,7 +79,7 @@ pub(crate) fn parse_row<'r>(
     previous: Option<&Observation>,
 ) -> Result<(&'r str, Observation), InputError> {
     let id = track_id(record, cols[0], path, line)?;
-    let t = time(record, cols[1], path, line)?;
+    let t = time(record, cols[1], "t", path, line)?;
     let x = number(record, cols[2], "x", path, line)?;
     let y = number(record, cols[3], "y", path, line)?;
     let z = number(record, cols[4], "z", path, line)?;

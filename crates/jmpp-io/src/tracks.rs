@@ -420,8 +420,6 @@ fn bounded_number(
     }
 }
 
-/// The columns of a geodetic file: `track_id`, `t`, `lat`, `lon`, `alt_m` if present, and
-/// every other column (carried as attributes).
 /// The geodetic CSV layouts jmpp reads, told apart by their header.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum CsvLayout {
@@ -477,6 +475,8 @@ impl CsvLayout {
 /// The columns of a geodetic file in one of the [`CsvLayout`]s.
 pub(crate) struct GeodeticColumns {
     layout: CsvLayout,
+    /// The header, for the names errors give.
+    headers: csv::StringRecord,
     id: usize,
     t: usize,
     /// OpenSky: `time`, the time of a row without `lastposupdate`.
@@ -547,6 +547,7 @@ impl GeodeticColumns {
         };
         Ok(GeodeticColumns {
             layout,
+            headers: headers.clone(),
             id,
             t,
             t_fallback,
@@ -579,15 +580,16 @@ impl GeodeticColumns {
             Some(f) if record.get(self.t).is_none_or(|v| v.trim().is_empty()) => f,
             _ => self.t,
         };
+        let name = self.headers[column].trim();
         match self.layout {
-            CsvLayout::Jmpp | CsvLayout::OpenSky => time(record, column, path, line),
+            CsvLayout::Jmpp | CsvLayout::OpenSky => time(record, column, name, path, line),
             CsvLayout::Traffic | CsvLayout::MarineCadastre => {
                 let raw = record.get(column).unwrap_or("").trim();
                 crate::utc_time::parse_timestamp(raw).ok_or_else(|| {
                     InputError::new(
                         path,
                         Some(line),
-                        Some(if self.layout == CsvLayout::Traffic { "timestamp" } else { "BaseDateTime" }),
+                        Some(name),
                         Problem::NotNumeric,
                         format!(
                             "'{}' is neither a UTC time (YYYY-MM-DDTHH:MM:SS[.fff][Z|±HH:MM]) nor Unix seconds",
@@ -610,11 +612,12 @@ impl GeodeticColumns {
     ) -> Result<(&'r str, GeodeticRow), InputError> {
         let id = track_id(record, self.id, path, line)?;
         let t = self.time_of(record, path, line)?;
-        let lat = bounded_number(record, self.lat, "lat", path, line, 90.0)?;
-        let lon = bounded_number(record, self.lon, "lon", path, line, 180.0)?;
+        let name = |c: usize| self.headers[c].trim();
+        let lat = bounded_number(record, self.lat, name(self.lat), path, line, 90.0)?;
+        let lon = bounded_number(record, self.lon, name(self.lon), path, line, 180.0)?;
         let alt = match self.alt {
             // Above 1000 km is not a height of anything this reads.
-            Some(c) => bounded_number(record, c, "alt_m", path, line, 1e6 / self.alt_unit)?
+            Some(c) => bounded_number(record, c, name(c), path, line, 1e6 / self.alt_unit)?
                 .map(|h| h * self.alt_unit),
             None => None,
         };
@@ -625,9 +628,13 @@ impl GeodeticColumns {
                 return Err(InputError::new(
                     path,
                     Some(line),
-                    Some(if lat.is_none() { "lat" } else { "lon" }),
+                    Some(name(if lat.is_none() { self.lat } else { self.lon })),
                     Problem::PartialPosition,
-                    "lat and lon must both be given or both be empty",
+                    format!(
+                        "{} and {} must both be given or both be empty",
+                        name(self.lat),
+                        name(self.lon)
+                    ),
                 ))
             }
         };
@@ -636,7 +643,7 @@ impl GeodeticColumns {
                 return Err(InputError::new(
                     path,
                     Some(line),
-                    Some("t"),
+                    Some(name(self.t)),
                     Problem::TimeNotIncreasing,
                     format!(
                         "time {t} goes back within track '{}' (previous row: t = {})",

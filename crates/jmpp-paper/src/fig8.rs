@@ -529,21 +529,17 @@ fn distinct_rates(rates: impl Iterator<Item = f64>) -> Vec<f64> {
 
 /// Per rate, mean and std over seeds of the class estimate's accuracy.
 pub fn class_accuracy(per_seed: &[Fig8Run]) -> Vec<(f64, (f64, f64))> {
-    distinct_rates(
-        per_seed
-            .iter()
-            .flat_map(|run| run.rows.iter().map(|r| r.rate)),
-    )
-    .iter()
-    .filter_map(|&rate| {
-        let v: Vec<f64> = per_seed
-            .iter()
-            .flat_map(|run| run.class_accuracy.iter().filter(|(r, _)| *r == rate))
-            .map(|(_, a)| *a)
-            .collect();
-        (!v.is_empty()).then(|| (rate, crate::mean_std(&v)))
-    })
-    .collect()
+    let accuracies = || per_seed.iter().flat_map(|run| &run.class_accuracy);
+    distinct_rates(accuracies().map(|(r, _)| *r))
+        .into_iter()
+        .map(|rate| {
+            let v: Vec<f64> = accuracies()
+                .filter(|(r, _)| *r == rate)
+                .map(|(_, a)| *a)
+                .collect();
+            (rate, crate::mean_std(&v))
+        })
+        .collect()
 }
 
 pub fn run(args: Fig8Args) -> anyhow::Result<()> {

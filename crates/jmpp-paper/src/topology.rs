@@ -262,20 +262,39 @@ pub struct ScenarioResult {
     pub scenario: String,
     /// `links[method][horizon]`.
     pub links: Vec<Vec<LinkScore>>,
-    /// `lifetimes[method]` for class-aware, class-blind, LET, persists.
+    /// `lifetimes[method]` for every method but the base rate.
     pub lifetimes: Vec<LifetimeScore>,
 }
 
 impl ScenarioResult {
-    /// Pool another run's pair-instants and links (another seed) into these.
-    pub fn merge(&mut self, o: &ScenarioResult) {
-        for (a, b) in self.links.iter_mut().zip(&o.links) {
+    /// No pair-instants nor links yet.
+    fn empty(scenario: &str) -> Self {
+        ScenarioResult {
+            scenario: scenario.to_string(),
+            links: vec![vec![LinkScore::default(); HORIZONS.len()]; METHODS.len()],
+            lifetimes: vec![LifetimeScore::default(); BASE_RATE],
+        }
+    }
+
+    /// Pool other pair-instants and links (another snapshot or seed) into these; the base rate
+    /// is left to [`Self::score_base_rate`].
+    pub fn merge(&mut self, links: &[Vec<LinkScore>], lifetimes: &[LifetimeScore]) {
+        for (a, b) in self.links.iter_mut().zip(links).take(BASE_RATE) {
             for (x, y) in a.iter_mut().zip(b) {
                 x.merge(y);
             }
         }
-        for (a, b) in self.lifetimes.iter_mut().zip(&o.lifetimes) {
+        for (a, b) in self.lifetimes.iter_mut().zip(lifetimes) {
             a.merge(b);
+        }
+    }
+
+    /// The base rate: the fraction up over all pair-instants pooled, as one constant answer.
+    pub fn score_base_rate(&mut self) {
+        let counts: Vec<(usize, usize)> =
+            self.links[BLIND].iter().map(|s| (s.pairs, s.up)).collect();
+        for (base, (n, up)) in self.links[BASE_RATE].iter_mut().zip(counts) {
+            *base = LinkScore::constant(n, up);
         }
     }
 }
@@ -470,28 +489,12 @@ pub fn compute(
         })
         .collect();
     bar.finish_and_clear();
-    let mut links = vec![vec![LinkScore::default(); HORIZONS.len()]; METHODS.len()];
-    let mut lifetimes = vec![LifetimeScore::default(); BASE_RATE];
-    for (l, t) in &per_snapshot {
-        for (a, b) in links.iter_mut().zip(l) {
-            for (x, y) in a.iter_mut().zip(b) {
-                x.merge(y);
-            }
-        }
-        for (a, b) in lifetimes.iter_mut().zip(t) {
-            a.merge(b);
-        }
+    let mut result = ScenarioResult::empty(&scenario.name);
+    for (links, lifetimes) in &per_snapshot {
+        result.merge(links, lifetimes);
     }
-    // The base rate: the fraction up over all scored pair-instants, as one constant answer.
-    let counts: Vec<(usize, usize)> = links[BLIND].iter().map(|s| (s.pairs, s.up)).collect();
-    for (base, (n, up)) in links[BASE_RATE].iter_mut().zip(counts) {
-        *base = LinkScore::constant(n, up);
-    }
-    Ok(ScenarioResult {
-        scenario: scenario.name.clone(),
-        links,
-        lifetimes,
-    })
+    result.score_base_rate();
+    Ok(result)
 }
 
 pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
@@ -519,15 +522,13 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     let results: Vec<ScenarioResult> = scenarios
         .iter()
         .map(|s| {
-            let mut pooled: Option<ScenarioResult> = None;
+            let mut pooled = ScenarioResult::empty(&s.name);
             for &seed in &seeds {
                 let r = compute(s, &model, args.range, args.lifetime_samples, seed)?;
-                match &mut pooled {
-                    Some(p) => p.merge(&r),
-                    None => pooled = Some(r),
-                }
+                pooled.merge(&r.links, &r.lifetimes);
             }
-            Ok(pooled.expect("at least one seed"))
+            pooled.score_base_rate();
+            Ok(pooled)
         })
         .collect::<anyhow::Result<_>>()?;
     let dir = &args.output.out;

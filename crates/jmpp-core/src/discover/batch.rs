@@ -535,48 +535,35 @@ pub fn score_against_labels(
             *members[c].entry(l.clone()).or_default() += 1;
         }
     }
-    let scored: Vec<(usize, &str)> = found
+    // (track, class, label) of every scored track.
+    let scored: Vec<(usize, usize, &str)> = found
         .used
         .iter()
         .zip(&found.assignment)
         .filter(|(&i, _)| tracks[i].rows.len() >= min_rows)
-        .filter_map(|(&i, &c)| labels[i].as_deref().map(|l| (c, l)))
+        .filter_map(|(&i, &c)| labels[i].as_deref().map(|l| (i, c, l)))
         .collect();
-    let (classes, names): (Vec<usize>, Vec<&str>) = scored.iter().copied().unzip();
-    let chosen: Vec<(usize, &str)> = scored
-        .iter()
-        .copied()
-        .filter(|(_, l)| subset.iter().any(|s| s == l))
-        .collect();
-    let (sub_classes, sub_names): (Vec<usize>, Vec<&str>) = chosen.into_iter().unzip();
-    // The trivial answers, over the same tracks in the same order.
-    let scored_tracks: Vec<usize> = found
-        .used
-        .iter()
-        .filter(|&&i| tracks[i].rows.len() >= min_rows && labels[i].is_some())
-        .copied()
-        .collect();
-    let in_subset = |i: usize| {
-        labels[i]
-            .as_deref()
-            .is_some_and(|l| subset.iter().any(|s| s == l))
-    };
-    let baseline = |class_of: &dyn Fn(usize) -> usize| {
-        let overall: Vec<usize> = scored_tracks.iter().map(|&i| class_of(i)).collect();
-        let sub: Vec<usize> = scored_tracks
+    let in_subset = |l: &str| subset.iter().any(|s| s == l);
+    // An answer (a class per track) scored over all and over the subset.
+    let score = |class_of: &dyn Fn(usize, usize) -> usize| {
+        let (classes, names): (Vec<usize>, Vec<&str>) =
+            scored.iter().map(|&(i, c, l)| (class_of(i, c), l)).unzip();
+        let (sub_classes, sub_names): (Vec<usize>, Vec<&str>) = scored
             .iter()
-            .filter(|&&i| in_subset(i))
-            .map(|&i| class_of(i))
-            .collect();
+            .filter(|(_, _, l)| in_subset(l))
+            .map(|&(i, c, l)| (class_of(i, c), l))
+            .unzip();
         (
-            AgreementScore::of(&overall, &names),
-            (!subset.is_empty()).then(|| AgreementScore::of(&sub, &sub_names)),
+            AgreementScore::of(&classes, &names),
+            (!subset.is_empty()).then(|| AgreementScore::of(&sub_classes, &sub_names)),
         )
     };
-    let (one, one_sub) = baseline(&|_| 0);
-    let (split, split_sub) = baseline(&|i| usize::from(tracks[i].is_horizontal_only()));
+    let (overall, subset_score) = score(&|_, c| c);
+    // The trivial answers, over the same tracks.
+    let (one, one_sub) = score(&|_, _| 0);
+    let (split, split_sub) = score(&|i, _| usize::from(tracks[i].is_horizontal_only()));
     let mut per_label: BTreeMap<String, BTreeMap<usize, usize>> = BTreeMap::new();
-    for &(c, l) in &scored {
+    for &(_, c, l) in &scored {
         *per_label
             .entry(l.to_string())
             .or_default()
@@ -594,8 +581,8 @@ pub fn score_against_labels(
     LabelScores {
         members,
         scored: scored.len(),
-        overall: AgreementScore::of(&classes, &names),
-        subset: (!subset.is_empty()).then(|| AgreementScore::of(&sub_classes, &sub_names)),
+        overall,
+        subset: subset_score,
         baselines: vec![
             ("one class", one, one_sub),
             ("air against surface", split, split_sub),

@@ -1,6 +1,6 @@
 //! Numerical building blocks shared by the stages: the Hungarian method ([`assignment`]),
-//! seeded k-means++ ([`kmeans`]), log-sum-exp ([`log_sum_exp`]), medians ([`median`]) and
-//! chi-square quantiles ([`chi_square`]).
+//! seeded k-means++ ([`kmeans`]), log-sum-exp ([`log_sum_exp`]), medians ([`median`]),
+//! chi-square quantiles ([`chi_square`]) and covariance square roots ([`covariance_factor`]).
 //!
 //! ```
 //! use jmpp_core::numeric::assignment::min_cost_assignment;
@@ -10,6 +10,7 @@
 
 pub mod assignment;
 pub mod chi_square;
+pub mod covariance_factor;
 pub mod kmeans;
 pub mod log_sum_exp;
 pub mod median;

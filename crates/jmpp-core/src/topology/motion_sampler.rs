@@ -19,6 +19,7 @@
 use crate::filter::kalman::{Filter, Gaussian};
 use crate::model::linear::{transition, LinearModel, StateCovariance, StateVector};
 use crate::model::mobility::{ClassPrior, GammaParameterisation, MotionProfile};
+use crate::numeric::covariance_factor::lower_factor;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
@@ -45,15 +46,6 @@ pub trait MotionSampler {
 pub fn draw_gaussian<R: Rng + ?Sized>(g: &Gaussian, rng: &mut R) -> StateVector {
     let z = StateVector::from_fn(|_, _| StandardNormal.sample(rng));
     g.mean + lower_factor(&g.cov) * z
-}
-
-/// `L` with `L Lᵀ = cov` (Cholesky of the symmetrised matrix with a 1e-12 ridge), or the
-/// square roots of the diagonal when that fails.
-fn lower_factor(cov: &StateCovariance) -> StateCovariance {
-    let sym = 0.5 * (cov + cov.transpose()) + StateCovariance::identity() * 1e-12;
-    sym.cholesky().map(|c| c.l()).unwrap_or_else(|| {
-        StateCovariance::from_diagonal(&cov.diagonal().map(|v| v.max(0.0).sqrt()))
-    })
 }
 
 /// The one-step Gaussians of a filter's time update.

@@ -19,6 +19,7 @@
 //! is made when the answer is fixed: 0 when even the listed links cannot connect the graph,
 //! 1 when the certain ones do.
 
+use crate::numeric::covariance_factor::lower_factor;
 use crate::topology::link_model::LinkModel;
 use crate::topology::link_probability::LinkQuadrature;
 use nalgebra::{Matrix3, Vector3};
@@ -276,15 +277,7 @@ fn connected_probability(
         touched[l.a] = true;
         touched[l.b] = true;
     }
-    let factors: Vec<Matrix3<f64>> = nodes
-        .iter()
-        .map(|n| {
-            let sym = 0.5 * (n.cov + n.cov.transpose()) + Matrix3::identity() * 1e-12;
-            sym.cholesky().map(|c| c.l()).unwrap_or_else(|| {
-                Matrix3::from_diagonal(&n.cov.diagonal().map(|v| v.max(0.0).sqrt()))
-            })
-        })
-        .collect();
+    let factors: Vec<Matrix3<f64>> = nodes.iter().map(|n| lower_factor(&n.cov)).collect();
     let mut positions = vec![Vector3::zeros(); n];
     let mut parent: Vec<usize> = Vec::with_capacity(n);
     let mut connected = 0usize;

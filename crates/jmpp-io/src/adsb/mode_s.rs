@@ -53,6 +53,16 @@ pub(crate) fn distance_m(a: (f64, f64), b: (f64, f64)) -> f64 {
     2.0 * R * h.sqrt().min(1.0).asin()
 }
 
+/// What was last heard of one aircraft.
+#[derive(Clone, Copy, Debug)]
+struct Heard {
+    /// Time of its last position message, for [`ModeSDecoder::forget_silent`].
+    message: f64,
+    /// Its last accepted fix: time, latitude, longitude (degrees), for the speed check and
+    /// the validity of receiver-local decoding.
+    fix: Option<(f64, f64, f64)>,
+}
+
 /// What one frame gave.
 pub(crate) enum Decoded {
     /// A position (not yet counted as used: the caller decides).
@@ -66,11 +76,8 @@ pub(crate) enum Decoded {
 /// Decodes frames in time order, counting each frame that gives no position.
 pub(crate) struct ModeSDecoder {
     aircraft: BTreeMap<ICAO, AircraftState>,
-    /// Time of each aircraft's last position message, for [`Self::forget_silent`].
-    last_position: HashMap<u32, f64>,
-    /// Each aircraft's last accepted fix: time, latitude, longitude (degrees). Kept while the
-    /// aircraft is heard; the speed check and the validity of receiver-local decoding use it.
-    last_fix: HashMap<u32, (f64, f64, f64)>,
+    /// What was last heard of each aircraft sending positions.
+    heard: HashMap<u32, Heard>,
     /// When the silent aircraft are next forgotten.
     next_forget: f64,
     receiver: Option<Position>,
@@ -87,8 +94,7 @@ impl ModeSDecoder {
         });
         ModeSDecoder {
             aircraft: BTreeMap::new(),
-            last_position: HashMap::new(),
-            last_fix: HashMap::new(),
+            heard: HashMap::new(),
             next_forget: f64::NEG_INFINITY,
             receiver,
             reference: receiver,
@@ -134,30 +140,35 @@ impl ModeSDecoder {
             return;
         }
         self.next_forget = t + FORGET_AFTER;
-        let last = &mut self.last_position;
-        last.retain(|_, seen| t - *seen <= FORGET_AFTER);
-        self.aircraft.retain(|icao, _| last.contains_key(&icao.0));
-        self.last_fix.retain(|icao, _| last.contains_key(icao));
-    }
-
-    /// Whether decoding locally against the receiver `r` is valid for aircraft `icao` at `t`:
-    /// its last fix, moved at [`MAX_SPEED`] since, cannot have left [`LOCAL_VALIDITY`] of the
-    /// receiver. An aircraft never placed is not decoded so.
-    fn receiver_local_is_valid(&self, icao: u32, t: f64, r: &Position) -> bool {
-        self.last_fix.get(&icao).is_some_and(|&(t0, lat, lon)| {
-            distance_m((r.latitude, r.longitude), (lat, lon)) + MAX_SPEED * (t - t0).abs()
-                < LOCAL_VALIDITY
-        })
+        let heard = &mut self.heard;
+        heard.retain(|_, h| t - h.message <= FORGET_AFTER);
+        self.aircraft.retain(|icao, _| heard.contains_key(&icao.0));
     }
 
     /// An extended squitter's message field, decoded.
     fn message(&mut self, t: f64, icao: ICAO, me: &mut ME) -> Decoded {
         let is_position = matches!(me, ME::BDS05 { .. } | ME::BDS06 { .. });
+        let mut last_fix = None;
         if is_position {
             self.forget_silent(t);
-            self.last_position.insert(icao.0, t);
+            let heard = self.heard.entry(icao.0).or_insert(Heard {
+                message: t,
+                fix: None,
+            });
+            heard.message = t;
+            last_fix = heard.fix;
             decode_position(me, t, &icao, &mut self.aircraft, &mut self.reference, &None);
         }
+        // Decoding against the receiver is valid for an aircraft whose last fix, moved at
+        // MAX_SPEED since, cannot have left LOCAL_VALIDITY of it; for one never placed, only
+        // within LONE_FRAME_RANGE (the module documentation gives why).
+        let receiver_local_is_valid = |r: &Position, p: (f64, f64)| match last_fix {
+            Some((t0, lat, lon)) => {
+                distance_m((r.latitude, r.longitude), (lat, lon)) + MAX_SPEED * (t - t0).abs()
+                    < LOCAL_VALIDITY
+            }
+            None => distance_m((r.latitude, r.longitude), p) <= LONE_FRAME_RANGE,
+        };
         let fix = match me {
             ME::BDS05 { inner, .. } => {
                 let position = match (inner.latitude, inner.longitude) {
@@ -165,9 +176,7 @@ impl ModeSDecoder {
                     _ => self.receiver.and_then(|r| {
                         let p = airborne_position_with_reference(inner, r.latitude, r.longitude)?;
                         let p = (p.latitude, p.longitude);
-                        (self.receiver_local_is_valid(icao.0, t, &r)
-                            || distance_m((r.latitude, r.longitude), p) <= LONE_FRAME_RANGE)
-                            .then_some(p)
+                        receiver_local_is_valid(&r, p).then_some(p)
                     }),
                 };
                 let source = match inner.source {
@@ -189,7 +198,7 @@ impl ModeSDecoder {
             _ => None,
         };
         if let Some((lat, lon, _)) = fix {
-            if let Some(&(t0, lat0, lon0)) = self.last_fix.get(&icao.0) {
+            if let Some((t0, lat0, lon0)) = last_fix {
                 let dt = (t - t0).abs();
                 // CPR's resolution (about 5 m airborne) is allowed for besides the speed.
                 if distance_m((lat0, lon0), (lat, lon)) > MAX_SPEED * dt + 50.0 {
@@ -197,7 +206,9 @@ impl ModeSDecoder {
                     return Decoded::Nothing;
                 }
             }
-            self.last_fix.insert(icao.0, (t, lat, lon));
+            if let Some(h) = self.heard.get_mut(&icao.0) {
+                h.fix = Some((t, lat, lon));
+            }
         }
         match fix {
             Some((lat, lon, altitude)) => Decoded::Fix(AircraftFix {
@@ -413,7 +424,7 @@ mod tests {
         d.frame(50.0, &keep);
         d.frame(100.0, &keep);
         assert_eq!(d.aircraft.len(), 1);
-        assert_eq!(d.last_position.len(), 1);
+        assert_eq!(d.heard.len(), 1);
     }
 
     /// The worked example of Sun, *The 1090 MHz Riddle* (2nd ed., ch. "Airborne position"):
