@@ -16,7 +16,7 @@ use jmpp_core::model::linear::LinearModel;
 use jmpp_core::model::observation::Track;
 use jmpp_core::sim::simulation::Scenario;
 use jmpp_io::csv_text::report_field;
-use jmpp_io::library::DiscoveryRecord;
+use jmpp_io::library::{DiscoveryRecord, LearnedWith};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
@@ -52,6 +52,25 @@ pub struct DiscoverArgs {
     /// A saved library to start from: its classes keep their names, clusters of this data
     /// that match none of them are new classes.
     pub start: Option<(ClassLibrary, DiscoveryRecord)>,
+    /// The settings the classes are learned with, recorded in the saved library.
+    pub learned_with: LearnedWith,
+}
+
+/// How `jmpp profile --classes LIB.json` classifies with a discovered library, and where it
+/// reports.
+pub struct ClassifySettings<'a> {
+    /// Seed of the noise calibration.
+    pub seed: u64,
+    /// Least acceleration samples of a classified track.
+    pub min_samples: usize,
+    /// Innovation gate of the filter, as the library was learned with.
+    pub gate: Option<Gate>,
+    /// Per-track CSV.
+    pub out: &'a std::path::Path,
+    /// Summary format.
+    pub format: Format,
+    /// The spinner to finish before the summary.
+    pub busy: &'a jmpp_args::output::ProgressBar,
 }
 
 /// Run discovery on cleaned tracks and report.
@@ -83,7 +102,7 @@ pub fn run(
     let gated = found.gated;
     let used = &found.used;
     let points = &found.points;
-    let record = DiscoveryRecord::new(
+    let mut record = DiscoveryRecord::new(
         found.saved.clone(),
         serde_json::json!({
             "criterion": "bic", "min_samples": settings.min_samples,
@@ -91,6 +110,7 @@ pub fn run(
             "started_from_library": settings.start.is_some(),
         }),
     );
+    record.learned_with = Some(settings.learned_with.clone());
     let unseen = &found.unseen;
     if let Some(path) = &settings.save_classes {
         let mut f = create_file(path)?;
@@ -385,7 +405,6 @@ pub fn run(
 /// `jmpp profile FILES --classes LIB.json` with a discovered library: [`classify_by_centres`]
 /// on every track, a CSV row per track (`out`) and a summary (class counts, tracks left
 /// unclassified) as a table or JSON with every track.
-#[allow(clippy::too_many_arguments)]
 pub fn run_classify(
     tracks: &[Track],
     files: &[String],
@@ -393,19 +412,17 @@ pub fn run_classify(
     base: &Scenario,
     library: &ClassLibrary,
     record: &DiscoveryRecord,
-    seed: u64,
-    min_samples: usize,
-    out: &std::path::Path,
-    format: Format,
-    busy: &jmpp_args::output::ProgressBar,
+    how: &ClassifySettings,
 ) -> anyhow::Result<()> {
+    let (out, format, busy) = (how.out, how.format, how.busy);
     let classes = classify_by_centres(
         tracks,
         model,
         base,
         &record.saved_classes(),
-        seed,
-        min_samples,
+        how.gate.as_ref(),
+        how.seed,
+        how.min_samples,
     )?;
     let mut csv = create_file(out)?;
     write!(csv, "file,track_id,rows,samples,class")?;

@@ -41,7 +41,7 @@ use std::time::{Duration, Instant};
 const CHECKPOINT_VERSION: u32 = 1;
 
 /// Arguments of `jmpp live`.
-#[derive(Args, Debug)]
+#[derive(Args, Debug, Clone)]
 pub struct LiveArgs {
     /// Sources: observation files of any format `jmpp track` reads, MAVLink `.tlog` included
     /// (replayed in time order); `-` for standard input (CSV, JSON lines, SBS-1, AVR or Beast,
@@ -185,6 +185,10 @@ pub struct LiveArgs {
     pub seed: u64,
     #[command(flatten)]
     pub model: ModelArgs,
+    /// The options given on the command line, which a discovered library's settings must not
+    /// contradict.
+    #[arg(skip)]
+    pub given: crate::learned_settings::GivenOptions,
 }
 
 /// `--http`: `HOST:PORT`, or `:PORT` / `PORT` for 127.0.0.1 (loopback unless an address is
@@ -647,6 +651,34 @@ fn read_settings(path: &Path) -> anyhow::Result<EngineSettings> {
 }
 
 fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSettings> {
+    let library_file = match args.classes.as_deref() {
+        None | Some("paper") => None,
+        Some(path) => Some(jmpp_io::library::read_library_file(Path::new(path))?),
+    };
+    // A discovered library classifies under the settings it was learned with.
+    let mut applied = args.clone();
+    if let (Some(path), Some((_, Some(record)))) = (&args.classes, &library_file) {
+        match &record.learned_with {
+            Some(learned) => crate::learned_settings::apply(
+                learned,
+                path,
+                &args.given,
+                crate::learned_settings::RunSettingsMut {
+                    model: &mut applied.model,
+                    gate: None,
+                    min_samples: &mut applied.min_samples,
+                    max_gap: &mut applied.max_gap,
+                    keep_repeated: &mut applied.keep_repeated,
+                    seed: &mut applied.seed,
+                },
+            )?,
+            None => eprintln!(
+                "{path}: the file does not record the settings its classes were learned with \
+                 (library format version 2 or older); this run's settings apply"
+            ),
+        }
+    }
+    let args = &applied;
     let model = args.model.model()?;
     anyhow::ensure!(
         !matches!(model.input, InputTreatment::Estimated { .. }),
@@ -656,7 +688,7 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
     let (library, centres) = match args.classes.as_deref() {
         None => (None, None),
         Some("paper") => (Some(ClassLibrary::from_scenario(&Scenario::paper())), None),
-        Some(path) => match jmpp_io::library::read_library_file(Path::new(path))? {
+        Some(_) => match library_file.expect("read above") {
             (library, None) => (Some(library), None),
             (library, Some(record)) => {
                 anyhow::ensure!(

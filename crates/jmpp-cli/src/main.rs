@@ -5,6 +5,7 @@
 
 mod discover;
 mod input;
+mod learned_settings;
 mod live;
 mod live_http;
 mod map;
@@ -16,7 +17,7 @@ mod topology;
 mod track;
 mod wording;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Joint mobility prediction and profiling of flying objects (Peng, Razi, Afghah & Ashdown).
 #[derive(Parser, Debug)]
@@ -66,14 +67,27 @@ fn restore_default_sigpipe() {
 
 fn main() {
     restore_default_sigpipe();
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    // Which options the user gave (not left at their defaults): a saved class library's
+    // settings replace only those left out.
+    let given = learned_settings::GivenOptions::of(matches.subcommand().map(|(_, m)| m));
     let result = match cli.command {
         Command::Demo(a) => jmpp_paper::demo::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Track(a) => track::run(a),
-        Command::Profile(a) => profile::run(a),
-        Command::Live(a) => live::run(a),
-        Command::Map(a) => map::run(a),
+        Command::Profile(mut a) => {
+            a.given = given;
+            profile::run(a)
+        }
+        Command::Live(mut a) => {
+            a.given = given;
+            live::run(a)
+        }
+        Command::Map(mut a) => {
+            a.given = given;
+            map::run(a)
+        }
         Command::Topology(a) => topology::run(a),
         Command::Mobility(a) => mobility::run(a),
         Command::Reproduce(a) => jmpp_paper::run(a),

@@ -61,6 +61,10 @@ pub struct MapArgs {
     pub seed: u64,
     #[command(flatten)]
     pub model: ModelArgs,
+    /// The options given on the command line, which a discovered library's settings must not
+    /// contradict.
+    #[arg(skip)]
+    pub given: crate::learned_settings::GivenOptions,
 }
 
 /// `jmpp live`'s arguments with their defaults, for the files given.
@@ -114,6 +118,7 @@ pub fn run(args: MapArgs) -> anyhow::Result<()> {
     live.skip_bad = args.skip_bad;
     live.seed = args.seed;
     live.model = args.model;
+    live.given = args.given;
     let view = crate::live::replay_view(&live, args.at)?;
     let page = jmpp_serve::report::static_page(&view, &title, basemap.as_deref());
     let mut file = jmpp_args::output::create_file(&args.out)?;

@@ -2,6 +2,7 @@
 //! posterior and the most probable class under a class library.
 
 use crate::input::InputArgs;
+use crate::learned_settings::{GivenOptions, RunSettings, RunSettingsMut};
 use crate::online_profile::Replay;
 use crate::wording::counted;
 use clap::Args;
@@ -142,6 +143,10 @@ pub struct ProfileArgs {
     pub format: Format,
     #[command(flatten)]
     pub model: ModelArgs,
+    /// The options given on the command line, which a discovered library's settings must not
+    /// contradict.
+    #[arg(skip)]
+    pub given: GivenOptions,
 }
 
 pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
@@ -153,7 +158,6 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
          `topology`, `mobility` and `live`"
     );
     args.input.frame = FramePolicy::PerTrack;
-    let model = args.model.model()?;
     let (library, record): (ClassLibrary, _) = if args.classes == "paper" {
         (ClassLibrary::from_scenario(&Scenario::paper()), None)
     } else {
@@ -167,6 +171,36 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
         args.classes,
         jmpp_core::profile::reference_step::PROFILE_SPACING
     );
+    // A discovered library classifies (or starts a discovery) under the settings it was
+    // learned with.
+    match record.as_ref().map(|r| &r.learned_with) {
+        Some(Some(learned)) => crate::learned_settings::apply(
+            learned,
+            &args.classes,
+            &args.given,
+            RunSettingsMut {
+                model: &mut args.model,
+                gate: Some(&mut args.gate),
+                min_samples: &mut args.min_samples,
+                max_gap: &mut args.input.max_gap,
+                keep_repeated: &mut args.input.keep_repeated,
+                seed: &mut args.seed,
+            },
+        )?,
+        Some(None) => eprintln!(
+            "{}: the file does not record the settings its classes were learned with (library \
+             format version 2 or older); this run's settings apply",
+            args.classes
+        ),
+        None => {}
+    }
+    if args.discover || record.is_some() {
+        anyhow::ensure!(
+            args.model.prior_mean.is_none(),
+            "--prior-mean: discovery profiles every track from its own first measurement"
+        );
+    }
+    let model = args.model.model()?;
     if args.print_classes {
         println!("{}", jmpp_io::library::library_to_json(&library, None));
         return Ok(());
@@ -227,11 +261,14 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
             &base,
             &library,
             record,
-            args.seed,
-            args.min_samples,
-            &args.out,
-            args.format,
-            &busy,
+            &crate::discover::ClassifySettings {
+                seed: args.seed,
+                min_samples: args.min_samples,
+                gate: jmpp_args::model::gate_from_tail(args.gate)?,
+                out: &args.out,
+                format: args.format,
+                busy: &busy,
+            },
         );
     }
     if args.discover {
@@ -244,6 +281,14 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
                  --discover --save-classes can start a discovery"
             ),
         };
+        let learned_with = crate::learned_settings::record(&RunSettings {
+            model: &args.model,
+            gate: args.gate,
+            min_samples: args.min_samples,
+            max_gap: args.input.max_gap,
+            keep_repeated: args.input.keep_repeated,
+            seed: args.seed,
+        });
         return crate::discover::run(
             &input.tracks,
             &model,
@@ -263,6 +308,7 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
                 format: args.format,
                 busy,
                 start,
+                learned_with,
             },
         );
     }

@@ -155,6 +155,92 @@ fn discovers_two_movers_and_saves_a_library_that_loads() {
     }
 }
 
+/// A saved library records the settings it was learned with (`learned_with`) and classifies
+/// under them: with no options, every track of the discovery's own data gets the class the
+/// discovery gave it, and its features are the discovery's; an option given with another value
+/// is an error naming it; and the command line's defaults (measurement noise 1, no gate) would
+/// have given other features.
+#[test]
+fn a_saved_library_classifies_under_the_settings_it_was_learned_with() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("movers.csv");
+    write_movers(&data, false, 7);
+    let found = discover(
+        &data,
+        dir.path(),
+        &[
+            "--save-classes",
+            "lib.json",
+            "--gate",
+            "0.001",
+            "--seed",
+            "3",
+        ],
+    );
+    let lib: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("lib.json")).unwrap())
+            .unwrap();
+    let learned = &lib["discovery"]["learned_with"];
+    assert_eq!(learned["measurement_noise"], 9.0, "{learned}");
+    assert_eq!(learned["gate"], 0.001, "{learned}");
+    assert_eq!(learned["seed"], 3, "{learned}");
+    let classify = |extra: &[&str]| {
+        let mut args = vec![
+            "profile",
+            data.to_str().unwrap(),
+            "--classes",
+            "lib.json",
+            "--format",
+            "json",
+        ];
+        args.extend_from_slice(extra);
+        jmpp(&args, dir.path())
+    };
+    let names: Vec<&str> = found["classes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    let v = stdout_json(&classify(&[]));
+    let tracks = v["tracks"].as_array().unwrap();
+    let discovered = found["tracks"].as_array().unwrap();
+    assert_eq!(tracks.len(), discovered.len());
+    for (t, d) in tracks.iter().zip(discovered) {
+        assert_eq!(t["track_id"], d["track_id"]);
+        let class = d["class"].as_u64().unwrap() as usize;
+        assert_eq!(t["class"], names[class - 1], "{t} against {d}");
+    }
+    // The same value given again is no conflict; another one is.
+    let again = stdout_json(&classify(&["--measurement-noise", "9"]));
+    assert_eq!(again["tracks"], v["tracks"]);
+    let out = classify(&["--measurement-noise", "1"]);
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("--measurement-noise: 1 conflicts with lib.json") && e.contains("with 9"),
+        "{e}"
+    );
+    let out = classify(&["--seed", "1"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--seed: 1 conflicts"));
+    // Without the record (a version-2 file) the defaults apply, said on stderr, and the
+    // features differ: what classifying under the wrong settings silently did.
+    let mut old = lib.clone();
+    old["version"] = 2.into();
+    old["discovery"]
+        .as_object_mut()
+        .unwrap()
+        .remove("learned_with");
+    std::fs::write(dir.path().join("lib.json"), old.to_string()).unwrap();
+    let out = classify(&[]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("does not record the settings"));
+    let unrecorded = stdout_json(&out);
+    assert_ne!(
+        unrecorded["tracks"][0]["features"],
+        v["tracks"][0]["features"]
+    );
+}
+
 /// Discovery from a saved library: on new data with the library's two kinds and a third one,
 /// the two keep their library names and the third is born as a new class; the saved library
 /// then holds all three with the member counts added up.
@@ -208,7 +294,7 @@ fn discovery_starts_from_a_saved_library_and_births_the_new_kind() {
     let lib: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("lib2.json")).unwrap())
             .unwrap();
-    assert_eq!(lib["version"], 2);
+    assert_eq!(lib["version"], 3);
     let members: Vec<u64> = lib["discovery"]["members"]
         .as_array()
         .unwrap()

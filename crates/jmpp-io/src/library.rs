@@ -2,15 +2,18 @@
 //! name and version so later versions can read older files.
 //!
 //! ```json
-//! {"format": "jmpp-class-library", "version": 2, "gamma": "shape_scale",
+//! {"format": "jmpp-class-library", "version": 3, "gamma": "shape_scale",
 //!  "names": ["class 1", ...], "priors": [{"speed": {...}, "heading": {...}, "vertical": {...}}, ...],
-//!  "discovery": {"features": [...], "centres": [[...], ...], "members": [...], "settings": {...}}}
+//!  "discovery": {"features": [...], "centres": [[...], ...], "members": [...], "settings": {...},
+//!                "learned_with": {"measurement_noise": 100.0, ...}}}
 //! ```
 //!
-//! `discovery` (version 2, optional) is written by `jmpp profile --discover --save-classes`:
-//! the clustering features, each class's centre in them and its member count, and the settings
-//! of the run, so that a later discovery can start from these classes. Version 1 files (no
-//! `discovery`) still load.
+//! `discovery` (optional) is written by `jmpp profile --discover --save-classes`: the
+//! clustering features, each class's centre in them and its member count, the settings of the
+//! run, and (version 3) `learned_with`, every setting that changes a profile ([`LearnedWith`]),
+//! so that a later run classifies, or starts a discovery, under the settings the classes were
+//! learned with. Version 1 files (no `discovery`) and version 2 files (no `learned_with`) still
+//! load.
 
 use crate::error::{InputError, Problem};
 use jmpp_core::classify::scorer::ClassLibrary;
@@ -21,7 +24,7 @@ use std::path::Path;
 /// The format name written into every library file.
 pub const FORMAT: &str = "jmpp-class-library";
 /// The current format version.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// What a discovery run records beside the classes, so that a later run can start from them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,6 +42,48 @@ pub struct DiscoveryRecord {
     pub surface: Vec<bool>,
     /// Settings of the run that wrote the file.
     pub settings: serde_json::Value,
+    /// Every setting that changes a track's profile, as the run that learned the classes had
+    /// it; a run that classifies with (or starts discovery from) the library applies them.
+    /// Absent in files before version 3.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub learned_with: Option<LearnedWith>,
+}
+
+/// The settings a discovered library was learned with: the version of jmpp and its profile
+/// constants, the filter's noises, the gate, the cleaning and the calibration seed. Each
+/// changes the features a track gets, so the classes' centres are only comparable with
+/// features computed under the same settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnedWith {
+    /// The jmpp version that learned the library.
+    pub jmpp_version: String,
+    /// Least time between the states of one acceleration sample (s).
+    pub profile_spacing_s: f64,
+    /// The reference step the acceleration samples are scaled to (s).
+    pub reference_step_s: f64,
+    /// `--measurement-noise`: measurement noise variance per axis (m²); R in our naming.
+    pub measurement_noise: f64,
+    /// `--process-noise-position` (m² per step).
+    pub process_noise_position: f64,
+    /// `--process-noise-velocity` ((m/s)² per step).
+    pub process_noise_velocity: f64,
+    /// `--unknown-input`: `folded` or `estimated`.
+    pub unknown_input: String,
+    /// `--input-variance` ((m/s)² per second).
+    pub input_variance: f64,
+    /// `--initial-velocity-variance` ((m/s)²).
+    pub initial_velocity_variance: f64,
+    /// `--gate`: the innovation gate's tail probability, if any.
+    pub gate: Option<f64>,
+    /// `--min-samples`: least acceleration samples of a profiled track.
+    pub min_samples: usize,
+    /// `--max-gap` (s): where tracks are split.
+    pub max_gap: f64,
+    /// `--keep-repeated`: whether repeated positions are kept as fixes.
+    pub keep_repeated: bool,
+    /// `--seed` of the noise calibration.
+    pub seed: u64,
 }
 
 impl DiscoveryRecord {
@@ -60,6 +105,7 @@ impl DiscoveryRecord {
             members: saved.members,
             surface: saved.surface,
             settings,
+            learned_with: None,
         }
     }
 }
@@ -223,6 +269,7 @@ mod tests {
             members: vec![5, 6, 7],
             surface: vec![],
             settings: serde_json::json!({}),
+            learned_with: None,
         };
         std::fs::write(&path, library_to_json(&lib, Some(&record))).unwrap();
         let e = read_library(&path).unwrap_err().to_string();
@@ -262,7 +309,7 @@ mod tests {
         // A version-1 file (no discovery record) still loads.
         std::fs::write(
             &path,
-            library_to_json(&lib, None).replace("\"version\": 2", "\"version\": 1"),
+            library_to_json(&lib, None).replace("\"version\": 3", "\"version\": 1"),
         )
         .unwrap();
         assert_eq!(read_library_file(&path).unwrap(), (lib.clone(), None));
@@ -272,6 +319,7 @@ mod tests {
             members: vec![5, 6, 7],
             surface: vec![false, true, false],
             settings: serde_json::json!({"seed": 1}),
+            learned_with: None,
         };
         std::fs::write(&path, library_to_json(&lib, Some(&record))).unwrap();
         assert_eq!(

@@ -611,17 +611,19 @@ pub struct LibraryClass {
 /// features. (Classifying by the library's Ψ_c instead would compare a per-step profile
 /// against priors fitted to 10 s-window profiles; on the development set it agreed with
 /// discovery's own classes for 19 of 80 tracks, the nearest centre for 72.) `None` for a track
-/// that cannot be profiled or has fewer than `min_samples` samples.
+/// that cannot be profiled or has fewer than `min_samples` samples. `gate` must be the one the
+/// discovery ran with, as must the model, `seed` and `min_samples`.
 pub fn classify_by_centres(
     tracks: &[Track],
     model: &LinearModel,
     base: &Scenario,
     saved: &SavedClasses,
+    gate: Option<&Gate>,
     seed: u64,
     min_samples: usize,
 ) -> Result<Vec<Option<LibraryClass>>, DiscoveryError> {
     saved.check_features()?;
-    let (profiles, _) = rate_invariant_profiles(tracks, model, base, None, seed, min_samples);
+    let (profiles, _) = rate_invariant_profiles(tracks, model, base, gate, seed, min_samples);
     Ok(tracks
         .iter()
         .zip(profiles)
@@ -771,7 +773,7 @@ mod tests {
             members: vec![1, 1, 1],
             surface: vec![false, false, true],
         };
-        let batch = classify_by_centres(&tracks, &model, &scenario, &saved, 7, 10).unwrap();
+        let batch = classify_by_centres(&tracks, &model, &scenario, &saved, None, 7, 10).unwrap();
         let KalmanFilter::Axis(f) = KalmanFilter::for_model(model) else {
             panic!("the paper's model has the axis form")
         };
