@@ -54,11 +54,15 @@ pub struct DiscoverArgs {
     pub start: Option<(ClassLibrary, DiscoveryRecord)>,
     /// The settings the classes are learned with, recorded in the saved library.
     pub learned_with: LearnedWith,
+    /// What reading and cleaning did.
+    pub accounting: crate::input::Accounting,
 }
 
 /// How `jmpp profile --classes LIB.json` classifies with a discovered library, and where it
 /// reports.
 pub struct ClassifySettings<'a> {
+    /// What reading and cleaning did.
+    pub accounting: &'a crate::input::Accounting,
     /// Seed of the noise calibration.
     pub seed: u64,
     /// Least acceleration samples of a classified track.
@@ -284,6 +288,7 @@ pub fn run(
     settings.busy.finish_and_clear();
     match settings.format {
         Format::Json => print_json(&serde_json::json!({
+            "input": settings.accounting.json,
             "tracks": json_tracks,
             "tracks_too_short": skipped,
             "files": {
@@ -316,11 +321,16 @@ pub fn run(
             "completeness": scores.as_ref().map(|s| &s.completeness),
         })),
         Format::Table => {
+            settings.accounting.print();
             println!(
-                "{} profiled ({} too short, under {} samples); {} discovered (BIC):",
+                "{} profiled ({} too short, under {}); {} discovered (BIC):",
                 counted(used.len(), "track", "tracks"),
                 skipped,
-                settings.min_samples,
+                counted(
+                    settings.min_samples,
+                    "acceleration sample",
+                    "acceleration samples"
+                ),
                 counted(classes, "class", "classes")
             );
             for c in 0..classes {
@@ -434,16 +444,19 @@ pub fn run_classify(
     }
     writeln!(csv)?;
     let mut counts = vec![0usize; library.len()];
-    let mut unclassified = 0usize;
+    // Too few samples to be profiled; profiled, but no class of the track's group (air or
+    // surface) in the library.
+    let (mut too_short, mut no_group) = (0usize, 0usize);
     let mut json_tracks = Vec::with_capacity(tracks.len());
     for ((t, file), c) in tracks.iter().zip(files).zip(&classes) {
         let name = c
             .as_ref()
             .and_then(|c| c.class)
             .map(|k| library.names[k].clone());
-        match c.as_ref().and_then(|c| c.class) {
-            Some(k) => counts[k] += 1,
-            None => unclassified += 1,
+        match c.as_ref().map(|c| c.class) {
+            Some(Some(k)) => counts[k] += 1,
+            Some(None) => no_group += 1,
+            None => too_short += 1,
         }
         write!(
             csv,
@@ -486,15 +499,25 @@ pub fn run_classify(
             "counts": library.names.iter().zip(&counts)
                 .map(|(n, c)| (n.clone(), serde_json::json!(c)))
                 .collect::<serde_json::Map<_, _>>(),
-            "unclassified": unclassified,
+            "input": how.accounting.json,
+            "unclassified": too_short + no_group,
+            "tracks_too_short": too_short,
+            "tracks_without_a_class_of_their_group": no_group,
             "tracks": json_tracks,
         })),
         Format::Table => {
+            how.accounting.print();
             println!(
-                "{} tracks classified by the discovered library's nearest centre ({} unclassified: \
-                 too few samples, or no class of their group):",
-                tracks.len() - unclassified,
-                unclassified
+                "{} classified by the discovered library's nearest centre ({} too short, under \
+                 {}; {} of a group, air or surface, the library has no class of):",
+                counted(tracks.len() - too_short - no_group, "track", "tracks"),
+                too_short,
+                counted(
+                    how.min_samples,
+                    "acceleration sample",
+                    "acceleration samples"
+                ),
+                no_group
             );
             for (n, c) in library.names.iter().zip(&counts) {
                 println!("  {n:<16} {c}");

@@ -287,7 +287,88 @@ fn report_cleaning(cleaning: &CleaningReport, settings: &CleaningSettings) {
     }
 }
 
+/// What reading and cleaning did to the input, as every summary of `jmpp track` and `jmpp
+/// profile` reports it: rows read and used, rows skipped by reason, the ENU origin when there
+/// is one common frame, rows dropped by cleaning, repeated positions, splits at gaps.
+pub struct Accounting {
+    /// The table's rows: label and value.
+    pub rows: Vec<(String, String)>,
+    /// The same counts as JSON (`files`, `rows`, `rows_used`, `rows_skipped`, `cleaning`,
+    /// `origin`).
+    pub json: serde_json::Value,
+}
+
+impl Accounting {
+    /// The JSON object `v` with the accounting's keys beside its own.
+    pub fn beside(&self, mut v: serde_json::Value) -> serde_json::Value {
+        if let (Some(v), serde_json::Value::Object(a)) = (v.as_object_mut(), &self.json) {
+            for (k, x) in a {
+                v.insert(k.clone(), x.clone());
+            }
+        }
+        v
+    }
+
+    /// Print the rows, labels in a column of 31.
+    pub fn print(&self) {
+        for (label, value) in &self.rows {
+            println!("{label:<31}{value}");
+        }
+    }
+}
+
 impl CleanInput {
+    /// What reading and cleaning did, read with `args`.
+    pub fn accounting(&self, args: &InputArgs) -> Accounting {
+        let (report, cleaning) = (&self.report, &self.cleaning);
+        let skipped = self.skipped_json();
+        let mut rows = vec![(
+            "rows read / used".to_string(),
+            format!("{} / {}", report.rows, report.used),
+        )];
+        for (k, v) in &skipped {
+            rows.push((format!("rows skipped ({k})"), v.to_string()));
+        }
+        if let Some(o) = self.origin {
+            rows.push((
+                "ENU origin".into(),
+                format!("{:.6}, {:.6}, {:.1} m", o.lat, o.lon, o.alt),
+            ));
+        }
+        rows.push((
+            "dropped: exact duplicates".into(),
+            cleaning.exact_duplicates.to_string(),
+        ));
+        rows.push((
+            "dropped: duplicate times".into(),
+            cleaning.duplicate_times.to_string(),
+        ));
+        rows.push((
+            if args.keep_repeated {
+                "repeated positions (kept)"
+            } else {
+                "repeated positions (missing)"
+            }
+            .into(),
+            cleaning.repeated_positions.to_string(),
+        ));
+        rows.push((
+            format!("splits at gaps > {} s", args.max_gap),
+            cleaning.gap_splits.to_string(),
+        ));
+        Accounting {
+            rows,
+            json: serde_json::json!({
+                "files": self.files_json(),
+                "rows": report.rows,
+                "rows_used": report.used,
+                "rows_skipped": skipped,
+                "cleaning": self.cleaning_json(),
+                "origin": self.origin.map(|o| [o.lat, o.lon, o.alt]),
+            }),
+        }
+    }
+
     /// Skipped rows per reason, for JSON.
     pub fn skipped_json(&self) -> serde_json::Map<String, serde_json::Value> {
         self.report

@@ -2,6 +2,7 @@
 //! engine (`jmpp-engine`) with profiling and the class library on; each closed segment's
 //! `profile` and `class` events as one CSV row, and a summary per class.
 
+use crate::wording::counted;
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::online::online_settings;
 use jmpp_core::classify::scorer::ClassLibrary;
@@ -36,6 +37,7 @@ pub fn run(
     tracks: &[Track],
     files: &[String],
     how: &Replay,
+    accounting: &crate::input::Accounting,
     out: &Path,
     format: Format,
     busy: &jmpp_args::output::ProgressBar,
@@ -113,6 +115,7 @@ pub fn run(
     busy.finish_and_clear();
     match format {
         Format::Json => print_json(&serde_json::json!({
+            "input": accounting.json,
             "segment_duration": segment_duration,
             "classes": library.names,
             "estimation_noise": how.noise,
@@ -123,15 +126,20 @@ pub fn run(
             "events": events,
         })),
         Format::Table => {
+            accounting.print();
             println!(
-                "{} segments of {segment_duration} s closed over {} tracks; class of each track at its last segment:",
-                events.len(),
-                tracks.len()
+                "{} of {segment_duration} s closed over {}; class of each track at its last \
+                 segment:",
+                counted(events.len(), "segment", "segments"),
+                counted(tracks.len(), "track", "tracks")
             );
             for (n, c) in library.names.iter().zip(&counts) {
                 println!("  {n:<16} {c}");
             }
-            println!("  {:<16} {unclassified}", "unclassified");
+            println!(
+                "  {:<16} {unclassified} (too short: no segment closed with a class)",
+                "unclassified"
+            );
             println!(
                 "every segment's running profile and posterior: {}",
                 out.display()

@@ -262,6 +262,7 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
             &library,
             record,
             &crate::discover::ClassifySettings {
+                accounting: &input.accounting(&args.input),
                 seed: args.seed,
                 min_samples: args.min_samples,
                 gate: jmpp_args::model::gate_from_tail(args.gate)?,
@@ -309,6 +310,7 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
                 busy,
                 start,
                 learned_with,
+                accounting: input.accounting(&args.input),
             },
         );
     }
@@ -330,6 +332,7 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
             &input.tracks,
             &files,
             &how,
+            &input.accounting(&args.input),
             &args.out,
             args.format,
             &busy,
@@ -351,7 +354,13 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
     {
         writer.push(file, t, o, p)?;
     }
-    writer.finish(&args, &library, &scenario, &noise)
+    writer.finish(
+        &args,
+        &library,
+        &scenario,
+        &noise,
+        &input.accounting(&args.input),
+    )
 }
 
 /// `jmpp profile` with a per-step library, one track at a time: a first read counts each
@@ -407,9 +416,17 @@ fn profile_by_track(
         }
         Ok(())
     })?;
-    anyhow::ensure!(second.is_some(), "the input changed between its two reads");
+    let Some(second) = second else {
+        anyhow::bail!("the input changed between its two reads");
+    };
     flush(&mut batch, &mut writer)?;
-    writer.finish(args, library, &classifier.scenario, &classifier.noise)?;
+    writer.finish(
+        args,
+        library,
+        &classifier.scenario,
+        &classifier.noise,
+        &second.accounting(&args.input),
+    )?;
     Ok(Some(()))
 }
 
@@ -421,8 +438,7 @@ struct ProfileWriter {
     out: jmpp_args::output::OutputFile,
     names: Vec<String>,
     counts: Vec<usize>,
-    /// Tracks with no acceleration sample (one row, or all rows within 1 ms): their posterior
-    /// is the prior, so they get no class rather than the prior's argmax.
+    /// Tracks too short for a profile on any channel: they get no class and no posterior.
     unclassified: usize,
     tracks: usize,
     json_tracks: Vec<serde_json::Value>,
@@ -463,7 +479,11 @@ impl ProfileWriter {
         p: &[f64],
     ) -> anyhow::Result<()> {
         self.tracks += 1;
-        let class = if o.series.is_empty() {
+        // Too short: no channel has the samples a profile needs. The classifier still returns
+        // a posterior (from a handful of samples, confidently: 0.996 from three rows), which
+        // is no evidence of a class; the track gets neither.
+        let too_short = o.fits.iter().all(Option::is_none);
+        let class = if too_short {
             self.unclassified += 1;
             None
         } else {
@@ -471,6 +491,7 @@ impl ProfileWriter {
             self.counts[c] += 1;
             Some(self.names[c].as_str())
         };
+        let p: &[f64] = if too_short { &[] } else { p };
         let out = &mut self.out;
         write!(
             out,
@@ -480,6 +501,9 @@ impl ProfileWriter {
             o.series.len(),
             report_field(class.unwrap_or(""))
         )?;
+        if too_short {
+            write!(out, "{}", ",".repeat(self.names.len()))?;
+        }
         for v in p {
             write!(out, ",{v:?}")?;
         }
@@ -499,7 +523,7 @@ impl ProfileWriter {
         writeln!(out)?;
         self.json_tracks.push(serde_json::json!({
             "file": file, "track_id": t.id, "samples": o.series.len(),
-            "class": class, "posterior": p,
+            "class": class, "posterior": (!too_short).then_some(p),
             "profile": {"speed": o.fits[0], "heading": o.fits[1], "vertical": o.fits[2]},
         }));
         Ok(())
@@ -511,12 +535,15 @@ impl ProfileWriter {
         library: &ClassLibrary,
         scenario: &jmpp_core::sim::simulation::Scenario,
         noise: &jmpp_core::profile::acceleration::EstimationNoise,
+        accounting: &crate::input::Accounting,
     ) -> anyhow::Result<()> {
         self.out.finish()?;
         self.busy.finish_and_clear();
         let planar = scenario.dimensions == Dimensions::Planar;
         match args.format {
             Format::Json => print_json(&serde_json::json!({
+                "input": accounting.json,
+                "tracks_too_short": self.unclassified,
                 "method": args.method,
                 "interval_s": scenario.dt,
                 "observation_rate": scenario.observation_rate,
@@ -525,6 +552,7 @@ impl ProfileWriter {
                 "tracks": self.json_tracks,
             })),
             Format::Table => {
+                accounting.print();
                 println!(
                     "{} profiled with {} under {} (dt {} s, observation rate {:.2}, {}):",
                     counted(self.tracks, "track", "tracks"),
@@ -537,12 +565,16 @@ impl ProfileWriter {
                 for (n, c) in library.names.iter().zip(&self.counts) {
                     println!("  {n:<16} {c}");
                 }
-                if self.unclassified > 0 {
-                    println!(
-                        "  {:<16} {} (no acceleration sample)",
-                        "unclassified", self.unclassified
-                    );
-                }
+                println!(
+                    "  {:<16} {} (too short: under {} on every channel)",
+                    "unclassified",
+                    self.unclassified,
+                    counted(
+                        jmpp_core::profile::fit::FitOptions::default().min_samples,
+                        "acceleration sample",
+                        "acceleration samples"
+                    )
+                );
                 println!("per-track profiles and posteriors: {}", args.out.display());
             }
         }

@@ -112,19 +112,12 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
         unestimated,
         gated,
     } = writer.finish()?;
-    let skipped = input.skipped_json();
-    let (report, cleaning) = (&input.report, &input.cleaning);
+    let accounting = input.accounting(&args.input);
     busy.finish_and_clear();
     match args.format {
-        Format::Json => print_json(&serde_json::json!({
-            "files": input.files_json(),
+        Format::Json => print_json(&accounting.beside(serde_json::json!({
             "read": if by_track { "by_track" } else { "whole" },
-            "origin": input.origin.map(|o| [o.lat, o.lon, o.alt]),
             "tracks": tracks,
-            "rows": report.rows,
-            "rows_used": report.used,
-            "rows_skipped": skipped,
-            "cleaning": input.cleaning_json(),
             "gate": {
                 "rejected": gated.rejected,
                 "restarts": gated.restarts,
@@ -137,37 +130,11 @@ pub fn run(args: TrackArgs) -> anyhow::Result<()> {
             "predictions": prediction_rows,
             "predictions_file": (args.horizon > 0).then_some(&args.predictions),
             "inputs_file": args.inputs,
-        })),
+        }))),
         Format::Table => {
             let row = |label: &str, value: &dyn std::fmt::Display| println!("{label:<31}{value}");
             row("tracks", &tracks);
-            row(
-                "rows read / used",
-                &format!("{} / {}", report.rows, report.used),
-            );
-            for (k, v) in &skipped {
-                row(&format!("rows skipped ({k})"), v);
-            }
-            if let Some(o) = input.origin {
-                row(
-                    "ENU origin",
-                    &format!("{:.6}, {:.6}, {:.1} m", o.lat, o.lon, o.alt),
-                );
-            }
-            row("dropped: exact duplicates", &cleaning.exact_duplicates);
-            row("dropped: duplicate times", &cleaning.duplicate_times);
-            row(
-                if args.input.keep_repeated {
-                    "repeated positions (kept)"
-                } else {
-                    "repeated positions (missing)"
-                },
-                &cleaning.repeated_positions,
-            );
-            row(
-                &format!("splits at gaps > {} s", args.input.max_gap),
-                &cleaning.gap_splits,
-            );
+            accounting.print();
             if gate.is_some() {
                 row(
                     "gated outliers / restarts",

@@ -858,3 +858,83 @@ fn profiles_do_not_depend_on_the_other_files_in_the_run() {
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("frame of its own"));
 }
+
+/// Every mode of `jmpp profile` accounts for its input, in JSON (`input`) and in the table:
+/// rows read and used, rows skipped by reason, rows dropped by cleaning, and the tracks too
+/// short to be profiled, in words that agree with their numbers.
+#[test]
+fn every_profile_mode_accounts_for_every_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("track_id,t,x,y,z\n");
+    for k in 0..4 {
+        let (speed, turn) = if k % 2 == 0 { (5.0, 0.0) } else { (40.0, 0.05) };
+        let (mut x, mut y, mut heading) = (k as f64 * 1000.0, 0.0, k as f64);
+        for i in 0..400 {
+            heading += if (i % 60) < 20 { turn } else { 0.0 };
+            x += speed * f64::cos(heading);
+            y += speed * f64::sin(heading);
+            // A deterministic wobble of a few metres (no two fixes repeat).
+            let wobble = 3.0 * f64::sin(i as f64 * 1.7 + k as f64);
+            text += &format!(
+                "m{k},{i},{:.2},{:.2},{:.2}\n",
+                x + wobble,
+                y - wobble,
+                100.0 + wobble
+            );
+            if k == 0 && i == 100 {
+                text += &format!("m{k},{i}.0000001,{:.2},{:.2},{:.2}\n", x, y, 100.0);
+                text += "m0,oops,1,2,3\n";
+            }
+        }
+    }
+    // A track of three rows: too short for any profile.
+    text += "short,0,0,0,0\nshort,1,1,0,0\nshort,2,2,0,0\n";
+    std::fs::write(dir.path().join("obs.csv"), text).unwrap();
+    let read = 4 * 400 + 2 + 3;
+    let profile = |extra: &[&str], json: bool| {
+        let mut args = vec!["profile", "obs.csv", "--skip-bad", "-o", "p.csv"];
+        if json {
+            args.extend_from_slice(&["--format", "json"]);
+        }
+        args.extend_from_slice(extra);
+        let out = jmpp(&args, dir.path());
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out
+    };
+    let modes: [&[&str]; 4] = [
+        &["--classes", "paper"],
+        &["--online", "60"],
+        &["--discover", "--save-classes", "lib.json"],
+        &["--classes", "lib.json"],
+    ];
+    for mode in modes {
+        let v = stdout_json(&profile(mode, true));
+        let input = &v["input"];
+        assert_eq!(input["rows"], read, "{mode:?}: {input}");
+        assert_eq!(input["rows_used"], read - 1, "{mode:?}: {input}");
+        assert_eq!(input["rows_skipped"]["not_numeric"], 1, "{mode:?}: {input}");
+        assert_eq!(input["cleaning"]["duplicate_times"], 1, "{mode:?}: {input}");
+        let too_short = if mode[0] == "--online" {
+            &v["tracks_unclassified"]
+        } else {
+            &v["tracks_too_short"]
+        };
+        assert_eq!(*too_short, 1, "{mode:?}: {v}");
+        let table = String::from_utf8(profile(mode, false).stdout).unwrap();
+        assert!(
+            table.contains(&format!(
+                "rows read / used               {read} / {}",
+                read - 1
+            )) && table.contains("rows skipped (not_numeric)     1")
+                && table.contains("dropped: duplicate times       1"),
+            "{mode:?}: {table}"
+        );
+        for wrong in ["1 tracks", "1 classes", "1 segments", "1 samples"] {
+            assert!(!table.contains(wrong), "{mode:?}: '{wrong}' in {table}");
+        }
+    }
+}
