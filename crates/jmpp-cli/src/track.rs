@@ -6,7 +6,7 @@ use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::filter::tracking::{
-    estimate_track, estimate_track_gated, predict_ahead, predictor_for, GateReport, TrackEstimates,
+    estimate_track, estimate_track_gated, predict_ahead, predictor_for, GateReport,
 };
 use jmpp_core::model::linear::InputTreatment;
 use jmpp_core::model::observation::median_interval;
@@ -189,6 +189,75 @@ struct TrackRun<'a> {
 const BATCH_ROWS: usize = 200_000;
 
 impl TrackRun<'_> {
+    /// Filter (and smooth, gate, predict) one track and write its rows as text.
+    fn track_text(&self, t: &jmpp_core::model::observation::Track) -> anyhow::Result<TrackText> {
+        let TrackRun { args, model, gate } = *self;
+        let (e, gated) = match gate {
+            Some(g) => estimate_track_gated(model, &t.rows, g)?,
+            None => (
+                estimate_track(model, &t.rows, args.smooth)?,
+                GateReport::default(),
+            ),
+        };
+        let mut text = TrackText {
+            states: Vec::with_capacity(e.states.len() * 200),
+            predictions: Vec::new(),
+            inputs: Vec::new(),
+            states_written: e.states.len(),
+            predictions_written: 0,
+            unestimated: e.rows_before_first_measurement,
+            gated,
+        };
+        for (i, g) in &e.states {
+            let row = &t.rows[*i];
+            write_state_row(&mut text.states, &t.id, row.t, row.measurement.is_some(), g)?;
+        }
+        if args.horizon > 0 {
+            let predictor = predictor_for(model);
+            let step = args.step.unwrap_or_else(|| median_interval(&t.rows));
+            let mut ahead = Vec::with_capacity(args.horizon);
+            text.predictions
+                .reserve(e.states.len() * args.horizon * 200);
+            for (i, g) in &e.states {
+                let t0 = t.rows[*i].t;
+                predict_ahead(&predictor, g, step, args.horizon, &mut ahead);
+                for (k, p) in ahead.iter().enumerate() {
+                    let h = k + 1;
+                    write_prediction_row(
+                        &mut text.predictions,
+                        &t.id,
+                        t0,
+                        h,
+                        t0 + h as f64 * step,
+                        p,
+                    )?;
+                }
+                text.predictions_written += ahead.len();
+            }
+        }
+        if args.inputs.is_some() {
+            let Some(inputs) = &e.inputs else {
+                anyhow::bail!("--inputs needs --unknown-input estimated");
+            };
+            for ((i, _), a) in e.states.iter().zip(inputs) {
+                writeln!(
+                    text.inputs,
+                    "{},{},{},{},{},{},{},{},{}",
+                    report_field(&t.id),
+                    t.rows[*i].t,
+                    u8::from(a.estimated),
+                    a.input.x,
+                    a.input.y,
+                    a.input.z,
+                    a.variance.x,
+                    a.variance.y,
+                    a.variance.z
+                )?;
+            }
+        }
+        Ok(text)
+    }
+
     fn writer(&self) -> anyhow::Result<TrackWriter<'_>> {
         let args = self.args;
         let mut states = create_file(&args.out)?;
@@ -215,7 +284,6 @@ impl TrackRun<'_> {
             states,
             predictions,
             inputs,
-            buffer: Vec::with_capacity(args.horizon),
             totals: Totals::default(),
         })
     }
@@ -239,13 +307,24 @@ struct TrackWriter<'a> {
     states: jmpp_args::output::OutputFile,
     predictions: Option<jmpp_args::output::OutputFile>,
     inputs: Option<jmpp_args::output::OutputFile>,
-    buffer: Vec<jmpp_core::filter::kalman::Gaussian>,
     totals: Totals,
+}
+
+/// One track filtered, its output rows as text.
+struct TrackText {
+    states: Vec<u8>,
+    predictions: Vec<u8>,
+    inputs: Vec<u8>,
+    states_written: usize,
+    predictions_written: usize,
+    unestimated: usize,
+    gated: GateReport,
 }
 
 impl TrackWriter<'_> {
     fn push(&mut self, t: jmpp_core::model::observation::Track) -> anyhow::Result<()> {
-        self.batch_rows += t.rows.len();
+        // Text of a state and of each of its predictions is held until the batch is written.
+        self.batch_rows += t.rows.len() * (1 + self.run.args.horizon);
         self.batch.push(t);
         if self.batch_rows >= BATCH_ROWS {
             self.flush()?;
@@ -254,57 +333,25 @@ impl TrackWriter<'_> {
     }
 
     fn flush(&mut self) -> anyhow::Result<()> {
-        let TrackRun { args, model, gate } = *self.run;
-        let results: Vec<(TrackEstimates, GateReport)> =
-            self.batch
-                .par_iter()
-                .map(|t| match gate {
-                    Some(g) => estimate_track_gated(model, &t.rows, g),
-                    None => estimate_track(model, &t.rows, args.smooth)
-                        .map(|e| (e, GateReport::default())),
-                })
-                .collect::<Result<_, _>>()?;
-        let predictor = predictor_for(model);
-        for (t, (e, g)) in self.batch.iter().zip(&results) {
+        let run = self.run;
+        // Filter and format the tracks in parallel, then write their text in track order.
+        let results: Vec<TrackText> = self
+            .batch
+            .par_iter()
+            .map(|t| run.track_text(t))
+            .collect::<anyhow::Result<_>>()?;
+        for text in results {
             self.totals.tracks += 1;
-            self.totals.gated.add(g);
-            self.totals.states += e.states.len();
-            self.totals.unestimated += e.rows_before_first_measurement;
-            for (i, g) in &e.states {
-                let row = &t.rows[*i];
-                write_state_row(&mut self.states, &t.id, row.t, row.measurement.is_some(), g)?;
-            }
+            self.totals.gated.add(&text.gated);
+            self.totals.states += text.states_written;
+            self.totals.predictions += text.predictions_written;
+            self.totals.unestimated += text.unestimated;
+            self.states.write_all(&text.states)?;
             if let Some(out) = self.predictions.as_mut() {
-                let step = args.step.unwrap_or_else(|| median_interval(&t.rows));
-                for (i, g) in &e.states {
-                    let t0 = t.rows[*i].t;
-                    predict_ahead(&predictor, g, step, args.horizon, &mut self.buffer);
-                    for (k, p) in self.buffer.iter().enumerate() {
-                        let h = k + 1;
-                        write_prediction_row(out, &t.id, t0, h, t0 + h as f64 * step, p)?;
-                        self.totals.predictions += 1;
-                    }
-                }
+                out.write_all(&text.predictions)?;
             }
             if let Some(out) = self.inputs.as_mut() {
-                let Some(inputs) = &e.inputs else {
-                    anyhow::bail!("--inputs needs --unknown-input estimated");
-                };
-                for ((i, _), a) in e.states.iter().zip(inputs) {
-                    writeln!(
-                        out,
-                        "{},{},{},{},{},{},{},{},{}",
-                        report_field(&t.id),
-                        t.rows[*i].t,
-                        u8::from(a.estimated),
-                        a.input.x,
-                        a.input.y,
-                        a.input.z,
-                        a.variance.x,
-                        a.variance.y,
-                        a.variance.z
-                    )?;
-                }
+                out.write_all(&text.inputs)?;
             }
         }
         self.batch.clear();

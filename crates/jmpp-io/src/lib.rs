@@ -16,6 +16,7 @@
 //! * `mavlink`: MAVLink telemetry logs and links (feature `mavlink`);
 //! * [`feeds`]: live feeds (standard input, TCP with reconnect), each on a thread;
 //! * [`checkpoint`]: checkpoint files, written atomically, versioned;
+//! * [`float_text`]: numbers as `Display` writes them, fast (ryu);
 //! * [`csv_text`]: RFC 4180 quoting of text fields, and neutralised spreadsheet formulas;
 //! * [`read_report`]: what readers do with bad rows, and what they count;
 //! * [`received`]: what a live source has delivered so far, for progress while listening;
@@ -29,6 +30,7 @@ mod csv_records;
 pub mod csv_text;
 pub mod error;
 pub mod feeds;
+pub mod float_text;
 mod geodetic_rows;
 pub mod grouped;
 mod json_tracks;

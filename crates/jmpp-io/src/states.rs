@@ -1,9 +1,11 @@
 //! Writers for filtered states, k-step predictions and simulation truth.
 //!
-//! Numbers are written with Rust's shortest round-trip formatting, so a file read back gives
-//! the same `f64` bit for bit, and the same seed gives the same bytes.
+//! Numbers are written in their shortest round-trip digits as Rust's `Display` writes them
+//! ([`crate::float_text`]), so a file read back gives the same `f64` bit for bit, and the same
+//! seed gives the same bytes.
 
 use crate::csv_text::report_field;
+use crate::float_text::{write_f64, write_u64};
 use jmpp_core::filter::kalman::Gaussian;
 use jmpp_core::sim::simulation::{Scenario, SimulatedTrack};
 use std::io::{self, Write};
@@ -17,12 +19,20 @@ pub const PREDICTIONS_HEADER: &str =
 
 fn write_gaussian(w: &mut impl Write, g: &Gaussian) -> io::Result<()> {
     for i in 0..6 {
-        write!(w, ",{}", g.mean[i])?;
+        w.write_all(b",")?;
+        write_f64(w, g.mean[i])?;
     }
     for i in 0..6 {
-        write!(w, ",{}", g.cov[(i, i)])?;
+        w.write_all(b",")?;
+        write_f64(w, g.cov[(i, i)])?;
     }
-    writeln!(w)
+    w.write_all(b"\n")
+}
+
+/// The track id field, quoted and neutralised as [`report_field`] does, and the comma after it.
+fn write_id(w: &mut impl Write, track_id: &str) -> io::Result<()> {
+    w.write_all(report_field(track_id).as_bytes())?;
+    w.write_all(b",")
 }
 
 /// Write one filtered (or smoothed) state row.
@@ -33,7 +43,9 @@ pub fn write_state_row(
     observed: bool,
     g: &Gaussian,
 ) -> io::Result<()> {
-    write!(w, "{},{t},{}", report_field(track_id), u8::from(observed))?;
+    write_id(w, track_id)?;
+    write_f64(w, t)?;
+    w.write_all(if observed { b",1" } else { b",0" })?;
     write_gaussian(w, g)
 }
 
@@ -46,7 +58,12 @@ pub fn write_prediction_row(
     t_pred: f64,
     g: &Gaussian,
 ) -> io::Result<()> {
-    write!(w, "{},{t},{horizon},{t_pred}", report_field(track_id))?;
+    write_id(w, track_id)?;
+    write_f64(w, t)?;
+    w.write_all(b",")?;
+    write_u64(w, horizon as u64)?;
+    w.write_all(b",")?;
+    write_f64(w, t_pred)?;
     write_gaussian(w, g)
 }
 
