@@ -20,7 +20,8 @@ pub struct InputArgs {
     /// `track_id,t,lat,lon[,alt_m],...` (empty alt_m for 2D), OpenSky state vectors
     /// (`time,icao24,lat,lon,…,geoaltitude,lastposupdate`), the traffic library's columns
     /// (`timestamp,icao24,latitude,longitude,altitude`, feet) or MarineCadastre AIS
-    /// (`MMSI,BaseDateTime,LAT,LON,…`); readsb `trace_full` JSON; jet1090 JSON lines; ADS-B
+    /// (`MMSI,BaseDateTime,LAT,LON,…`), and Parquet files of those columns (the traffic
+    /// library's format); readsb `trace_full` JSON; jet1090 JSON lines; ADS-B
     /// (SBS-1 text, Beast binary, AVR hex); MAVLink `.tlog`; or a live source
     /// `tcp://HOST:PORT` (dump1090/readsb: Beast 30005, AVR 30002, SBS-1 30003). Several
     /// inputs share one ENU frame (`jmpp profile`: each track has its own).

@@ -53,8 +53,8 @@ fn overlong_line(path: &Path, line: u64) -> InputError {
 pub const READABLE: &str = "jmpp reads observation CSV (track_id,t,x,y,z in a local \
      East-North-Up frame); geodetic CSV (WGS-84) as track_id,t,lat,lon[,alt_m], OpenSky state \
      vectors (time,icao24,lat,lon,…), the traffic library's columns (timestamp,icao24,latitude,\
-     longitude,altitude) or MarineCadastre AIS (MMSI,BaseDateTime,LAT,LON,…); readsb trace \
-     JSON (trace_full) and jet1090 JSON lines; ADS-B as SBS-1, AVR or Beast; and MAVLink .tlog \
+     longitude,altitude) or MarineCadastre AIS (MMSI,BaseDateTime,LAT,LON,…), and Parquet \
+     files of the same columns; readsb trace JSON (trace_full) and jet1090 JSON lines; ADS-B as SBS-1, AVR or Beast; and MAVLink .tlog \
      logs; each gzipped or not, told apart by content";
 
 /// The index of column `name`; `expected` describes the format in the error.

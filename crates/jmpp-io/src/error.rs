@@ -46,6 +46,9 @@ pub enum Problem {
     ImpossibleSpeed,
     /// A line of a JSON-lines file that is not a JSON object.
     NotJson,
+    /// A file that starts as Parquet but cannot be read as a flat Parquet table (or Parquet
+    /// input in a build without the `parquet` feature).
+    NotParquet,
     /// A line longer than the readers' bound (64 KiB): skipped up to its end.
     LineTooLong,
     /// A text line that is not UTF-8.
@@ -72,6 +75,7 @@ impl Problem {
             Problem::PositionUnresolved => "position_unresolved",
             Problem::ImpossibleSpeed => "impossible_speed",
             Problem::NotJson => "not_json",
+            Problem::NotParquet => "not_parquet",
             Problem::LineTooLong => "line_too_long",
             Problem::NotUtf8 => "not_utf8",
         }

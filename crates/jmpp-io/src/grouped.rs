@@ -49,7 +49,10 @@ fn csv_kind(path: &Path) -> Result<Option<bool>, InputError> {
     let head = reader
         .fill_buf()
         .map_err(|e| InputError::new(path, None, None, crate::error::Problem::Io, e.to_string()))?;
-    if crate::adsb::AdsbFormat::sniff(head).is_some() || crate::json_tracks::looks_like_json(head) {
+    if crate::adsb::AdsbFormat::sniff(head).is_some()
+        || crate::json_tracks::looks_like_json(head)
+        || crate::parquet_tracks::looks_like_parquet(head)
+    {
         return Ok(None);
     }
     let end = head.iter().position(|&b| b == b'\n').unwrap_or(head.len());

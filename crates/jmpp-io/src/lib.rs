@@ -39,6 +39,7 @@ pub mod library;
 pub mod mavlink;
 pub mod mobility_trace;
 pub mod observations;
+mod parquet_tracks;
 pub mod read_report;
 pub mod received;
 pub mod scenario;

@@ -296,6 +296,13 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
             per_file.push(FileTracks::geodetic(raw));
             continue;
         }
+        if crate::parquet_tracks::looks_like_parquet(head) {
+            let text = crate::parquet_tracks::parquet_as_csv(path)?;
+            let (raw, report) = read_geodetic(std::io::Cursor::new(text), path, options.bad_rows)?;
+            set.files.push((path.clone(), report));
+            per_file.push(FileTracks::geodetic(raw));
+            continue;
+        }
         if crate::json_tracks::looks_like_json(head) {
             let mut text = String::new();
             reader
