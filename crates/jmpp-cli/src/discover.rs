@@ -85,7 +85,7 @@ pub fn run(
     settings: &DiscoverArgs,
 ) -> anyhow::Result<()> {
     let start_saved = settings.start.as_ref().map(|(l, r)| (l, r.saved_classes()));
-    let found = discover(
+    let mut found = discover(
         tracks,
         model,
         base,
@@ -97,15 +97,6 @@ pub fn run(
         },
         start_saved.as_ref().map(|(l, s)| (*l, s)),
     )?;
-    let classes = found.names.len();
-    let names = &found.names;
-    let sizes = &found.sizes;
-    let origin = &found.origin;
-    let class_surface = &found.surface;
-    let profiles = &found.profiles;
-    let gated = found.gated;
-    let used = &found.used;
-    let points = &found.points;
     let mut record = DiscoveryRecord::new(
         found.saved.clone(),
         serde_json::json!({
@@ -115,17 +106,6 @@ pub fn run(
         }),
     );
     record.learned_with = Some(settings.learned_with.clone());
-    let unseen = &found.unseen;
-    if let Some(path) = &settings.save_classes {
-        let mut f = create_file(path)?;
-        writeln!(
-            f,
-            "{}",
-            jmpp_io::library::library_to_json(&found.library, Some(&record))
-        )?;
-        f.finish()?;
-    }
-
     let label = |t: &Track| -> Option<String> {
         let col = settings.truth_column.as_ref()?;
         t.attributes
@@ -149,6 +129,30 @@ pub fn run(
             &settings.score_labels,
         )
     });
+    // Classes named after their members' labels, where a truth column gives them.
+    if let Some(s) = &scores {
+        found.name_by_labels(&s.members);
+    }
+    let classes = found.names.len();
+    let names = &found.names;
+    let sizes = &found.sizes;
+    let origin = &found.origin;
+    let class_surface = &found.surface;
+    let profiles = &found.profiles;
+    let gated = found.gated;
+    let used = &found.used;
+    let points = &found.points;
+    let unseen = &found.unseen;
+    if let Some(path) = &settings.save_classes {
+        let mut f = create_file(path)?;
+        writeln!(
+            f,
+            "{}",
+            jmpp_io::library::library_to_json(&found.library, Some(&record))
+        )?;
+        f.finish()?;
+    }
+
     let members = scores
         .as_ref()
         .map_or_else(|| vec![BTreeMap::new(); classes], |s| s.members.clone());

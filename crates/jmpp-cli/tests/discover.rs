@@ -106,8 +106,15 @@ fn discovers_two_movers_and_saves_a_library_that_loads() {
     }
     let classes = v["classes"].as_array().unwrap();
     assert!(classes.len() >= 2);
+    // Each class holds one kind and is named after it ("ship", "plane", then "ship 2", …).
     for c in classes {
-        assert!(c["members"].as_object().unwrap().len() == 1, "{c}");
+        let members = c["members"].as_object().unwrap();
+        assert!(members.len() == 1, "{c}");
+        let kind = members.keys().next().unwrap();
+        assert!(
+            c["name"].as_str().unwrap().starts_with(kind.as_str()),
+            "{c}"
+        );
     }
     for svg in ["map.svg", "scatter.svg"] {
         assert!(std::fs::read_to_string(dir.path().join(svg))

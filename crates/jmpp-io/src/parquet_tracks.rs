@@ -155,9 +155,8 @@ fn seconds(count: i64, scale: f64) -> f64 {
 }
 
 #[cfg(all(test, feature = "parquet"))]
-mod tests {
+pub(crate) mod tests {
     use super::*;
-    use crate::tracks::{read_tracks, ReadOptions};
     use parquet::basic::Compression;
     use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
     use parquet::file::properties::WriterProperties;
@@ -166,7 +165,7 @@ mod tests {
 
     /// The `traffic` library's table as pandas writes it (nanosecond UTC timestamps, snappy
     /// pages): two aircraft, one row without altitude, a callsign missing.
-    fn write_traffic_parquet(path: &Path) {
+    pub(crate) fn write_traffic_parquet(path: &Path) {
         let schema = Arc::new(
             parquet::schema::parser::parse_message_type(
                 "message schema {
@@ -237,39 +236,19 @@ mod tests {
         writer.close().unwrap();
     }
 
-    /// A Parquet file and the CSV of the same table give the same tracks, bit for bit.
+    /// The table as CSV text (`crate::tracks` reads it as that CSV's tracks).
+    pub(crate) const TRAFFIC_CSV: &str = "timestamp,icao24,callsign,latitude,longitude,altitude\n\
+         1656676800,39b415,AFR1,48,2,10000\n\
+         1656676801.5,39b415,AFR1,48.001,2,10025\n\
+         1656676800,4ca7b4,,52,4,30000\n\
+         1656676802,4ca7b4,,52.01,4,\n";
+
     #[test]
-    fn a_parquet_table_reads_as_its_csv() {
+    fn a_parquet_table_is_its_csv_text() {
         let dir = tempfile::tempdir().unwrap();
         let parquet = dir.path().join("flights.parquet");
         write_traffic_parquet(&parquet);
-        let csv = dir.path().join("flights.csv");
-        std::fs::write(
-            &csv,
-            "timestamp,icao24,callsign,latitude,longitude,altitude\n\
-             1656676800,39b415,AFR1,48,2,10000\n\
-             1656676801.5,39b415,AFR1,48.001,2,10025\n\
-             1656676800,4ca7b4,,52,4,30000\n\
-             1656676802,4ca7b4,,52.01,4,\n",
-        )
-        .unwrap();
-        assert_eq!(
-            parquet_as_csv(&parquet).unwrap(),
-            std::fs::read_to_string(&csv).unwrap()
-        );
-        let from_parquet = read_tracks(&[parquet], &ReadOptions::default()).unwrap();
-        let from_csv = read_tracks(&[csv], &ReadOptions::default()).unwrap();
-        assert_eq!(from_parquet.tracks, from_csv.tracks);
-        assert_eq!(from_parquet.tracks.len(), 2);
-        let second = &from_parquet.tracks[1];
-        assert_eq!(second.rows[1].t, 1_656_676_802.0);
-        // Bytes that only start like Parquet are an error naming the file.
-        let broken = dir.path().join("broken.parquet");
-        std::fs::write(&broken, b"PAR1 and nothing else").unwrap();
-        let e = read_tracks(&[broken], &ReadOptions::default())
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("broken.parquet") && e.contains("Parquet"), "{e}");
+        assert_eq!(parquet_as_csv(&parquet).unwrap(), TRAFFIC_CSV);
     }
 
     #[test]

@@ -875,6 +875,30 @@ STA,,5,179,400AE7,10103,2019/05/24,10:00:03.000,2019/05/24,10:00:03.000,RM
         assert_eq!(r.skipped.get(&Problem::NotNumeric), Some(&1));
     }
 
+    /// A Parquet file and the CSV of the same table give the same tracks, bit for bit; bytes
+    /// that only start like Parquet are an error naming the file.
+    #[cfg(feature = "parquet")]
+    #[test]
+    fn a_parquet_table_reads_as_its_csv() {
+        use crate::parquet_tracks::tests::{write_traffic_parquet, TRAFFIC_CSV};
+        let dir = tempfile::tempdir().unwrap();
+        let parquet = dir.path().join("flights.parquet");
+        write_traffic_parquet(&parquet);
+        let csv = dir.path().join("flights.csv");
+        std::fs::write(&csv, TRAFFIC_CSV).unwrap();
+        let from_parquet = read_tracks(&[parquet], &ReadOptions::default()).unwrap();
+        let from_csv = read_tracks(&[csv], &ReadOptions::default()).unwrap();
+        assert_eq!(from_parquet.tracks, from_csv.tracks);
+        assert_eq!(from_parquet.tracks.len(), 2);
+        assert_eq!(from_parquet.tracks[1].rows[1].t, 1_656_676_802.0);
+        let broken = dir.path().join("broken.parquet");
+        std::fs::write(&broken, b"PAR1 and nothing else").unwrap();
+        let e = read_tracks(&[broken], &ReadOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("broken.parquet") && e.contains("Parquet"), "{e}");
+    }
+
     /// The recorded layouts people have read as jmpp's own: OpenSky state vectors (position
     /// time `lastposupdate`, GNSS height in metres), the traffic library's columns (ISO times
     /// with an offset, feet, `flight_id` as the track), MarineCadastre AIS (per-vessel rows

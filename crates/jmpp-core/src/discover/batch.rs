@@ -263,6 +263,37 @@ impl Discovery {
     pub fn class_of(&self, i: usize) -> Option<usize> {
         self.used.binary_search(&i).ok().map(|k| self.assignment[k])
     }
+
+    /// Name each new class (not matched to a starting library's) after the most common label
+    /// among its `members` (per class, counts by label, e.g. [`LabelScores::members`]): the
+    /// first in label order on a tie, with ` 2`, ` 3`, … where a name is taken already. A
+    /// class without labelled members keeps its `discovered N`. The saved library carries the
+    /// names, so that it classifies new data by kind.
+    pub fn name_by_labels(&mut self, members: &[BTreeMap<String, usize>]) {
+        for c in 0..self.names.len() {
+            if self.origin[c].is_some() {
+                continue;
+            }
+            let Some((label, _)) = members.get(c).into_iter().flatten().fold(
+                None::<(&String, usize)>,
+                |best, (l, &n)| match best {
+                    Some((_, m)) if m >= n => best,
+                    _ => Some((l, n)),
+                },
+            ) else {
+                continue;
+            };
+            let taken = |name: &str, names: &[String]| names.iter().any(|n| n == name);
+            let mut name = label.clone();
+            let mut k = 2;
+            while taken(&name, &self.names) {
+                name = format!("{label} {k}");
+                k += 1;
+            }
+            self.names[c] = name.clone();
+            self.library.names[c] = name;
+        }
+    }
 }
 
 /// Discover classes among `tracks` (cleaned, in one frame each), optionally starting from a
