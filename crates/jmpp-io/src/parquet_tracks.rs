@@ -89,12 +89,19 @@ pub(crate) fn parquet_as_csv(path: &Path) -> Result<String, InputError> {
         .map_err(|e| error(Problem::NotParquet, e.to_string()))?;
     for (k, row) in rows.enumerate() {
         let row = row.map_err(|e| {
+            let e = e.to_string();
+            // The codecs built in are snappy and gzip (pandas and traffic write snappy).
+            let codec = if e.contains("Disabled feature") {
+                "; jmpp reads Parquet pages compressed with snappy or gzip, or uncompressed"
+            } else {
+                ""
+            };
             InputError::new(
                 path,
                 Some(k as u64 + 2),
                 None,
                 Problem::NotParquet,
-                format!("row {}: {e}", k + 1),
+                format!("row {}: {e}{codec}", k + 1),
             )
         })?;
         for (i, (_, field)) in row.get_column_iter().enumerate() {
