@@ -90,9 +90,9 @@ pub(crate) fn parquet_as_csv(path: &Path) -> Result<String, InputError> {
     for (k, row) in rows.enumerate() {
         let row = row.map_err(|e| {
             let e = e.to_string();
-            // The codecs built in are snappy and gzip (pandas and traffic write snappy).
+            // The codecs built in: snappy (pandas, traffic), zstd (polars) and gzip.
             let codec = if e.contains("Disabled feature") {
-                "; jmpp reads Parquet pages compressed with snappy or gzip, or uncompressed"
+                "; jmpp reads Parquet pages compressed with snappy, zstd or gzip, or uncompressed"
             } else {
                 ""
             };
@@ -173,6 +173,11 @@ pub(crate) mod tests {
     /// The `traffic` library's table as pandas writes it (nanosecond UTC timestamps, snappy
     /// pages): two aircraft, one row without altitude, a callsign missing.
     pub(crate) fn write_traffic_parquet(path: &Path) {
+        write_traffic_parquet_with(path, Compression::SNAPPY)
+    }
+
+    /// The same table with pages compressed by `compression`.
+    fn write_traffic_parquet_with(path: &Path, compression: Compression) {
         let schema = Arc::new(
             parquet::schema::parser::parse_message_type(
                 "message schema {
@@ -188,7 +193,7 @@ pub(crate) mod tests {
         );
         let properties = Arc::new(
             WriterProperties::builder()
-                .set_compression(Compression::SNAPPY)
+                .set_compression(compression)
                 .build(),
         );
         let file = std::fs::File::create(path).unwrap();
@@ -250,12 +255,24 @@ pub(crate) mod tests {
          1656676800,4ca7b4,,52,4,30000\n\
          1656676802,4ca7b4,,52.01,4,\n";
 
+    /// With pages in every codec read (snappy, zstd, gzip, none).
     #[test]
     fn a_parquet_table_is_its_csv_text() {
         let dir = tempfile::tempdir().unwrap();
         let parquet = dir.path().join("flights.parquet");
-        write_traffic_parquet(&parquet);
-        assert_eq!(parquet_as_csv(&parquet).unwrap(), TRAFFIC_CSV);
+        for compression in [
+            Compression::SNAPPY,
+            Compression::ZSTD(Default::default()),
+            Compression::GZIP(Default::default()),
+            Compression::UNCOMPRESSED,
+        ] {
+            write_traffic_parquet_with(&parquet, compression);
+            assert_eq!(
+                parquet_as_csv(&parquet).unwrap(),
+                TRAFFIC_CSV,
+                "{compression:?}"
+            );
+        }
     }
 
     #[test]
