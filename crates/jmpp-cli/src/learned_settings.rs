@@ -160,28 +160,43 @@ pub fn apply(
     Ok(())
 }
 
+/// [`apply`] the record of a discovered library file `library`, or say on stderr that a file
+/// from before version 3 records none and this run's settings apply.
+pub fn apply_record(
+    learned: Option<&LearnedWith>,
+    library: &str,
+    given: &GivenOptions,
+    run: RunSettingsMut,
+) -> anyhow::Result<()> {
+    match learned {
+        Some(learned) => apply(learned, library, given, run),
+        None => {
+            eprintln!(
+                "{library}: the file does not record the settings its classes were learned \
+                 with (library format version 2 or older); this run's settings apply"
+            );
+            Ok(())
+        }
+    }
+}
+
 /// A value as the command line writes it.
 trait AsOption {
     fn as_option(&self) -> String;
 }
 
-impl AsOption for f64 {
-    fn as_option(&self) -> String {
-        self.to_string()
-    }
+/// Numbers as `Display` writes them.
+macro_rules! displayed_as_option {
+    ($($t:ty),*) => {$(
+        impl AsOption for $t {
+            fn as_option(&self) -> String {
+                self.to_string()
+            }
+        }
+    )*};
 }
 
-impl AsOption for usize {
-    fn as_option(&self) -> String {
-        self.to_string()
-    }
-}
-
-impl AsOption for u64 {
-    fn as_option(&self) -> String {
-        self.to_string()
-    }
-}
+displayed_as_option!(f64, usize, u64);
 
 impl AsOption for bool {
     fn as_option(&self) -> String {
@@ -261,8 +276,8 @@ mod tests {
         )
     }
 
-    fn learned_by(args: &[&str]) -> LearnedWith {
-        let (c, _) = parse(args);
+    /// What a library learned with `c`'s settings records.
+    fn recorded(c: &Cli) -> LearnedWith {
         record(&RunSettings {
             model: &c.model,
             gate: c.gate,
@@ -273,14 +288,24 @@ mod tests {
         })
     }
 
-    fn apply_to(c: &mut Cli, learned: &LearnedWith, given: &GivenOptions) -> anyhow::Result<()> {
+    fn learned_by(args: &[&str]) -> LearnedWith {
+        recorded(&parse(args).0)
+    }
+
+    /// [`apply`] to `c`, as a command with a gate (`with_gate`) or without.
+    fn apply_to(
+        c: &mut Cli,
+        learned: &LearnedWith,
+        given: &GivenOptions,
+        with_gate: bool,
+    ) -> anyhow::Result<()> {
         apply(
             learned,
             "lib.json",
             given,
             RunSettingsMut {
                 model: &mut c.model,
-                gate: Some(&mut c.gate),
+                gate: with_gate.then_some(&mut c.gate),
                 min_samples: &mut c.min_samples,
                 max_gap: &mut c.max_gap,
                 keep_repeated: &mut c.keep_repeated,
@@ -303,34 +328,16 @@ mod tests {
             "7",
         ]);
         let (mut c, given) = parse(&[]);
-        apply_to(&mut c, &learned, &given).unwrap();
+        apply_to(&mut c, &learned, &given, true).unwrap();
         assert_eq!(c.model.measurement_noise, 100.0);
         assert_eq!(c.gate, Some(0.001));
         assert!(c.keep_repeated);
         assert_eq!(c.seed, 7);
-        assert_eq!(
-            learned_by(&[
-                "--measurement-noise",
-                "100",
-                "--gate",
-                "0.001",
-                "--keep-repeated",
-                "--seed",
-                "7"
-            ]),
-            record(&RunSettings {
-                model: &c.model,
-                gate: c.gate,
-                min_samples: c.min_samples,
-                max_gap: c.max_gap,
-                keep_repeated: c.keep_repeated,
-                seed: c.seed,
-            })
-        );
+        assert_eq!(recorded(&c), learned);
         let (mut same, given) = parse(&["--measurement-noise", "100"]);
-        apply_to(&mut same, &learned, &given).unwrap();
+        apply_to(&mut same, &learned, &given, true).unwrap();
         let (mut other, given) = parse(&["--measurement-noise", "1"]);
-        let e = apply_to(&mut other, &learned, &given)
+        let e = apply_to(&mut other, &learned, &given, true)
             .unwrap_err()
             .to_string();
         assert!(
@@ -339,7 +346,7 @@ mod tests {
             "{e}"
         );
         let (mut other, given) = parse(&["--gate", "0.01"]);
-        let e = apply_to(&mut other, &learned, &given)
+        let e = apply_to(&mut other, &learned, &given, true)
             .unwrap_err()
             .to_string();
         assert!(e.contains("--gate: 0.01 conflicts"), "{e}");
@@ -351,25 +358,15 @@ mod tests {
     fn what_cannot_be_applied_is_refused() {
         let learned = learned_by(&["--gate", "0.001"]);
         let (mut c, given) = parse(&[]);
-        let e = apply(
-            &learned,
-            "lib.json",
-            &given,
-            RunSettingsMut {
-                model: &mut c.model,
-                gate: None,
-                min_samples: &mut c.min_samples,
-                max_gap: &mut c.max_gap,
-                keep_repeated: &mut c.keep_repeated,
-                seed: &mut c.seed,
-            },
-        )
-        .unwrap_err()
-        .to_string();
+        let e = apply_to(&mut c, &learned, &given, false)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("learned with --gate 0.001"), "{e}");
         let mut old = learned_by(&[]);
         old.profile_spacing_s = 5.0;
-        let e = apply_to(&mut c, &old, &given).unwrap_err().to_string();
+        let e = apply_to(&mut c, &old, &given, true)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("learn the classes again"), "{e}");
     }
 }

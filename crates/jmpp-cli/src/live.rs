@@ -658,25 +658,19 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
     // A discovered library classifies under the settings it was learned with.
     let mut applied = args.clone();
     if let (Some(path), Some((_, Some(record)))) = (&args.classes, &library_file) {
-        match &record.learned_with {
-            Some(learned) => crate::learned_settings::apply(
-                learned,
-                path,
-                &args.given,
-                crate::learned_settings::RunSettingsMut {
-                    model: &mut applied.model,
-                    gate: None,
-                    min_samples: &mut applied.min_samples,
-                    max_gap: &mut applied.max_gap,
-                    keep_repeated: &mut applied.keep_repeated,
-                    seed: &mut applied.seed,
-                },
-            )?,
-            None => eprintln!(
-                "{path}: the file does not record the settings its classes were learned with \
-                 (library format version 2 or older); this run's settings apply"
-            ),
-        }
+        crate::learned_settings::apply_record(
+            record.learned_with.as_ref(),
+            path,
+            &args.given,
+            crate::learned_settings::RunSettingsMut {
+                model: &mut applied.model,
+                gate: None,
+                min_samples: &mut applied.min_samples,
+                max_gap: &mut applied.max_gap,
+                keep_repeated: &mut applied.keep_repeated,
+                seed: &mut applied.seed,
+            },
+        )?;
     }
     let args = &applied;
     let model = args.model.model()?;

@@ -173,9 +173,9 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
     );
     // A discovered library classifies (or starts a discovery) under the settings it was
     // learned with.
-    match record.as_ref().map(|r| &r.learned_with) {
-        Some(Some(learned)) => crate::learned_settings::apply(
-            learned,
+    if let Some(record) = &record {
+        crate::learned_settings::apply_record(
+            record.learned_with.as_ref(),
             &args.classes,
             &args.given,
             RunSettingsMut {
@@ -186,13 +186,7 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
                 keep_repeated: &mut args.input.keep_repeated,
                 seed: &mut args.seed,
             },
-        )?,
-        Some(None) => eprintln!(
-            "{}: the file does not record the settings its classes were learned with (library \
-             format version 2 or older); this run's settings apply",
-            args.classes
-        ),
-        None => {}
+        )?;
     }
     if args.discover || record.is_some() {
         anyhow::ensure!(

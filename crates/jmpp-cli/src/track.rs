@@ -207,33 +207,18 @@ impl TrackRun<'_> {
             predictions_written: 0,
             unestimated: e.rows_before_first_measurement,
             gated,
+            deferred: None,
         };
         for (i, g) in &e.states {
             let row = &t.rows[*i];
             write_state_row(&mut text.states, &t.id, row.t, row.measurement.is_some(), g)?;
         }
-        if args.horizon > 0 {
-            let predictor = predictor_for(model);
-            let step = args.step.unwrap_or_else(|| median_interval(&t.rows));
-            let mut ahead = Vec::with_capacity(args.horizon);
-            text.predictions
-                .reserve(e.states.len() * args.horizon * 200);
-            for (i, g) in &e.states {
-                let t0 = t.rows[*i].t;
-                predict_ahead(&predictor, g, step, args.horizon, &mut ahead);
-                for (k, p) in ahead.iter().enumerate() {
-                    let h = k + 1;
-                    write_prediction_row(
-                        &mut text.predictions,
-                        &t.id,
-                        t0,
-                        h,
-                        t0 + h as f64 * step,
-                        p,
-                    )?;
-                }
-                text.predictions_written += ahead.len();
-            }
+        // A track with more prediction rows than a batch holds (a long track, a long
+        // horizon) has them written straight to the file, keeping memory bounded.
+        let defer = e.states.len() * args.horizon > BATCH_ROWS;
+        if args.horizon > 0 && !defer {
+            text.predictions_written =
+                self.write_predictions(&mut text.predictions, t, &e.states)?;
         }
         if args.inputs.is_some() {
             let Some(inputs) = &e.inputs else {
@@ -255,7 +240,34 @@ impl TrackRun<'_> {
                 )?;
             }
         }
+        if defer {
+            text.deferred = Some(e.states);
+        }
         Ok(text)
+    }
+
+    /// Write the `--horizon` predictions from every state of track `t`; how many rows.
+    fn write_predictions(
+        &self,
+        out: &mut impl Write,
+        t: &jmpp_core::model::observation::Track,
+        states: &[(usize, jmpp_core::filter::kalman::Gaussian)],
+    ) -> anyhow::Result<usize> {
+        let args = self.args;
+        let predictor = predictor_for(self.model);
+        let step = args.step.unwrap_or_else(|| median_interval(&t.rows));
+        let mut ahead = Vec::with_capacity(args.horizon);
+        let mut written = 0;
+        for (i, g) in states {
+            let t0 = t.rows[*i].t;
+            predict_ahead(&predictor, g, step, args.horizon, &mut ahead);
+            for (k, p) in ahead.iter().enumerate() {
+                let h = k + 1;
+                write_prediction_row(out, &t.id, t0, h, t0 + h as f64 * step, p)?;
+            }
+            written += ahead.len();
+        }
+        Ok(written)
     }
 
     fn writer(&self) -> anyhow::Result<TrackWriter<'_>> {
@@ -319,6 +331,9 @@ struct TrackText {
     predictions_written: usize,
     unestimated: usize,
     gated: GateReport,
+    /// The states whose predictions are too many to hold as text: predicted and written
+    /// when the batch is.
+    deferred: Option<Vec<(usize, jmpp_core::filter::kalman::Gaussian)>>,
 }
 
 impl TrackWriter<'_> {
@@ -340,7 +355,7 @@ impl TrackWriter<'_> {
             .par_iter()
             .map(|t| run.track_text(t))
             .collect::<anyhow::Result<_>>()?;
-        for text in results {
+        for (t, text) in self.batch.iter().zip(results) {
             self.totals.tracks += 1;
             self.totals.gated.add(&text.gated);
             self.totals.states += text.states_written;
@@ -349,6 +364,9 @@ impl TrackWriter<'_> {
             self.states.write_all(&text.states)?;
             if let Some(out) = self.predictions.as_mut() {
                 out.write_all(&text.predictions)?;
+                if let Some(states) = &text.deferred {
+                    self.totals.predictions += run.write_predictions(out, t, states)?;
+                }
             }
             if let Some(out) = self.inputs.as_mut() {
                 out.write_all(&text.inputs)?;

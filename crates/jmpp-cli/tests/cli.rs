@@ -938,3 +938,43 @@ fn every_profile_mode_accounts_for_every_row() {
         }
     }
 }
+
+/// A track whose predictions are more than a batch holds (300 states × 700 steps) has them
+/// written straight to the file: the same rows as those held in memory (horizon 600, each
+/// step's prediction independent of the horizon).
+#[test]
+fn predictions_written_straight_to_the_file_are_those_held_in_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("track_id,t,x,y,z\n");
+    for i in 0..300 {
+        text += &format!("a,{i},{},{},100\n", i as f64 * 10.0, (i as f64 * 0.1).sin());
+    }
+    std::fs::write(dir.path().join("obs.csv"), text).unwrap();
+    let predict = |horizon: &str, out: &str| {
+        let o = jmpp(
+            &[
+                "track",
+                "obs.csv",
+                "--horizon",
+                horizon,
+                "--predictions",
+                out,
+            ],
+            dir.path(),
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(dir.path().join(out)).unwrap()
+    };
+    let held = predict("600", "p600.csv");
+    let straight = predict("700", "p700.csv");
+    assert_eq!(straight.lines().count(), 1 + 300 * 700);
+    let cut: Vec<&str> = straight
+        .lines()
+        .filter(|l| {
+            l.split(',')
+                .nth(2)
+                .is_none_or(|h| h.parse::<usize>().is_ok_and(|h| h <= 600) || h == "horizon")
+        })
+        .collect();
+    assert_eq!(cut, held.lines().collect::<Vec<_>>());
+}

@@ -66,41 +66,21 @@ pub fn write_f64(w: &mut impl Write, v: f64) -> io::Result<()> {
     if (1e-4..1e15).contains(&v.abs()) || !text.contains(&b'e') {
         return w.write_all(text.strip_suffix(b".0").unwrap_or(text));
     }
-    // With one (large and small magnitudes): `-`, digits with one `.`, `e` and a signed
-    // exponent. Read off the significant digits and where the decimal point falls.
+    // With one (large and small magnitudes): `-`, then `d[.ddd]e±x` with `d` not 0. Read off
+    // the significant digits; the decimal point falls after the first, moved by the exponent.
     let (negative, text) = match text.split_first() {
         Some((b'-', rest)) => (true, rest),
         _ => (false, text),
     };
+    let e = text
+        .iter()
+        .position(|&b| b == b'e')
+        .expect("zmij writes an exponent outside [1e-5, 1e16)");
     let mut digits = [0u8; 24];
-    let (mut n, mut point, mut seen_point) = (0usize, 0i32, false);
-    let mut exponent = 0i32;
-    let mut i = 0;
-    while i < text.len() {
-        match text[i] {
-            b'.' => seen_point = true,
-            b'e' => {
-                exponent = parse_exponent(&text[i + 1..]);
-                break;
-            }
-            d => {
-                // Leading zeros are not significant: they only move the point.
-                if n == 0 && d == b'0' {
-                    if !seen_point {
-                        // "0" before the point: no digit, no shift.
-                    } else {
-                        point -= 1;
-                    }
-                } else {
-                    digits[n] = d;
-                    n += 1;
-                    if !seen_point {
-                        point += 1;
-                    }
-                }
-            }
-        }
-        i += 1;
+    let mut n = 0;
+    for &d in text[..e].iter().filter(|&&d| d != b'.') {
+        digits[n] = d;
+        n += 1;
     }
     while n > 0 && digits[n - 1] == b'0' {
         n -= 1;
@@ -108,10 +88,7 @@ pub fn write_f64(w: &mut impl Write, v: f64) -> io::Result<()> {
     if negative {
         w.write_all(b"-")?;
     }
-    if n == 0 {
-        return w.write_all(b"0");
-    }
-    let point = point + exponent;
+    let point = 1 + parse_exponent(&text[e + 1..]);
     let digits = &digits[..n];
     if point <= 0 {
         w.write_all(b"0.")?;

@@ -274,13 +274,13 @@ impl Discovery {
             if self.origin[c].is_some() {
                 continue;
             }
-            let Some((label, _)) = members.get(c).into_iter().flatten().fold(
-                None::<(&String, usize)>,
-                |best, (l, &n)| match best {
-                    Some((_, m)) if m >= n => best,
-                    _ => Some((l, n)),
-                },
-            ) else {
+            // The most members; on a tie the first label (labels compared in reverse).
+            let Some((label, _)) = members
+                .get(c)
+                .into_iter()
+                .flatten()
+                .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)))
+            else {
                 continue;
             };
             let taken = |name: &str, names: &[String]| names.iter().any(|n| n == name);
