@@ -38,6 +38,22 @@ fn fig10_reports_every_segment_of_every_length() {
             assert!(m.is_finite() && m >= 0.0, "{r}");
         }
         assert!(r["classes_found"].as_f64().unwrap() >= 1.0);
+        // Beside the ratio: how many channel priors the data identify (of at most 9), and the
+        // ratio over those alone (null when none is).
+        for (ratio, count) in [
+            ("mse_ratio_identified", "identified_priors"),
+            (
+                "mse_ratio_true_states_identified",
+                "true_states_identified_priors",
+            ),
+        ] {
+            let k = r[count].as_f64().unwrap();
+            assert!((0.0..=9.0).contains(&k), "{r}");
+            assert!(
+                r[ratio].is_null() || r[ratio].as_f64().unwrap() >= 0.0,
+                "{r}"
+            );
+        }
         // The floor uses the objects' true profiles: the same whatever the segments.
         assert_eq!(
             r["mse_ratio_true_profiles"],
@@ -57,6 +73,7 @@ fn fig10_reports_every_segment_of_every_length() {
     for c in components {
         assert_eq!(c["truth"].as_array().unwrap().len(), 6);
         assert!(c["ln_likelihood_gap"].as_f64().unwrap().is_finite(), "{c}");
+        assert!(c["identified"].is_boolean(), "{c}");
     }
     for f in ["fig10.csv", "fig10.svg"] {
         assert!(dir.path().join("jmpp-reproduce").join(f).exists());

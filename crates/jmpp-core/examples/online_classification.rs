@@ -26,6 +26,7 @@ fn main() {
         noise,
         fit: FitOptions::default(),
         grid_laws: SampleDensity::channel_laws(scenario.dt).map(Some),
+        grid_pulse_means: false,
     };
     let mut profiler = OnlineProfiler::new(predictor_for(&model), settings);
     // Each class's heading prior on the grid.

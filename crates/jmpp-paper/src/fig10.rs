@@ -3,7 +3,8 @@
 //! ([`jmpp_core::profile::online::OnlineProfiler`]) one time step at a time, every track interleaved;
 //! each track is cut into segments of `L` points and its running profile updated by eq. (9)
 //! from the newest segment alone, and, beside it, its running grid likelihood per channel
-//! (the sum of its segments' log-likelihoods of `(logit λ, ln σ²)`). After every segment round
+//! (the sum of its segments' log-likelihoods of `(logit λ, ln σ²)`, with the pulse mean μ as a
+//! third axis: [`jmpp_core::profile::pulse_mean`]). After every segment round
 //! the objects are grouped into classes again and each class's Ψ_c refitted on its members;
 //! the figure is the MSE ratio `|Ψ − Ψ'|² / |Ψ|²` of the learned against the true
 //! hyper-parameters against the number of segments received, for several `L`.
@@ -15,12 +16,12 @@
 //! a split of the posterior means into C(1) = 3 groups), then one birth test with the fitted
 //! classes held. `membership_ari` scores either against the true classes.
 //!
-//! **The refit** (`--refit`). `marginal` (the default): each channel's Beta and Gamma by
-//! marginal likelihood of the members' grid likelihoods
-//! ([`jmpp_core::discover::class_mixture::fit_class_prior_marginal`], heading changes under the
-//! projected normal law), the class mean and shrinkage by maximum likelihood on the members'
-//! point profiles (the grid has no μ axis). `profiles`: everything by maximum likelihood on the
-//! point profiles ([`jmpp_core::discover::hyper_fit::fit_class_prior`]), the paper's wording.
+//! **The refit** (`--refit`). `marginal` (the default): each channel's whole prior, Beta,
+//! Gamma, class mean μ_c and shrinkage n, by marginal likelihood of the members' mean-aware
+//! grid likelihoods ([`jmpp_core::discover::mean_prior_fit::fit_channel_prior`], heading
+//! changes under the projected normal law; EM from the same class's fit of the round before).
+//! `profiles`: everything by maximum likelihood on the point profiles
+//! ([`jmpp_core::discover::hyper_fit::fit_class_prior`]), the paper's wording.
 //!
 //! **Ψ, the vector.** Per class and channel `(a, b)` of the Beta prior, `(α, β)` of the Gamma
 //! prior, the class mean `μ_c` and the shrinkage `n`: 6 × 3 channels × 3 classes = 54 numbers.
@@ -38,6 +39,14 @@
 //!   **true** states (no tracking error; only the simulator's process noise, whose variance
 //!   the fit is told), segment by segment: what the trajectories themselves say about Ψ.
 //!
+//! **Identified components.** Every fitted channel prior is judged by the data alone
+//! ([`jmpp_core::discover::mean_prior_fit::identification`]: identified when, to second order,
+//! the members' profile log-likelihood falls by 1.92 nats before any of its six parameters
+//! doubles or halves). `mse_ratio_identified` is the learned ratio over the identified channel
+//! priors of the matched classes only (mean over the seeds with at least one),
+//! `identified_priors` their number (of 9, mean over all seeds);
+//! `mse_ratio_true_states_identified` the same for the true-states fit.
+//!
 //! At the last segment the JSON's `components` give, per class and channel, the truth, the
 //! true-states fit, the true-membership fit, and `ln_likelihood_gap`, the true states' log
 //! marginal likelihood under the true-states fit minus under the truth: a gap near 0 with
@@ -47,9 +56,12 @@ use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_dir, create_file, print_json, progress, Format};
 use jmpp_core::discover::class_mixture::{
-    birth_test, fit_class_prior_marginal, fit_mixture, ln_mixture_density, MixtureClass, Population,
+    birth_test, fit_mixture, ln_mixture_density, MixtureClass, Population,
 };
 use jmpp_core::discover::hyper_fit::fit_class_prior;
+use jmpp_core::discover::mean_prior_fit::{
+    fit_channel_prior, identification, ln_marginal_likelihood, MeanPopulation, MAX_ITERATIONS,
+};
 use jmpp_core::discover::recognition::{
     match_identities, natural_features, score_counts, Criterion, RecognitionSettings, Recognizer,
 };
@@ -65,11 +77,13 @@ use jmpp_core::profile::acceleration::{
 };
 use jmpp_core::profile::fit::FitOptions;
 use jmpp_core::profile::online::{OnlineProfiler, OnlineSettings};
-use jmpp_core::profile::posterior::{accumulate_grids, GridLikelihood, SampleDensity};
+use jmpp_core::profile::posterior::{GridLikelihood, SampleDensity};
+use jmpp_core::profile::pulse_mean::{accumulate_mean_grids, MeanGridLikelihood};
 use jmpp_core::sim::calibration::calibrate;
 use jmpp_core::sim::simulation::{simulate, Scenario};
 use jmpp_plot::{line_chart, Chart, Series, Style};
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::io::Write;
 
 /// Arguments of `jmpp reproduce fig10`.
@@ -91,9 +105,9 @@ pub struct Fig10Args {
     /// Channels whose hyper-parameters make up Ψ (the paper: all).
     #[arg(long, value_delimiter = ',', default_value = "speed,heading,vertical")]
     pub channels: Vec<ChannelArg>,
-    /// How each class's Beta and Gamma are refitted: by marginal likelihood of its members'
-    /// data (`marginal`), or by maximum likelihood on their point profiles (`profiles`, the
-    /// paper's wording).
+    /// How each class's prior is refitted: by marginal likelihood of its members' data
+    /// (`marginal`, μ_c and n included), or by maximum likelihood on their point profiles
+    /// (`profiles`, the paper's wording).
     #[arg(long, value_enum, default_value_t = RefitArg::Marginal)]
     pub refit: RefitArg,
     /// How the objects are grouped into classes each round: by the recognizer on the running
@@ -131,9 +145,9 @@ impl ChannelArg {
 /// How a class's hyper-parameters are refitted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum RefitArg {
-    /// Type-II maximum likelihood on the members' running grid likelihoods
-    /// (`jmpp_core::discover::class_mixture::fit_class_prior_marginal`) for the Beta and Gamma; the
-    /// class mean and shrinkage from the point profiles.
+    /// Type-II maximum likelihood of the whole channel prior (μ_c and n included) on the
+    /// members' running mean-aware grid likelihoods
+    /// (`jmpp_core::discover::mean_prior_fit::fit_channel_prior`).
     Marginal,
     /// Maximum likelihood on the members' running point profiles
     /// (`jmpp_core::discover::hyper_fit::fit_class_prior`).
@@ -210,6 +224,10 @@ pub struct Fig10Row {
     pub mse_ratio_true_membership: f64,
     pub mse_ratio_true_profiles: f64,
     pub mse_ratio_true_states: f64,
+    /// The learned ratio over the identified channel priors only ([`mse_ratio_identified`]).
+    pub mse_ratio_identified: (f64, usize),
+    /// The true-states ratio over its identified channel priors only.
+    pub mse_ratio_true_states_identified: (f64, usize),
     pub classes_found: usize,
     /// Adjusted Rand index of the round's classes against the true ones.
     pub membership_ari: f64,
@@ -226,7 +244,7 @@ pub struct Fig10Run {
 /// One class's prior on one channel after the last segment: the truth, the marginal fit on
 /// the true states, the refit with the true memberships, and how far apart the truth and the
 /// true-states fit are in the data's eyes: `ln L(fit) − ln L(truth)`, the log marginal
-/// likelihood of the true states' grid likelihoods under each (μ held at 0). A gap of a few
+/// likelihood of the true states' mean-aware grid likelihoods under each. A gap of a few
 /// nats means the data cannot tell the two priors apart, however far apart their numbers are.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Component {
@@ -236,10 +254,13 @@ pub struct Component {
     pub channel: &'static str,
     /// `[a, b, α, β, μ_c, n]`.
     pub truth: [f64; 6],
-    /// The true-states fit (its μ_c and n are those of the true-profiles fit).
+    /// The true-states fit.
     pub true_states: [f64; 6],
     pub true_membership: [f64; 6],
     pub ln_likelihood_gap: f64,
+    /// Whether the true states identify the true-states fit (the data-only rule of
+    /// [`jmpp_core::discover::mean_prior_fit::identification`]).
+    pub identified: bool,
 }
 
 /// The channels by name.
@@ -267,6 +288,46 @@ pub fn psi_vector(p: &ClassPrior, channels: &[ChannelArg]) -> Vec<f64> {
         .iter()
         .flat_map(|c| channel_vector(c.prior(p)))
         .collect()
+}
+
+/// The learned classes' priors.
+fn priors(refits: &[Refit]) -> Vec<ClassPrior> {
+    refits.iter().map(|r| r.prior).collect()
+}
+
+/// [`mse_ratio`] over the identified channel priors only: learned classes matched to true
+/// ones as there, and of each matched pair only the channels whose learned prior the data
+/// identify ([`identification`]) counted, in both the error and `|Ψ|²`; with the number of
+/// channel priors counted (NaN when none is).
+pub fn mse_ratio_identified(
+    truth: &[ClassPrior],
+    learned: &[Refit],
+    channels: &[ChannelArg],
+    gamma: GammaParameterisation,
+) -> (f64, usize) {
+    let t: Vec<Vec<f64>> = truth.iter().map(|p| psi_vector(p, channels)).collect();
+    let l: Vec<Vec<f64>> = learned
+        .iter()
+        .map(|r| psi_vector(&r.prior, channels))
+        .collect();
+    let (mut err, mut norm, mut counted) = (0.0, 0.0, 0);
+    for (j, i) in match_identities(&l, &t).into_iter().enumerate() {
+        let Some(i) = i else { continue };
+        for ch in channels {
+            let k = CHANNELS.iter().position(|(_, c)| c == ch).unwrap_or(0);
+            if !learned[j].identified(k, gamma) {
+                continue;
+            }
+            let (a, b) = (
+                channel_vector(ch.prior(&learned[j].prior)),
+                channel_vector(ch.prior(&truth[i])),
+            );
+            err += dist2(&a, &b);
+            norm += b.iter().map(|x| x * x).sum::<f64>();
+            counted += 1;
+        }
+    }
+    (if counted == 0 { f64::NAN } else { err / norm }, counted)
 }
 
 /// `|Ψ − Ψ'|² / |Ψ|²` with learned classes matched to true ones by the Hungarian method (the
@@ -305,9 +366,15 @@ fn process_noise_only(scenario: &Scenario) -> EstimationNoise {
     }
 }
 
-/// Per channel, one Population of the grids of the objects `members` picks out.
-fn populations<'a>(grids: impl Iterator<Item = [&'a GridLikelihood; 3]>) -> [Population; 3] {
-    let mut pops = [Population::new(), Population::new(), Population::new()];
+/// Per channel, one [`MeanPopulation`] of the given objects' mean-aware grids.
+fn populations<'a>(
+    grids: impl Iterator<Item = [&'a MeanGridLikelihood; 3]>,
+) -> [MeanPopulation; 3] {
+    let mut pops = [
+        MeanPopulation::new(),
+        MeanPopulation::new(),
+        MeanPopulation::new(),
+    ];
     for g in grids {
         for (p, g) in pops.iter_mut().zip(g) {
             p.push(g);
@@ -316,25 +383,78 @@ fn populations<'a>(grids: impl Iterator<Item = [&'a GridLikelihood; 3]>) -> [Pop
     pops
 }
 
-/// `fallback` with each channel's Beta and Gamma refitted by marginal likelihood on `pops`
-/// ([`fit_class_prior_marginal`]); the class mean and shrinkage stay `fallback`'s (the grid
-/// has no μ axis), as does a channel with no fit.
-fn marginal_prior(
-    pops: &[Population; 3],
-    fallback: ClassPrior,
-    gamma: GammaParameterisation,
-) -> ClassPrior {
-    let mut p = fallback;
-    for (channel, pop) in [&mut p.speed, &mut p.heading, &mut p.vertical]
-        .into_iter()
-        .zip(pops)
-    {
-        if let Some(fit) = fit_class_prior_marginal(pop, gamma) {
-            channel.beta = fit.beta;
-            channel.gamma = fit.gamma;
+/// EM iterations of a refit started from the round before's fit, at most.
+const ONLINE_ITERATIONS: usize = 5;
+
+/// A class prior refitted by marginal likelihood, with the members' data it was fitted to
+/// (to judge its identification where it is needed).
+#[derive(Clone, Debug)]
+pub struct Refit {
+    pub prior: ClassPrior,
+    /// Per channel (speed, heading, vertical), whether it was fitted (not `fallback`'s).
+    pub fitted: [bool; 3],
+    pops: Option<[MeanPopulation; 3]>,
+}
+
+impl Refit {
+    /// A prior that was not refitted by marginal likelihood.
+    fn unfitted(prior: ClassPrior) -> Self {
+        Refit {
+            prior,
+            fitted: [false; 3],
+            pops: None,
         }
     }
-    p
+
+    /// Whether the members' data identify channel `k`'s fit ([`identification`]).
+    fn identified(&self, k: usize, gamma: GammaParameterisation) -> bool {
+        let prior = [self.prior.speed, self.prior.heading, self.prior.vertical][k];
+        self.fitted[k]
+            && self
+                .pops
+                .as_ref()
+                .is_some_and(|p| identification(&p[k], &prior, gamma).identified)
+    }
+}
+
+/// `fallback` with each channel's prior, μ_c and n included, refitted by marginal likelihood
+/// on `pops` ([`fit_channel_prior`]); a channel with no fit keeps `fallback`'s.
+///
+/// EM starts from `start` (the same class's fit of the round before, or for a class new this
+/// round its members' point-profile fit) and then runs at most [`ONLINE_ITERATIONS`]
+/// iterations: EM goes on next round where it stopped. Without a start (the true states'
+/// first round) it starts from a flat prior and runs to convergence.
+fn marginal_prior(
+    pops: [MeanPopulation; 3],
+    fallback: ClassPrior,
+    start: Option<&ClassPrior>,
+    gamma: GammaParameterisation,
+) -> Refit {
+    let mut p = fallback;
+    let mut fitted = [false; 3];
+    let starts = start.map(|s| [s.speed, s.heading, s.vertical]);
+    for (k, ((channel, pop), f)) in [&mut p.speed, &mut p.heading, &mut p.vertical]
+        .into_iter()
+        .zip(&pops)
+        .zip(&mut fitted)
+        .enumerate()
+    {
+        let start = starts.map(|s| s[k]);
+        let iterations = if start.is_some() {
+            ONLINE_ITERATIONS
+        } else {
+            MAX_ITERATIONS
+        };
+        if let Some(fit) = fit_channel_prior(pop, start, iterations, gamma) {
+            *channel = fit;
+            *f = true;
+        }
+    }
+    Refit {
+        prior: p,
+        fitted,
+        pops: Some(pops),
+    }
 }
 
 /// What one curve is learned with.
@@ -406,7 +526,8 @@ pub fn compute(
             (series, noise)
         })
         .collect();
-    let mut truth_grids: Vec<[Option<GridLikelihood>; 3]> = vec![[None, None, None]; tracks.len()];
+    let mut truth_grids: Vec<[Option<MeanGridLikelihood>; 3]> =
+        vec![[None, None, None]; tracks.len()];
     let settings = OnlineSettings {
         segment_duration: segment_length as f64 * s.dt,
         noise: calibrate(&s, model, false, seed),
@@ -416,6 +537,7 @@ pub fn compute(
         } else {
             [None; 3]
         },
+        grid_pulse_means: refit == RefitArg::Marginal,
     };
     let mut profiler = OnlineProfiler::new(predictor_for(model), settings);
     let mut recognizer = Recognizer::new(RecognitionSettings {
@@ -430,6 +552,9 @@ pub fn compute(
     let mut components = Vec::new();
     let mut mixture_labels: Option<Vec<usize>> = None;
     let mut round = 0;
+    // Each fit of the round before, the start of this round's EM: keyed by what it fits
+    // (0 true states, 1 a recognizer class, 2 a mixture class, 3 true memberships) and class.
+    let mut previous: HashMap<(u8, usize), ClassPrior> = HashMap::new();
     for k in 0..s.steps {
         let mut closed = 0;
         for t in &tracks {
@@ -439,10 +564,11 @@ pub fn compute(
             continue;
         }
         round += 1;
+        let mut next = HashMap::new();
         // The true states' newest segment: samples (round − 1)·L .. round·L.
         let (a, b) = ((round - 1) * segment_length, round * segment_length);
         for ((series, noise), running) in truth_series.iter().zip(truth_grids.iter_mut()) {
-            accumulate_grids(
+            accumulate_mean_grids(
                 running,
                 [
                     &series.speed[a..b],
@@ -462,9 +588,12 @@ pub fn compute(
                     .filter_map(|(_, g)| Some([g[0].as_ref()?, g[1].as_ref()?, g[2].as_ref()?])),
             )
         };
-        let states_floor: Vec<ClassPrior> = (0..truth.len())
-            .map(|c| marginal_prior(&truth_pops(c), oracle[c], s.gamma))
+        let states_floor: Vec<Refit> = (0..truth.len())
+            .map(|c| marginal_prior(truth_pops(c), oracle[c], previous.get(&(0, c)), s.gamma))
             .collect();
+        for (c, r) in states_floor.iter().enumerate() {
+            next.insert((0, c), r.prior);
+        }
         let with_profile: Vec<(usize, usize, MotionProfile)> = tracks
             .iter()
             .filter_map(|t| profiler.profile(&t.id).map(|p| (t.id, t.class, p)))
@@ -481,9 +610,13 @@ pub fn compute(
                 fit_class_prior(&members, s.gamma)
             })
             .collect();
-        let (learned, by_truth): (Vec<ClassPrior>, Vec<ClassPrior>) = match refit {
+        let (learned, by_truth): (Vec<Refit>, Vec<ClassPrior>) = match refit {
             RefitArg::Profiles => (
-                recognizer.classes.iter().map(|c| c.prior).collect(),
+                recognizer
+                    .classes
+                    .iter()
+                    .map(|c| Refit::unfitted(c.prior))
+                    .collect(),
                 by_truth_profiles,
             ),
             RefitArg::Marginal => {
@@ -493,15 +626,28 @@ pub fn compute(
                             .iter()
                             .enumerate()
                             .filter(|&(i, _)| keep(i))
-                            .filter_map(|(_, (id, _, _))| profiler.grids(id)),
+                            .filter_map(|(_, (id, _, _))| profiler.mean_grids(id)),
                     )
                 };
                 let learned = match classes_by {
-                    ClassesBy::Recognizer => recognizer
-                        .classes
-                        .iter()
-                        .map(|c| marginal_prior(&grids_of(&|i| ids[i] == c.id), c.prior, s.gamma))
-                        .collect(),
+                    ClassesBy::Recognizer => {
+                        let learned: Vec<Refit> = recognizer
+                            .classes
+                            .iter()
+                            .map(|c| {
+                                marginal_prior(
+                                    grids_of(&|i| ids[i] == c.id),
+                                    c.prior,
+                                    previous.get(&(1, c.id)).or(Some(&c.prior)),
+                                    s.gamma,
+                                )
+                            })
+                            .collect();
+                        for (c, r) in recognizer.classes.iter().zip(&learned) {
+                            next.insert((1, c.id), r.prior);
+                        }
+                        learned
+                    }
                     ClassesBy::Mixture => {
                         let heading: Vec<&GridLikelihood> = with_profile
                             .iter()
@@ -541,13 +687,21 @@ pub fn compute(
                                     .filter(|(_, &l)| l == c)
                                     .map(|((_, _, p), _)| *p)
                                     .collect();
-                                marginal_prior(
-                                    &grids_of(&|i| labels[i] == c),
-                                    fit_class_prior(&members, s.gamma),
-                                    s.gamma,
-                                )
+                                (c, {
+                                    let profiles = fit_class_prior(&members, s.gamma);
+                                    marginal_prior(
+                                        grids_of(&|i| labels[i] == c),
+                                        profiles,
+                                        previous.get(&(2, c)).or(Some(&profiles)),
+                                        s.gamma,
+                                    )
+                                })
                             })
-                            .collect();
+                            .collect::<Vec<_>>();
+                        for (c, r) in &learned {
+                            next.insert((2, *c), r.prior);
+                        }
+                        let learned: Vec<Refit> = learned.into_iter().map(|(_, r)| r).collect();
                         mixture_labels = Some(labels);
                         learned
                     }
@@ -557,7 +711,14 @@ pub fn compute(
                     (0..truth.len())
                         .map(|c| {
                             let pops = grids_of(&|i| with_profile[i].1 == c);
-                            marginal_prior(&pops, by_truth_profiles[c], s.gamma)
+                            let r = marginal_prior(
+                                pops,
+                                by_truth_profiles[c],
+                                previous.get(&(3, c)).or(Some(&by_truth_profiles[c])),
+                                s.gamma,
+                            );
+                            next.insert((3, c), r.prior);
+                            r.prior
                         })
                         .collect(),
                 )
@@ -576,18 +737,8 @@ pub fn compute(
                 let pops = truth_pops(c);
                 for (k, (name, ch)) in CHANNELS.iter().enumerate() {
                     let t = ch.prior(&truth[c]);
-                    let states = ch.prior(&states_floor[c]);
-                    let ln_l = |p: &ChannelPrior| -> f64 {
-                        let class = MixtureClass {
-                            prior: ChannelPrior {
-                                mean: 0.0,
-                                shrinkage: 1.0,
-                                ..*p
-                            },
-                            weight: 1.0,
-                        };
-                        ln_mixture_density(&pops[k], &[class], s.gamma).iter().sum()
-                    };
+                    let states = ch.prior(&states_floor[c].prior);
+                    let ln_l = |p: &ChannelPrior| ln_marginal_likelihood(&pops[k], p, s.gamma);
                     components.push(Component {
                         seed,
                         segment_length,
@@ -597,17 +748,26 @@ pub fn compute(
                         true_states: channel_vector(states),
                         true_membership: channel_vector(ch.prior(&by_truth[c])),
                         ln_likelihood_gap: ln_l(states) - ln_l(t),
+                        identified: states_floor[c].identified(k, s.gamma),
                     });
                 }
             }
         }
+        previous = next;
         rows.push(Fig10Row {
             segment_length,
             segments: round,
-            mse_ratio: mse_ratio(&truth, &learned, channels),
+            mse_ratio: mse_ratio(&truth, &priors(&learned), channels),
+            mse_ratio_identified: mse_ratio_identified(&truth, &learned, channels, s.gamma),
+            mse_ratio_true_states_identified: mse_ratio_identified(
+                &truth,
+                &states_floor,
+                channels,
+                s.gamma,
+            ),
             mse_ratio_true_membership: mse_ratio(&truth, &by_truth, channels),
             mse_ratio_true_profiles: oracle_ratio,
-            mse_ratio_true_states: mse_ratio(&truth, &states_floor, channels),
+            mse_ratio_true_states: mse_ratio(&truth, &priors(&states_floor), channels),
             classes_found: learned.len(),
             membership_ari,
         });
@@ -628,6 +788,10 @@ struct Cell {
     mse_true: Vec<f64>,
     mse_floor: Vec<f64>,
     mse_states: Vec<f64>,
+    mse_identified: Vec<f64>,
+    identified: Vec<f64>,
+    mse_states_identified: Vec<f64>,
+    states_identified: Vec<f64>,
     classes: Vec<f64>,
     ari: Vec<f64>,
 }
@@ -684,6 +848,10 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                     mse_true: vec![],
                     mse_floor: vec![],
                     mse_states: vec![],
+                    mse_identified: vec![],
+                    identified: vec![],
+                    mse_states_identified: vec![],
+                    states_identified: vec![],
                     classes: vec![],
                     ari: vec![],
                 });
@@ -693,6 +861,19 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
         cells[i].mse_true.push(r.mse_ratio_true_membership);
         cells[i].mse_floor.push(r.mse_ratio_true_profiles);
         cells[i].mse_states.push(r.mse_ratio_true_states);
+        // Over the seeds with at least one identified prior.
+        if r.mse_ratio_identified.0.is_finite() {
+            cells[i].mse_identified.push(r.mse_ratio_identified.0);
+        }
+        cells[i].identified.push(r.mse_ratio_identified.1 as f64);
+        if r.mse_ratio_true_states_identified.0.is_finite() {
+            cells[i]
+                .mse_states_identified
+                .push(r.mse_ratio_true_states_identified.0);
+        }
+        cells[i]
+            .states_identified
+            .push(r.mse_ratio_true_states_identified.1 as f64);
         cells[i].classes.push(r.classes_found as f64);
         cells[i].ari.push(r.membership_ari);
     }
@@ -700,12 +881,12 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
     let mut csv = create_file(&args.output.out.join("fig10.csv"))?;
     writeln!(
         csv,
-        "segment_length,segments,mse_ratio,mse_ratio_std,mse_ratio_true_membership,mse_ratio_true_profiles,mse_ratio_true_states,classes_found,membership_ari,seeds"
+        "segment_length,segments,mse_ratio,mse_ratio_std,mse_ratio_true_membership,mse_ratio_true_profiles,mse_ratio_true_states,mse_ratio_identified,identified_priors,mse_ratio_true_states_identified,true_states_identified_priors,classes_found,membership_ari,seeds"
     )?;
     for c in &cells {
         writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             c.segment_length,
             c.segments,
             crate::mean_std(&c.mse).0,
@@ -713,6 +894,10 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
             crate::mean_std(&c.mse_true).0,
             crate::mean_std(&c.mse_floor).0,
             crate::mean_std(&c.mse_states).0,
+            crate::mean_std(&c.mse_identified).0,
+            crate::mean_std(&c.identified).0,
+            crate::mean_std(&c.mse_states_identified).0,
+            crate::mean_std(&c.states_identified).0,
             crate::mean_std(&c.classes).0,
             crate::mean_std(&c.ari).0,
             c.mse.len()
@@ -787,6 +972,11 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                 "mse_ratio_true_states_std": crate::mean_std(&c.mse_states).1,
                 "mse_ratio_median": median(&c.mse),
                 "mse_ratio_true_states_median": median(&c.mse_states),
+                "mse_ratio_identified": crate::mean_std(&c.mse_identified).0,
+                "mse_ratio_identified_std": crate::mean_std(&c.mse_identified).1,
+                "identified_priors": crate::mean_std(&c.identified).0,
+                "mse_ratio_true_states_identified": crate::mean_std(&c.mse_states_identified).0,
+                "true_states_identified_priors": crate::mean_std(&c.states_identified).0,
                 "classes_found": crate::mean_std(&c.classes).0,
                 "membership_ari": crate::mean_std(&c.ari).0,
             })).collect::<Vec<_>>(),
@@ -799,29 +989,46 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                  JSON have every seed)"
             );
             println!(
-                "{:>4} {:>9} {:>10} {:>16} {:>14} {:>12} {:>8} {:>6}",
+                "{:>4} {:>9} {:>10} {:>18} {:>16} {:>14} {:>12} {:>20} {:>8} {:>6}",
                 "L",
                 "segments",
                 "mse ratio",
+                "identified (of 9)",
                 "true membership",
                 "true profiles",
                 "true states",
+                "states identified",
                 "classes",
                 "ARI"
             );
             for c in &cells {
                 println!(
-                    "{:>4} {:>9} {:>10.4} {:>16.4} {:>14.4} {:>12.4} {:>8.1} {:>6.3}",
+                    "{:>4} {:>9} {:>10.4} {:>18} {:>16.4} {:>14.4} {:>12.4} {:>20} {:>8.1} {:>6.3}",
                     c.segment_length,
                     c.segments,
                     median(&c.mse),
+                    format!(
+                        "{:.4} ({:.0})",
+                        median(&c.mse_identified),
+                        median(&c.identified)
+                    ),
                     median(&c.mse_true),
                     median(&c.mse_floor),
                     median(&c.mse_states),
+                    format!(
+                        "{:.4} ({:.0})",
+                        median(&c.mse_states_identified),
+                        median(&c.states_identified)
+                    ),
                     median(&c.classes),
                     median(&c.ari)
                 );
             }
+            println!(
+                "identified: the ratio over the channel priors the members' data identify (the \
+                 profile likelihood falls by 1.92 nats before any parameter doubles or halves), \
+                 with their number"
+            );
             println!(
                 "files: {0}/fig10.csv, {0}/fig10.svg",
                 args.output.out.display()

@@ -31,6 +31,7 @@ pub fn online_settings(noise: EstimationNoise, segment_duration: f64, dt: f64) -
         noise,
         fit: FitOptions::default(),
         grid_laws: [None, Some(heading), None],
+        grid_pulse_means: false,
     }
 }
 

@@ -276,9 +276,6 @@ fn refit(
 /// Beta and Gamma fitted to the grid distribution `agg` (unnormalised).
 fn prior_from_posterior(agg: &[f64], gamma: GammaParameterisation) -> Option<ChannelPrior> {
     let total: f64 = agg.iter().sum();
-    if total.is_nan() || total <= 0.0 || total.is_infinite() {
-        return None;
-    }
     // The moments of λ need the distribution's column sums, those of τ its row sums.
     let mut columns = [0.0; LOGIT_POINTS];
     let mut rows = vec![0.0; GRID_POINTS / LOGIT_POINTS];
@@ -287,6 +284,21 @@ fn prior_from_posterior(agg: &[f64], gamma: GammaParameterisation) -> Option<Cha
             *c += a;
         }
         *row = chunk.iter().sum();
+    }
+    prior_from_margins(&columns, &rows, total, gamma)
+}
+
+/// Beta and Gamma fitted to a grid distribution given by its margins: `columns[i]`, the
+/// (unnormalised) mass of `logit λ` column `i`, and `rows[j]`, that of `ln σ²` row `j`, of
+/// total mass `total` (μ 0, shrinkage 1).
+pub(crate) fn prior_from_margins(
+    columns: &[f64],
+    rows: &[f64],
+    total: f64,
+    gamma: GammaParameterisation,
+) -> Option<ChannelPrior> {
+    if total.is_nan() || total <= 0.0 || total.is_infinite() {
+        return None;
     }
     let (mut m_lam, mut m_lam2, mut m_ln, mut m_ln1, mut m_tau, mut m_ln_tau) =
         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);

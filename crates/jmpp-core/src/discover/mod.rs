@@ -23,6 +23,7 @@
 pub mod batch;
 pub mod class_mixture;
 pub mod hyper_fit;
+pub mod mean_prior_fit;
 pub mod novelty_test;
 pub mod recognition;
 pub mod recognizer;

@@ -7,6 +7,8 @@
 //! * [`fit`]: the EM fit of the spike-and-slab profile, eq. (6), with the noise held fixed;
 //! * [`posterior`]: a channel's grid likelihood of `(logit λ, ln σ²)`: posterior means and
 //!   marginal likelihoods under a class prior;
+//! * [`pulse_mean`]: the same grid with the pulse mean μ as a third axis (a quadratic in μ
+//!   per cell), for fitting a class's `μ_c` and `n`;
 //! * [`reference_step`]: profiles that mean the same at any sampling interval (recorded data);
 //! * [`batch`]: Steps 1–3 chained over many tracks;
 //! * [`online`]: segment-wise online profiling, eq. (9).
@@ -31,4 +33,5 @@ pub mod channel_profiler;
 pub mod fit;
 pub mod online;
 pub mod posterior;
+pub mod pulse_mean;
 pub mod reference_step;

@@ -33,6 +33,7 @@ use crate::profile::acceleration::START_UP_STATES;
 use crate::profile::acceleration::{extract, EstimationNoise};
 use crate::profile::fit::{ChannelFit, FitOptions};
 use crate::profile::posterior::{accumulate_grids, GridLikelihood, SampleDensity};
+use crate::profile::pulse_mean::{accumulate_mean_grids, MeanGridLikelihood};
 use std::collections::HashMap;
 
 /// Settings of the online profiler.
@@ -47,6 +48,11 @@ pub struct OnlineSettings {
     /// Per channel (speed, heading, vertical), the sample law of its running grid likelihood
     /// ([`OnlineProfiler::grids`]); a channel without one keeps its point profile only.
     pub grid_laws: [Option<SampleDensity>; 3],
+    /// Keep the grid likelihoods with the pulse mean as a third axis
+    /// ([`crate::profile::pulse_mean`], three times the memory and cost), for fitting a class's
+    /// `μ_c` and `n` by marginal likelihood ([`OnlineProfiler::mean_grids`]).
+    #[serde(default)]
+    pub grid_pulse_means: bool,
 }
 
 /// What the profiler reports when a track's segment closes.
@@ -82,6 +88,10 @@ pub struct TrackProfile {
     sums: [([f64; 3], usize); 3],
     /// Per channel: the running grid log-likelihood (with [`OnlineSettings::grid_laws`]).
     grids: [Option<GridLikelihood>; 3],
+    /// Per channel: the running mean-aware grid (with [`OnlineSettings::grid_pulse_means`],
+    /// instead of `grids`).
+    #[serde(default)]
+    mean_grids: [Option<MeanGridLikelihood>; 3],
 }
 
 /// A closed segment, as [`TrackProfile::push`] reports it.
@@ -121,7 +131,15 @@ impl TrackProfile {
     /// The running grid likelihood of channel `c` (0 speed, 1 heading, 2 vertical), once it
     /// has had a segment of at least 10 samples (with [`OnlineSettings::grid_laws`]).
     pub fn grid(&self, c: usize) -> Option<&GridLikelihood> {
-        self.grids[c].as_ref()
+        self.grids[c]
+            .as_ref()
+            .or_else(|| self.mean_grids[c].as_ref().map(MeanGridLikelihood::at_zero))
+    }
+
+    /// The running mean-aware grid likelihood of channel `c` (with
+    /// [`OnlineSettings::grid_pulse_means`]).
+    pub fn mean_grid(&self, c: usize) -> Option<&MeanGridLikelihood> {
+        self.mean_grids[c].as_ref()
     }
 
     /// Segments closed so far.
@@ -161,16 +179,21 @@ impl TrackProfile {
         }
         if settings.grid_laws.iter().any(Option::is_some) {
             let [n0, n1, n2] = &evidence.noise;
-            accumulate_grids(
-                &mut self.grids,
-                [
-                    &evidence.series.speed,
-                    &evidence.series.heading,
-                    &evidence.series.vertical,
-                ],
-                [n0, n1, n2],
-                settings.grid_laws,
-            );
+            let samples = [
+                &evidence.series.speed[..],
+                &evidence.series.heading[..],
+                &evidence.series.vertical[..],
+            ];
+            if settings.grid_pulse_means {
+                accumulate_mean_grids(
+                    &mut self.mean_grids,
+                    samples,
+                    [n0, n1, n2],
+                    settings.grid_laws,
+                );
+            } else {
+                accumulate_grids(&mut self.grids, samples, [n0, n1, n2], settings.grid_laws);
+            }
         }
         // The boundary estimate starts the next segment.
         self.times.clear();
@@ -236,6 +259,14 @@ impl<K: std::hash::Hash + Eq + Clone, F: Filter> OnlineProfiler<K, F> {
         Some([p.grid(0)?, p.grid(1)?, p.grid(2)?])
     }
 
+    /// The running mean-aware grid likelihoods of a track per channel, once every channel has
+    /// had a segment of at least 10 samples; `None` without
+    /// [`OnlineSettings::grid_pulse_means`].
+    pub fn mean_grids(&self, track: &K) -> Option<[&MeanGridLikelihood; 3]> {
+        let p = &self.tracks.get(track)?.profile;
+        Some([p.mean_grid(0)?, p.mean_grid(1)?, p.mean_grid(2)?])
+    }
+
     /// The running grid likelihood of a track's heading channel alone (with
     /// [`OnlineSettings::grid_laws`], once it has had a segment of at least 10 samples).
     pub fn heading_grid(&self, track: &K) -> Option<&GridLikelihood> {
@@ -290,6 +321,7 @@ mod tests {
             noise,
             fit: FitOptions::default(),
             grid_laws: [Some(SampleDensity::Gaussian); 3],
+            grid_pulse_means: false,
         };
         let filter = AxisKalman::new(model).unwrap();
         // Track after track.

@@ -123,39 +123,121 @@ pub fn posterior_mean_profile_with(
 /// before one logarithm is taken without underflow: 64 times fewer logarithms, equal to the
 /// sample-by-sample sum ([`posterior_mean_profile_exact`]) to rounding.
 pub fn grid_likelihood(a: &[f64], noise: &[f64], density: SampleDensity) -> Option<GridLikelihood> {
+    grid_likelihood_at_mean(a, noise, density, 0.0)
+}
+
+/// [`grid_likelihood`] with the pulses' mean at `z` slab standard deviations instead of 0:
+/// in row `j` of the grid the slab is centred at `μ_j = z σ_j`. What
+/// [`crate::profile::pulse_mean`] samples the μ axis with.
+pub fn grid_likelihood_at_mean(
+    a: &[f64],
+    noise: &[f64],
+    density: SampleDensity,
+    z: f64,
+) -> Option<GridLikelihood> {
     let (mut u, mut v) = (vec![0.0; a.len()], vec![0.0; a.len()]);
-    grid_with(a, noise, density, |l0, l1, column| {
-        // Normalise each sample's two densities by the larger (one `exp` per sample: the
-        // larger's factor is exactly 1).
-        let mut base = 0.0;
-        for (((&q0, &q1), uk), vk) in l0.iter().zip(l1).zip(&mut u).zip(&mut v) {
-            (*uk, *vk) = if q0 >= q1 {
-                base += q0;
-                (1.0, (q1 - q0).exp())
-            } else {
-                base += q1;
-                ((q0 - q1).exp(), 1.0)
-            };
+    grid_with(a, noise, density, z, |l0, l1, column| {
+        block_column(l0, l1, column, &mut u, &mut v)
+    })
+}
+
+/// [`grid_likelihood_at_mean`] at several means `z` at once (one grid per `z`), sharing the
+/// work that does not depend on the mean: the noise densities, and for the Gaussian law each
+/// sample's `ln v`. Only the `ln σ²` rows `j` with `rows[j]` are computed (all without
+/// `rows`); the others are `−∞`.
+pub fn grid_likelihoods_at_means<const K: usize>(
+    a: &[f64],
+    noise: &[f64],
+    density: SampleDensity,
+    zs: [f64; K],
+    rows: Option<&[bool]>,
+) -> Option<[GridLikelihood; K]> {
+    if a.len() < 10 {
+        return None;
+    }
+    let noise_only: Vec<f64> = a
+        .iter()
+        .zip(noise)
+        .map(|(&x, &n)| density.ln_density(x, n))
+        .collect();
+    let (mut u, mut v) = (vec![0.0; a.len()], vec![0.0; a.len()]);
+    let mut slabs: [Vec<f64>; K] = std::array::from_fn(|_| vec![0.0; a.len()]);
+    let mut values = vec![0.0; N_LOGIT];
+    let mut ln: [Vec<f64>; K] = std::array::from_fn(|_| Vec::with_capacity(GRID_POINTS));
+    for j in 0..LN_VARIANCE_GRID.2 {
+        if rows.is_some_and(|r| !r[j]) {
+            for out in ln.iter_mut() {
+                out.extend_from_slice(&[f64::NEG_INFINITY; N_LOGIT]);
+            }
+            continue;
         }
-        // Samples outer, λ inner: the 57 running products are independent, so the loop is
-        // bound by throughput (and vectorises) rather than by one chain of multiplications.
-        let mut lam = [0.0; N_LOGIT];
-        lam.copy_from_slice(column);
-        let one_minus = lam.map(|l| 1.0 - l);
-        let mut ll = [base; N_LOGIT];
-        for (bu, bv) in u.chunks(BLOCK).zip(v.chunks(BLOCK)) {
-            let mut product = [1.0; N_LOGIT];
-            for (&x, &y) in bu.iter().zip(bv) {
-                for ((p, &l), &m) in product.iter_mut().zip(&lam).zip(&one_minus) {
-                    *p *= m * x + l * y;
+        let var = ln_variance_at(j).exp();
+        let means = zs.map(|z| z * var.sqrt());
+        for (k, (&x, &n)) in a.iter().zip(noise).enumerate() {
+            let total = var + n;
+            match density {
+                SampleDensity::Gaussian => {
+                    let ln_v = total.ln();
+                    for (slab, m) in slabs.iter_mut().zip(means) {
+                        let d = x - m;
+                        slab[k] = -0.5 * (d * d / total + ln_v);
+                    }
+                }
+                SampleDensity::Angular { dt } => {
+                    let k2 = 1.0 / (total * dt * dt);
+                    let kappa = k2.sqrt();
+                    for (slab, m) in slabs.iter_mut().zip(means) {
+                        slab[k] =
+                            -0.5 * k2 + ln_projected_normal_factor(kappa * ((x - m) * dt).cos());
+                    }
                 }
             }
-            for (s, p) in ll.iter_mut().zip(&product) {
-                *s += p.ln();
+        }
+        for (slab, out) in slabs.iter().zip(ln.iter_mut()) {
+            for (i, val) in values.iter_mut().enumerate() {
+                *val = 1.0 / (1.0 + (-logit_at(i)).exp());
+            }
+            block_column(&noise_only, slab, &mut values, &mut u, &mut v);
+            out.extend_from_slice(&values);
+        }
+    }
+    Some(ln.map(|ln| GridLikelihood { ln }))
+}
+
+/// One `ln σ²` row of the grid: replaces each λ of `column` by `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)`
+/// from the log densities `l0`, `l1`, multiplying [`BLOCK`] samples' normalised factors before
+/// one logarithm (`u`, `v`: scratch of the samples' length).
+fn block_column(l0: &[f64], l1: &[f64], column: &mut [f64], u: &mut [f64], v: &mut [f64]) {
+    // Normalise each sample's two densities by the larger (one `exp` per sample: the
+    // larger's factor is exactly 1).
+    let mut base = 0.0;
+    for (((&q0, &q1), uk), vk) in l0.iter().zip(l1).zip(u.iter_mut()).zip(v.iter_mut()) {
+        (*uk, *vk) = if q0 >= q1 {
+            base += q0;
+            (1.0, (q1 - q0).exp())
+        } else {
+            base += q1;
+            ((q0 - q1).exp(), 1.0)
+        };
+    }
+    // Samples outer, λ inner: the 57 running products are independent, so the loop is
+    // bound by throughput (and vectorises) rather than by one chain of multiplications.
+    let mut lam = [0.0; N_LOGIT];
+    lam.copy_from_slice(column);
+    let one_minus = lam.map(|l| 1.0 - l);
+    let mut ll = [base; N_LOGIT];
+    for (bu, bv) in u.chunks(BLOCK).zip(v.chunks(BLOCK)) {
+        let mut product = [1.0; N_LOGIT];
+        for (&x, &y) in bu.iter().zip(bv) {
+            for ((p, &l), &m) in product.iter_mut().zip(&lam).zip(&one_minus) {
+                *p *= m * x + l * y;
             }
         }
-        column.copy_from_slice(&ll);
-    })
+        for (s, p) in ll.iter_mut().zip(&product) {
+            *s += p.ln();
+        }
+    }
+    column.copy_from_slice(&ll);
 }
 
 /// Number of `logit λ` grid points (the length of a grid row).
@@ -174,7 +256,7 @@ pub fn posterior_mean_profile_exact(
     noise: &[f64],
     density: SampleDensity,
 ) -> Option<ChannelProfile> {
-    grid_with(a, noise, density, |l0, l1, column| {
+    grid_with(a, noise, density, 0.0, |l0, l1, column| {
         for lam in column.iter_mut() {
             let l = *lam;
             *lam = l0
@@ -190,12 +272,14 @@ pub fn posterior_mean_profile_exact(
     .map(|g| g.posterior_mean())
 }
 
-/// The grid of both. `column(ln p₀, ln p₁, λs)` replaces each λ of one σ² column by the
-/// log-likelihood `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)` (up to a constant).
+/// The grid of both, the slab centred at `z σ_j` in row `j`. `column(ln p₀, ln p₁, λs)`
+/// replaces each λ of one σ² column by the log-likelihood `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)` (up to
+/// a constant).
 fn grid_with(
     a: &[f64],
     noise: &[f64],
     density: SampleDensity,
+    z: f64,
     mut column: impl FnMut(&[f64], &[f64], &mut [f64]),
 ) -> Option<GridLikelihood> {
     if a.len() < 10 {
@@ -211,8 +295,9 @@ fn grid_with(
     let mut ln = Vec::with_capacity(GRID_POINTS);
     for j in 0..LN_VARIANCE_GRID.2 {
         let var = ln_variance_at(j).exp();
+        let mean = z * var.sqrt();
         for ((s, &x), &n) in slab.iter_mut().zip(a).zip(noise) {
-            *s = density.ln_density(x, var + n);
+            *s = density.ln_density(x - mean, var + n);
         }
         for (i, v) in values.iter_mut().enumerate() {
             *v = 1.0 / (1.0 + (-logit_at(i)).exp());
@@ -243,6 +328,9 @@ pub fn accumulate_grids(
         }
     }
 }
+
+/// Number of `ln σ²` grid points (the number of grid rows).
+pub const N_LN_VARIANCE: usize = LN_VARIANCE_GRID.2;
 
 /// Number of grid points (`57 × 61`).
 pub const GRID_POINTS: usize = N_LOGIT * LN_VARIANCE_GRID.2;
@@ -470,6 +558,26 @@ mod tests {
                     own_ll > other,
                     "class {own}, object {k}: {own_ll} vs {other}"
                 );
+            }
+        }
+    }
+
+    /// The grids at several means at once are the grids at each mean, for both laws.
+    #[test]
+    fn grids_at_several_means_are_each_mean_s_grid() {
+        let a = samples(0.3, 0.5, 0.1, 150, 9);
+        let n = vec![0.01; a.len()];
+        for density in [SampleDensity::Gaussian, SampleDensity::Angular { dt: 1.0 }] {
+            let zs = [-1.0, 0.0, 0.7];
+            let together = grid_likelihoods_at_means(&a, &n, density, zs, None).unwrap();
+            for (z, g) in zs.iter().zip(&together) {
+                let alone = grid_likelihood_at_mean(&a, &n, density, *z).unwrap();
+                for (x, y) in g.ln_values().iter().zip(alone.ln_values()) {
+                    assert!(
+                        (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+                        "{density:?} {z}: {x} {y}"
+                    );
+                }
             }
         }
     }
