@@ -9,7 +9,9 @@
 //! * [`class_mixture`]: classes as a mixture of the paper's class priors over each object's
 //!   grid likelihood, fitted by EM, births by a likelihood-ratio test;
 //! * [`novelty_test`]: the likelihood-ratio test for a new class with every prior known;
-//! * [`hyper_fit`]: maximum-likelihood refit of a class's Ψ_c.
+//! * [`hyper_fit`]: maximum-likelihood refit of a class's Ψ_c;
+//! * [`mean_prior_fit`]: a class's whole channel prior, μ_c and n included, by marginal
+//!   likelihood of its members' mean-aware grid likelihoods, and whether the data identify it.
 //!
 //! ```
 //! use jmpp_core::discover::recognition::{choose_clusters, Criterion};
