@@ -451,7 +451,8 @@ pub fn fit_mixture(
 /// a fit to the members' point profiles ([`crate::discover::hyper_fit::fit_class_prior`]), an object
 /// whose pulses are lost in the noise constrains the prior only as far as its data do (Bishop,
 /// *Pattern Recognition and Machine Learning*, 2006, §3.5). The pulse mean is held at 0 and
-/// the shrinkage at 1 (the grid has no μ axis). `None` for an empty population.
+/// the shrinkage at 1 (this grid has no μ axis; [`crate::discover::mean_prior_fit`] fits μ_c
+/// and n on one that has). `None` for an empty population.
 ///
 /// Where the data do not identify the profile (a flat likelihood over part of the box), the
 /// marginal likelihood is flat there too and the fit stops where EM's gain falls below
