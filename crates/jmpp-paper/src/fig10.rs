@@ -775,6 +775,16 @@ pub fn compute(
     Ok(Fig10Run { rows, components })
 }
 
+/// A ratio over the identified priors and their number, for the table: `none (0)` when no
+/// prior is identified.
+fn ratio_of_identified(ratio: f64, count: f64) -> String {
+    if ratio.is_finite() {
+        format!("{ratio:.4} ({count:.0})")
+    } else {
+        format!("none ({count:.0})")
+    }
+}
+
 /// The median (the mean of the middle two for an even count; NaN when empty).
 fn median(v: &[f64]) -> f64 {
     jmpp_core::numeric::median::median(v).unwrap_or(f64::NAN)
@@ -1007,16 +1017,11 @@ pub fn run(args: Fig10Args) -> anyhow::Result<()> {
                     c.segment_length,
                     c.segments,
                     median(&c.mse),
-                    format!(
-                        "{:.4} ({:.0})",
-                        median(&c.mse_identified),
-                        median(&c.identified)
-                    ),
+                    ratio_of_identified(median(&c.mse_identified), median(&c.identified)),
                     median(&c.mse_true),
                     median(&c.mse_floor),
                     median(&c.mse_states),
-                    format!(
-                        "{:.4} ({:.0})",
+                    ratio_of_identified(
                         median(&c.mse_states_identified),
                         median(&c.states_identified)
                     ),
