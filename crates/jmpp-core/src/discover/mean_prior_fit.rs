@@ -30,12 +30,12 @@
 
 use crate::discover::class_mixture::prior_from_margins;
 use crate::model::mobility::{ChannelPrior, GammaParameterisation};
-use crate::profile::posterior::{grid_point, PriorOnGrid, GRID_POINTS, N_LOGIT};
+use crate::profile::posterior::{grid_point, PriorOnGrid, N_LN_VARIANCE, N_LOGIT};
 use crate::profile::pulse_mean::{CellQuadratic, MeanGridLikelihood};
 use nalgebra::{SMatrix, SVector};
 
 /// Rows of the grid (`ln σ²` values).
-const ROWS: usize = GRID_POINTS / N_LOGIT;
+const ROWS: usize = N_LN_VARIANCE;
 
 /// Cells whose μ-profile log-likelihood is this far below an object's best are left out
 /// (`e⁻²³ ≈ 10⁻¹⁰`: what they could add to a member's marginal likelihood under any prior
@@ -133,6 +133,17 @@ fn expectations(
 ) -> Expectations {
     let grid = PriorOnGrid::new(prior, gamma);
     let (row_ln, column_ln) = grid.factors();
+    expectations_under(pop, prior, row_ln, column_ln)
+}
+
+/// [`expectations`] with the grid prior's log factors given per row and column (all 0: every
+/// cell alike) and `μ ~ N(prior.mean, σ²/prior.shrinkage)`.
+fn expectations_under(
+    pop: &MeanPopulation,
+    prior: &ChannelPrior,
+    row_ln: &[f64],
+    column_ln: &[f64],
+) -> Expectations {
     let tau = row_precisions();
     let mut e = Expectations {
         log_likelihood: 0.0,
@@ -243,15 +254,15 @@ pub fn fit_channel_prior(
     let mut prior = match start {
         Some(p) => p,
         None => {
-            // Flat on the box: a Beta(1, 1) on λ is not flat in logit λ, so take the first
-            // E-step with every cell weighted alike.
+            // Flat on the box (every cell alike: a Beta(1, 1) on λ is not flat in logit λ),
+            // μ ~ N(0, σ²); only the prior's mean and shrinkage are read.
             let flat = ChannelPrior {
                 beta: [1.0, 1.0],
                 gamma: [1.0, 1.0],
                 mean: 0.0,
                 shrinkage: 1.0,
             };
-            let e = flat_expectations(pop, &flat);
+            let e = expectations_under(pop, &flat, &[0.0; ROWS], &[0.0; N_LOGIT]);
             maximise(&e, members, gamma)?
         }
     };
@@ -268,48 +279,6 @@ pub fn fit_channel_prior(
         }
     }
     Some(prior)
-}
-
-/// The E-step with every grid cell equally likely a priori and `μ ~ N(mean, σ²/shrinkage)`.
-fn flat_expectations(pop: &MeanPopulation, prior: &ChannelPrior) -> Expectations {
-    let tau = row_precisions();
-    let mut e = Expectations {
-        log_likelihood: 0.0,
-        columns: [0.0; N_LOGIT],
-        rows: [0.0; ROWS],
-        tau: 0.0,
-        tau_mu: 0.0,
-        tau_mu2: 0.0,
-    };
-    for i in 0..pop.len() {
-        let range = pop.starts[i]..pop.starts[i + 1];
-        let terms: Vec<(f64, f64, f64)> = range
-            .clone()
-            .map(|k| {
-                let j = pop.cells[k] as usize / N_LOGIT;
-                let q = CellQuadratic {
-                    at_zero: pop.at_zero[k],
-                    slope: pop.slope[k],
-                    curvature: pop.curvature[k],
-                };
-                let (f, m, p) = q.ln_mean_factor(prior.mean, prior.shrinkage * tau[j]);
-                (q.at_zero + f, m, p)
-            })
-            .collect();
-        let best = terms.iter().map(|t| t.0).fold(f64::NEG_INFINITY, f64::max);
-        let total: f64 = terms.iter().map(|t| (t.0 - best).exp()).sum();
-        for (k, &(v, m, p)) in range.zip(&terms) {
-            let w = (v - best).exp() / total;
-            let cell = pop.cells[k] as usize;
-            let (j, c) = (cell / N_LOGIT, cell % N_LOGIT);
-            e.columns[c] += w;
-            e.rows[j] += w;
-            e.tau += w * tau[j];
-            e.tau_mu += w * tau[j] * m;
-            e.tau_mu2 += w * tau[j] * (m * m + 1.0 / p);
-        }
-    }
-    e
 }
 
 /// How well the members' data determine a fitted channel prior ([`identification`]).

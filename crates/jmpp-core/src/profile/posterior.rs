@@ -123,28 +123,16 @@ pub fn posterior_mean_profile_with(
 /// before one logarithm is taken without underflow: 64 times fewer logarithms, equal to the
 /// sample-by-sample sum ([`posterior_mean_profile_exact`]) to rounding.
 pub fn grid_likelihood(a: &[f64], noise: &[f64], density: SampleDensity) -> Option<GridLikelihood> {
-    grid_likelihood_at_mean(a, noise, density, 0.0)
+    let [g] = grid_likelihoods_at_means(a, noise, density, [0.0], None)?;
+    Some(g)
 }
 
-/// [`grid_likelihood`] with the pulses' mean at `z` slab standard deviations instead of 0:
-/// in row `j` of the grid the slab is centred at `μ_j = z σ_j`. What
-/// [`crate::profile::pulse_mean`] samples the μ axis with.
-pub fn grid_likelihood_at_mean(
-    a: &[f64],
-    noise: &[f64],
-    density: SampleDensity,
-    z: f64,
-) -> Option<GridLikelihood> {
-    let (mut u, mut v) = (vec![0.0; a.len()], vec![0.0; a.len()]);
-    grid_with(a, noise, density, z, |l0, l1, column| {
-        block_column(l0, l1, column, &mut u, &mut v)
-    })
-}
-
-/// [`grid_likelihood_at_mean`] at several means `z` at once (one grid per `z`), sharing the
-/// work that does not depend on the mean: the noise densities, and for the Gaussian law each
-/// sample's `ln v`. Only the `ln σ²` rows `j` with `rows[j]` are computed (all without
-/// `rows`); the others are `−∞`.
+/// [`grid_likelihood`] with the pulses' mean at each of `zs` slab standard deviations instead
+/// of 0 (one grid per `z`: in row `j` the slab is centred at `μ_j = z σ_j`), what
+/// [`crate::profile::pulse_mean`] samples the μ axis with. The grids share the work that does
+/// not depend on the mean: the noise densities, and for the Gaussian law each sample's `ln v`.
+/// Only the `ln σ²` rows `j` with `rows[j]` are computed (all without `rows`); the others are
+/// `−∞`.
 pub fn grid_likelihoods_at_means<const K: usize>(
     a: &[f64],
     noise: &[f64],
@@ -152,56 +140,10 @@ pub fn grid_likelihoods_at_means<const K: usize>(
     zs: [f64; K],
     rows: Option<&[bool]>,
 ) -> Option<[GridLikelihood; K]> {
-    if a.len() < 10 {
-        return None;
-    }
-    let noise_only: Vec<f64> = a
-        .iter()
-        .zip(noise)
-        .map(|(&x, &n)| density.ln_density(x, n))
-        .collect();
     let (mut u, mut v) = (vec![0.0; a.len()], vec![0.0; a.len()]);
-    let mut slabs: [Vec<f64>; K] = std::array::from_fn(|_| vec![0.0; a.len()]);
-    let mut values = vec![0.0; N_LOGIT];
-    let mut ln: [Vec<f64>; K] = std::array::from_fn(|_| Vec::with_capacity(GRID_POINTS));
-    for j in 0..LN_VARIANCE_GRID.2 {
-        if rows.is_some_and(|r| !r[j]) {
-            for out in ln.iter_mut() {
-                out.extend_from_slice(&[f64::NEG_INFINITY; N_LOGIT]);
-            }
-            continue;
-        }
-        let var = ln_variance_at(j).exp();
-        let means = zs.map(|z| z * var.sqrt());
-        for (k, (&x, &n)) in a.iter().zip(noise).enumerate() {
-            let total = var + n;
-            match density {
-                SampleDensity::Gaussian => {
-                    let ln_v = total.ln();
-                    for (slab, m) in slabs.iter_mut().zip(means) {
-                        let d = x - m;
-                        slab[k] = -0.5 * (d * d / total + ln_v);
-                    }
-                }
-                SampleDensity::Angular { dt } => {
-                    let k2 = 1.0 / (total * dt * dt);
-                    let kappa = k2.sqrt();
-                    for (slab, m) in slabs.iter_mut().zip(means) {
-                        slab[k] =
-                            -0.5 * k2 + ln_projected_normal_factor(kappa * ((x - m) * dt).cos());
-                    }
-                }
-            }
-        }
-        for (slab, out) in slabs.iter().zip(ln.iter_mut()) {
-            for (i, val) in values.iter_mut().enumerate() {
-                *val = 1.0 / (1.0 + (-logit_at(i)).exp());
-            }
-            block_column(&noise_only, slab, &mut values, &mut u, &mut v);
-            out.extend_from_slice(&values);
-        }
-    }
-    Some(ln.map(|ln| GridLikelihood { ln }))
+    grid_with(a, noise, density, zs, rows, |l0, l1, column| {
+        block_column(l0, l1, column, &mut u, &mut v)
+    })
 }
 
 /// One `ln σ²` row of the grid: replaces each λ of `column` by `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)`
@@ -256,7 +198,7 @@ pub fn posterior_mean_profile_exact(
     noise: &[f64],
     density: SampleDensity,
 ) -> Option<ChannelProfile> {
-    grid_with(a, noise, density, 0.0, |l0, l1, column| {
+    grid_with(a, noise, density, [0.0], None, |l0, l1, column| {
         for lam in column.iter_mut() {
             let l = *lam;
             *lam = l0
@@ -269,19 +211,20 @@ pub fn posterior_mean_profile_exact(
                 .sum();
         }
     })
-    .map(|g| g.posterior_mean())
+    .map(|[g]| g.posterior_mean())
 }
 
-/// The grid of both, the slab centred at `z σ_j` in row `j`. `column(ln p₀, ln p₁, λs)`
-/// replaces each λ of one σ² column by the log-likelihood `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)` (up to
-/// a constant).
-fn grid_with(
+/// The grids of both, one per mean `z` (the slab centred at `z σ_j` in row `j`), on the rows
+/// `rows` picks (the others `−∞`). `column(ln p₀, ln p₁, λs)` replaces each λ of one σ² column
+/// by the log-likelihood `Σₖ ln((1 − λ)·p₀ₖ + λ·p₁ₖ)` (up to a constant).
+fn grid_with<const K: usize>(
     a: &[f64],
     noise: &[f64],
     density: SampleDensity,
-    z: f64,
+    zs: [f64; K],
+    rows: Option<&[bool]>,
     mut column: impl FnMut(&[f64], &[f64], &mut [f64]),
-) -> Option<GridLikelihood> {
+) -> Option<[GridLikelihood; K]> {
     if a.len() < 10 {
         return None;
     }
@@ -290,22 +233,48 @@ fn grid_with(
         .zip(noise)
         .map(|(&x, &n)| density.ln_density(x, n))
         .collect();
-    let mut slab = vec![0.0; a.len()];
+    let mut slabs: [Vec<f64>; K] = std::array::from_fn(|_| vec![0.0; a.len()]);
     let mut values = vec![0.0; N_LOGIT];
-    let mut ln = Vec::with_capacity(GRID_POINTS);
+    let mut ln: [Vec<f64>; K] = std::array::from_fn(|_| Vec::with_capacity(GRID_POINTS));
     for j in 0..LN_VARIANCE_GRID.2 {
+        if rows.is_some_and(|r| !r[j]) {
+            for out in ln.iter_mut() {
+                out.extend_from_slice(&[f64::NEG_INFINITY; N_LOGIT]);
+            }
+            continue;
+        }
         let var = ln_variance_at(j).exp();
-        let mean = z * var.sqrt();
-        for ((s, &x), &n) in slab.iter_mut().zip(a).zip(noise) {
-            *s = density.ln_density(x - mean, var + n);
+        let means = zs.map(|z| z * var.sqrt());
+        for (k, (&x, &n)) in a.iter().zip(noise).enumerate() {
+            let total = var + n;
+            // `SampleDensity::ln_density` at each mean, its mean-free parts once.
+            match density {
+                SampleDensity::Gaussian => {
+                    let ln_v = total.ln();
+                    for (slab, m) in slabs.iter_mut().zip(means) {
+                        let d = x - m;
+                        slab[k] = -0.5 * (d * d / total + ln_v);
+                    }
+                }
+                SampleDensity::Angular { dt } => {
+                    let k2 = 1.0 / (total * dt * dt);
+                    let kappa = k2.sqrt();
+                    for (slab, m) in slabs.iter_mut().zip(means) {
+                        slab[k] =
+                            -0.5 * k2 + ln_projected_normal_factor(kappa * ((x - m) * dt).cos());
+                    }
+                }
+            }
         }
-        for (i, v) in values.iter_mut().enumerate() {
-            *v = 1.0 / (1.0 + (-logit_at(i)).exp());
+        for (slab, out) in slabs.iter().zip(ln.iter_mut()) {
+            for (i, val) in values.iter_mut().enumerate() {
+                *val = 1.0 / (1.0 + (-logit_at(i)).exp());
+            }
+            column(&noise_only, slab, &mut values);
+            out.extend_from_slice(&values);
         }
-        column(&noise_only, &slab, &mut values);
-        ln.extend_from_slice(&values);
     }
-    Some(GridLikelihood { ln })
+    Some(ln.map(|ln| GridLikelihood { ln }))
 }
 
 /// Add, per channel (speed, heading, vertical), the grid likelihood of one more stretch of
@@ -562,7 +531,8 @@ mod tests {
         }
     }
 
-    /// The grids at several means at once are the grids at each mean, for both laws.
+    /// The grids at several means at once are the grids at each mean alone (no cross-talk
+    /// between the shared scratch), for both laws.
     #[test]
     fn grids_at_several_means_are_each_mean_s_grid() {
         let a = samples(0.3, 0.5, 0.1, 150, 9);
@@ -571,7 +541,7 @@ mod tests {
             let zs = [-1.0, 0.0, 0.7];
             let together = grid_likelihoods_at_means(&a, &n, density, zs, None).unwrap();
             for (z, g) in zs.iter().zip(&together) {
-                let alone = grid_likelihood_at_mean(&a, &n, density, *z).unwrap();
+                let [alone] = grid_likelihoods_at_means(&a, &n, density, [*z], None).unwrap();
                 for (x, y) in g.ln_values().iter().zip(alone.ln_values()) {
                     assert!(
                         (x - y).abs() <= 1e-12 * y.abs().max(1.0),

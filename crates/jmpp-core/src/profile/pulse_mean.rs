@@ -112,16 +112,6 @@ impl MeanGridLikelihood {
         &self.zero
     }
 
-    /// Cell `g`'s quadratic in μ (cells in the order of [`grid_point`]).
-    pub fn cell(&self, g: usize) -> CellQuadratic {
-        quadratic(
-            self.below.ln_values()[g],
-            self.zero.ln_values()[g],
-            self.above.ln_values()[g],
-            MEAN_OFFSET * (0.5 * grid_point(g).1).exp(),
-        )
-    }
-
     /// The `ln σ²` rows still worth computing: those with a cell whose
     /// [`CellQuadratic::peak`] is within [`DEAD_ROW`] nats of the best. Evidence only
     /// accumulates, so a row that far behind stays out of every fit's support
