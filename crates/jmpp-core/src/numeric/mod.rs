@@ -1,6 +1,7 @@
 //! Numerical building blocks shared by the stages: the Hungarian method ([`assignment`]),
 //! seeded k-means++ ([`kmeans`]), log-sum-exp ([`log_sum_exp`]), medians ([`median`]),
-//! chi-square quantiles ([`chi_square`]) and covariance square roots ([`covariance_factor`]).
+//! chi-square quantiles ([`chi_square`]), covariance square roots ([`covariance_factor`]) and
+//! the normal distribution function with its density ([`normal_distribution`]).
 //!
 //! ```
 //! use jmpp_core::numeric::assignment::min_cost_assignment;
@@ -14,3 +15,4 @@ pub mod covariance_factor;
 pub mod kmeans;
 pub mod log_sum_exp;
 pub mod median;
+pub mod normal_distribution;

@@ -31,9 +31,9 @@
 //! disk integrals a pair. Pairs whose bound `P(up | ‖μ‖ − 9 σᵤ) + Φ(−9)` is below 1e-10 are 0
 //! at once (`σᵤ` the separation's spread along the line between the means).
 
+use crate::numeric::normal_distribution::{cdf, cdf_and_density};
 use crate::topology::link_model::LinkModel;
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
-use statrs::function::erf::erfc;
 
 /// Quadrature rules for link probabilities, made once (no global state).
 #[derive(Clone, Debug)]
@@ -74,16 +74,21 @@ fn golub_welsch(n: usize, beta: impl Fn(usize) -> f64, mass: f64) -> Vec<(f64, f
 
 /// The standard normal distribution function.
 fn normal_cdf(x: f64) -> f64 {
-    0.5 * erfc(-x / std::f64::consts::SQRT_2)
+    cdf(x)
 }
 
 fn normal_density(x: f64) -> f64 {
     (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt()
 }
 
-/// Largest spread (in units of the isotropic part's) of a one-direction rest in the split
-/// rule: an altitude known far worse or better than the horizontal position.
-const LINE_SPREAD: f64 = 2.0;
+/// Largest rate (in units of the isotropic part's spread a unit of the rule's variable) at
+/// which a one-direction rest in the split rule moves the distance between the nodes: an
+/// altitude known far worse or better than the horizontal position.
+const LINE_RATE: f64 = 2.0;
+
+/// Standardised distance beyond which `Φ(−x)` and `φ(x)` underflow to 0 in double precision
+/// (`e^{−x²/2}` below the least subnormal from `x ≈ 38.6`).
+const FAR_SIDE: f64 = 40.0;
 
 /// Nodes a direction of the radial disk rule's successive Gauss–Hermite rules.
 const TRANSVERSE_NODES: [usize; 3] = [4, 8, 16];
@@ -93,6 +98,20 @@ const CUT: f64 = 8.0;
 
 /// A probability bounded below this (or above one minus it) is reported as 0 (or 1).
 const TAIL: f64 = 1e-10;
+
+/// An upper bound on the largest eigenvalue of a symmetric `m`: its largest Gershgorin row
+/// sum `mᵢᵢ + Σⱼ |mᵢⱼ|` (at least 0).
+fn gershgorin_bound(m: &Matrix3<f64>) -> f64 {
+    (0..3)
+        .map(|i| {
+            m[(i, i)]
+                + (0..3)
+                    .filter(|&j| j != i)
+                    .map(|j| m[(i, j)].abs())
+                    .sum::<f64>()
+        })
+        .fold(0.0, f64::max)
+}
 
 /// `P(χ²₃ > x) = 2 Φ(−√x) + √(2x/π) e^{−x/2}`; 1 for `x` not positive or NaN.
 fn chi3_survival(x: f64) -> f64 {
@@ -118,7 +137,7 @@ impl LinkQuadrature {
             .iter()
             .map(|&n| golub_welsch(n, |k| (k as f64).sqrt(), 1.0))
             .collect();
-        let line = [8, 16, 32, 64]
+        let line = [6, 12, 24, 48, 96]
             .iter()
             .map(|&n| golub_welsch(n, |k| (k as f64).sqrt(), 1.0))
             .collect();
@@ -225,9 +244,11 @@ impl LinkQuadrature {
             return 0.0;
         }
         let distance = mean.norm();
-        // ‖d‖ > r implies ‖e‖ > r − ‖μ‖, and ‖e‖² ≤ tr(Σ) χ²₃.
-        let trace = cov.trace().max(0.0);
-        if distance < range && chi3_survival((range - distance).powi(2) / trace) < TAIL {
+        // ‖d‖ > r implies ‖e‖ > r − ‖μ‖, and ‖e‖² ≤ λ_max χ²₃ with λ_max at most the largest
+        // Gershgorin row sum.
+        if distance < range
+            && chi3_survival((range - distance).powi(2) / gershgorin_bound(cov)) < TAIL
+        {
             return 1.0;
         }
         if distance > 0.0 {
@@ -252,9 +273,13 @@ impl LinkQuadrature {
     /// eigenvalues), `‖d‖` is the distance of an isotropic 3D normal around `μ + e`, whose
     /// distribution function is closed ([`isotropic_disk`]); `e` is integrated by a
     /// Gauss–Hermite rule until two successive rules agree within 1e-7: 4 to 32 nodes a
-    /// direction when the rest is two directions with spreads within `σ₁ = √λ₁`, 8 to 64 when
-    /// it is one direction with a spread within `2 σ₁` (two equal eigenvalues: a horizontal
-    /// position known alike in x and y, an altitude known otherwise). An isotropic covariance
+    /// direction when the rest is two directions with spreads within `σ₁ = √λ₁`, 6 to 96 when
+    /// it is one direction that moves the distance by at most `2 σ₁` a standard deviation (two
+    /// equal eigenvalues: a horizontal position known alike in x and y, an altitude known
+    /// otherwise; its spread may be several `σ₁` across the line between the means, where it
+    /// changes the distance only by its square over the distance). The second rule of a pair
+    /// reaches 5.5 standard deviations, so agreement cannot hide a change of the integrand in
+    /// more than 4e-8 of the mass. An isotropic covariance
     /// needs one evaluation. A rest direction with a spread below `1e-4 σ₁` (a variance off by
     /// 1e-8 of `λ₁`, the rounding of equal eigenvalues) is left out. `None` for a more
     /// elongated covariance.
@@ -267,20 +292,47 @@ impl LinkQuadrature {
             return None;
         }
         let sigma = least.sqrt();
-        let rest: Vec<(Vector3<f64>, f64)> = order[1..]
-            .iter()
-            .map(|&i| {
-                let sd = (eig.eigenvalues[i] - least).max(0.0).sqrt();
-                (eig.eigenvectors.column(i).into_owned() * sd, sd)
-            })
-            .filter(|&(_, sd)| sd > 1e-4 * sigma)
-            .collect();
-        let limit = if rest.len() == 1 { LINE_SPREAD } else { 1.0 };
-        if rest.iter().any(|&(_, sd)| sd > limit * sigma) {
-            return None;
+        let mut rest = [(Vector3::zeros(), 0.0); 2];
+        let mut directions = 0;
+        for &i in &order[1..] {
+            let sd = (eig.eigenvalues[i] - least).max(0.0).sqrt();
+            if sd > 1e-4 * sigma {
+                rest[directions] = (eig.eigenvectors.column(i).into_owned() * sd, sd);
+                directions += 1;
+            }
+        }
+        let rest = &rest[..directions];
+        match rest {
+            // The integrand is the isotropic law at ‖μ + a z‖, a step of width σ₁ in that
+            // distance: resolved by a rule in z while the distance moves by at most
+            // `LINE_RATE σ₁` a unit of z, checked at z = 0 and ±5 (the 12-node rule reaches
+            // 5.5). Along the line between the means that bounds the spread; across it, a
+            // spread of several σ₁ moves the distance by its square over ‖μ‖ only.
+            [(a, _)] => {
+                let rate = |z: f64| {
+                    let at = mean + a * z;
+                    let norm = at.norm();
+                    if norm > 0.0 {
+                        (mean.dot(a) + a.norm_squared() * z).abs() / norm
+                    } else {
+                        a.norm()
+                    }
+                };
+                if [-5.0, 0.0, 5.0]
+                    .iter()
+                    .any(|&z| rate(z) > LINE_RATE * sigma)
+                {
+                    return None;
+                }
+            }
+            _ => {
+                if rest.iter().any(|&(_, sd)| sd > sigma) {
+                    return None;
+                }
+            }
         }
         // One rest direction: its own rule, the other a single point at 0; two: a tensor rule.
-        let (rules, a, b) = match rest.as_slice() {
+        let (rules, a, b) = match rest {
             [] => return Some(isotropic_disk(mean.norm(), sigma, r)),
             [(a, _)] => (&self.line, *a, None),
             [(a, _), (b, _), ..] => (&self.hermite, *a, Some(*b)),
@@ -457,7 +509,14 @@ pub fn isotropic_disk(m: f64, sigma: f64, r: f64) -> f64 {
         let x = r / sigma;
         2.0 * normal_cdf(x) - 1.0 - 2.0 * x * normal_density(x)
     } else {
-        normal_cdf(a) - normal_cdf(-b) - sigma / m * (normal_density(a) - normal_density(b))
+        let (near, near_density) = cdf_and_density(a);
+        if b > FAR_SIDE {
+            // Φ(−b) and φ(b) are both 0 in double precision: the far side of the sphere.
+            near - sigma / m * near_density
+        } else {
+            let (far, far_density) = cdf_and_density(-b);
+            near - far - sigma / m * (near_density - far_density)
+        }
     };
     p.clamp(0.0, 1.0)
 }
@@ -649,13 +708,14 @@ mod tests {
 
     /// The split rule agrees with the disk rule within 3e-7 on 2,000 random separations whose
     /// covariance eigenvalues are within a factor 2 of each other (the predictions of an
-    /// isotropic motion model), or two equal and the third up to 5 times them
-    /// (an altitude known otherwise), and answers every one.
+    /// isotropic motion model), or two equal and the third up to 65 times them (an altitude
+    /// known otherwise), and answers every one.
     #[test]
     fn split_rule_agrees_with_the_disk_rule() {
         use rand::Rng;
         let q = LinkQuadrature::new();
         let mut rng = ChaCha8Rng::seed_from_u64(22);
+        let mut declined = 0;
         for case in 0..2000 {
             let r: f64 = rng.gen_range(10.0..5000.0);
             let direction = Vector3::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
@@ -665,8 +725,10 @@ mod tests {
             let eigen = if case % 4 == 0 {
                 Vector3::repeat(least)
             } else if case % 4 == 1 {
-                // One direction apart (an altitude), spread up to twice the rest's.
-                Vector3::new(least, least, least * rng.gen_range(1.0..5.0))
+                // One direction apart (an altitude), its spread beyond the rest's up to 8
+                // times the rest's.
+                let apart = rng.gen_range(0.0..8.0);
+                Vector3::new(least, least, least * (1.0 + apart * apart))
             } else {
                 Vector3::new(
                     least,
@@ -676,7 +738,14 @@ mod tests {
             };
             let cov = rot * Matrix3::from_diagonal(&eigen) * rot.transpose();
             let Some(split) = q.disk_split(&mean, &cov, r) else {
-                panic!("case {case}: μ {mean:?} eigenvalues {eigen:?} r {r}: not answered")
+                // The rule may decline a line spread beyond twice the rest's.
+                let apart = (eigen.z / eigen.x - 1.0).sqrt();
+                assert!(
+                    case % 4 == 1 && apart > 2.0,
+                    "case {case}: μ {mean:?} eigenvalues {eigen:?} r {r}: not answered"
+                );
+                declined += 1;
+                continue;
             };
             let reference = q.disk_reference(&mean, &cov, r);
             assert!(
@@ -684,6 +753,13 @@ mod tests {
                 "μ {mean:?} Σ {cov:?} r {r}: {split} against {reference}"
             );
         }
+        eprintln!("declined {declined} of 500 with one direction apart");
+        // An altitude known to 20 m and a horizontal position to 5 m (3.5 times the horizontal
+        // spread), a kilometre apart and 150 m apart in height: answered.
+        let cov = Matrix3::from_diagonal(&Vector3::new(60.0, 60.0, 810.0));
+        let mean = Vector3::new(-933.0, 311.0, -150.0);
+        let split = q.disk_split(&mean, &cov, 1000.0).expect("answered");
+        assert!((split - q.disk_reference(&mean, &cov, 1000.0)).abs() <= 3e-7);
     }
 
     #[test]

@@ -229,6 +229,10 @@ pub fn components(n: usize, edges: &[(usize, usize)]) -> Vec<Vec<usize>> {
     out
 }
 
+/// Groups whose links a connectivity draw examines first: those with fewest links, where a
+/// node cut off shows.
+const WEAK_GROUPS: usize = 16;
+
 /// A link at least this likely is taken as up in every draw of the connectivity estimate.
 pub const CERTAIN_LINK: f64 = 1.0 - 1e-9;
 
@@ -266,30 +270,50 @@ fn connected_probability(
     if draws == 0 {
         return f64::NAN;
     }
-    // The uncertain links, between groups of certainly linked nodes, and the nodes they touch.
+    // The uncertain links, between groups of certainly linked nodes. A draw ends as soon as
+    // its answer is known: connected when one group is left, apart when some group has seen
+    // every one of its uncertain links down (it is cut off). The links of the groups with
+    // fewest come first, so that a cut-off group shows early, and the rest in the order of
+    // their nodes, which joins neighbourhoods soonest (all links weakest first took three times
+    // as long to join 1,000 nodes under path loss). Positions are drawn as a link needs them.
     let group: Vec<usize> = (0..n).map(|i| root(&mut certain, i)).collect();
-    let uncertain: Vec<&PredictedLink> = links
+    let mut uncertain: Vec<&PredictedLink> = links
         .iter()
         .filter(|l| l.probability < CERTAIN_LINK && group[l.a] != group[l.b])
         .collect();
-    let mut touched = vec![false; n];
+    let mut incident = vec![0usize; n];
     for l in &uncertain {
-        touched[l.a] = true;
-        touched[l.b] = true;
+        incident[group[l.a]] += 1;
+        incident[group[l.b]] += 1;
     }
+    // The links of the few groups with fewest links first, weakest first; the rest in order.
+    let mut weakest: Vec<usize> = (0..n).filter(|&i| group[i] == i).collect();
+    weakest.sort_by_key(|&g| (incident[g], g));
+    let mut rank = vec![WEAK_GROUPS; n];
+    for (k, &g) in weakest.iter().take(WEAK_GROUPS).enumerate() {
+        rank[g] = k;
+    }
+    uncertain.sort_by_key(|l| (rank[group[l.a]].min(rank[group[l.b]]), l.a, l.b));
     let factors: Vec<Matrix3<f64>> = nodes.iter().map(|n| lower_factor(&n.cov)).collect();
     let mut positions = vec![Vector3::zeros(); n];
+    let mut drawn_in = vec![usize::MAX; n];
     let mut parent: Vec<usize> = Vec::with_capacity(n);
+    let mut unseen: Vec<usize> = Vec::with_capacity(n);
     let mut connected = 0usize;
-    for _ in 0..draws {
-        for i in (0..n).filter(|&i| touched[i]) {
-            let z = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
-            positions[i] = nodes[i].mean + factors[i] * z;
-        }
+    for draw in 0..draws {
         parent.clear();
         parent.extend_from_slice(&group);
+        unseen.clear();
+        unseen.extend_from_slice(&incident);
         let mut groups = certain_groups;
         for link in &uncertain {
+            for i in [link.a, link.b] {
+                if drawn_in[i] != draw {
+                    let z = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
+                    positions[i] = nodes[i].mean + factors[i] * z;
+                    drawn_in[i] = draw;
+                }
+            }
             let distance_squared = (positions[link.a] - positions[link.b]).norm_squared();
             let range = match model {
                 LinkModel::Disk { range } => *range,
@@ -301,6 +325,13 @@ fn connected_probability(
             if distance_squared <= range * range {
                 groups -= join(&mut parent, link.a, link.b);
                 if groups == 1 {
+                    break;
+                }
+            } else {
+                let (ga, gb) = (group[link.a], group[link.b]);
+                unseen[ga] -= 1;
+                unseen[gb] -= 1;
+                if unseen[ga] == 0 || unseen[gb] == 0 {
                     break;
                 }
             }
@@ -399,7 +430,8 @@ mod tests {
 
     /// Three nodes 100 m apart in a line with a 150 m range: the joint draws find the
     /// connectivity that a direct simulation of the three positions finds (connected when at
-    /// least two of the three links hold), within both standard errors.
+    /// least two of the three links hold), within both standard errors; so does a chain of
+    /// seven, against the components of every pair in each draw.
     #[test]
     fn connectivity_matches_a_direct_simulation() {
         let node = |x: f64, v: f64| NodeForecast {
@@ -440,6 +472,50 @@ mod tests {
         assert!(
             (g.connected - d).abs() < 4.5 * se,
             "{} against {d}",
+            g.connected
+        );
+        // A chain of seven with uncertain links to the next and the one after: the draws that
+        // stop early (a node cut off, or one group left) count as a full evaluation does.
+        let chain: Vec<NodeForecast> = (0..7)
+            .map(|i| node(100.0 * i as f64, if i % 2 == 0 { 400.0 } else { 100.0 }))
+            .collect();
+        let model = LinkModel::Disk { range: 140.0 };
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let g = predicted_graph(&chain, &model, &q, draws, &mut rng);
+        let mut rng = ChaCha8Rng::seed_from_u64(98);
+        let mut direct = 0usize;
+        for _ in 0..draws {
+            let p: Vec<Vector3<f64>> = chain
+                .iter()
+                .map(|n| {
+                    let sd = n.cov[(0, 0)].sqrt();
+                    n.mean
+                        + Vector3::from_fn(|_, _| {
+                            sd * Distribution::<f64>::sample(&StandardNormal, &mut rng)
+                        })
+                })
+                .collect();
+            let mut edges = Vec::new();
+            for a in 0..7 {
+                for b in a + 1..7 {
+                    if (p[a] - p[b]).norm() <= 140.0 {
+                        edges.push((a, b));
+                    }
+                }
+            }
+            if components(7, &edges).len() == 1 {
+                direct += 1;
+            }
+        }
+        let d = direct as f64 / draws as f64;
+        let se = (2.0 * d * (1.0 - d) / draws as f64).sqrt().max(1e-4);
+        assert!(
+            d > 0.1 && d < 0.9,
+            "a chain neither surely apart nor joined: {d}"
+        );
+        assert!(
+            (g.connected - d).abs() < 4.5 * se,
+            "chain: {} against {d}",
             g.connected
         );
         let far = [node(0.0, 1.0), node(1000.0, 1.0)];
