@@ -5,9 +5,8 @@
 //!
 //! Beyond `|x| = 0.66291` the approximation is `e^{−x²/2} R(|x|)`, so `φ(x)` comes with `Φ(x)`
 //! for the price of one exponential. The link probabilities need both at one argument
-//! (the isotropic sphere's closed form), which is why this exists beside `statrs`' `erfc`
-//! (twice the time, and a second exponential for the density;
-//! docs/BENCHMARKS.md, predicted topology).
+//! (the isotropic sphere's closed form), which is why this exists beside `statrs`' `erfc`,
+//! which would need a second exponential for the density.
 //!
 //! Accuracy: the rational parts are Cody's, good to double precision. Up to `|x| = √32`
 //! (`Φ(−x)` down to 1.3e-8) the exponential is of `x²` as rounded, a relative error within

@@ -31,7 +31,7 @@
 //! disk integrals a pair. Pairs whose bound `P(up | ‖μ‖ − 9 σᵤ) + Φ(−9)` is below 1e-10 are 0
 //! at once (`σᵤ` the separation's spread along the line between the means).
 
-use crate::numeric::normal_distribution::{cdf, cdf_and_density};
+use crate::numeric::normal_distribution::{cdf as normal_cdf, cdf_and_density};
 use crate::topology::link_model::LinkModel;
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
 
@@ -70,11 +70,6 @@ fn golub_welsch(n: usize, beta: impl Fn(usize) -> f64, mass: f64) -> Vec<(f64, f
         .collect();
     rule.sort_by(|a, b| a.0.total_cmp(&b.0));
     rule
-}
-
-/// The standard normal distribution function.
-fn normal_cdf(x: f64) -> f64 {
-    cdf(x)
 }
 
 fn normal_density(x: f64) -> f64 {
@@ -507,7 +502,8 @@ pub fn isotropic_disk(m: f64, sigma: f64, r: f64) -> f64 {
     let (a, b) = ((r - m) / sigma, (r + m) / sigma);
     let p = if m < 1e-6 * sigma {
         let x = r / sigma;
-        2.0 * normal_cdf(x) - 1.0 - 2.0 * x * normal_density(x)
+        let (p, density) = cdf_and_density(x);
+        2.0 * p - 1.0 - 2.0 * x * density
     } else {
         let (near, near_density) = cdf_and_density(a);
         if b > FAR_SIDE {

@@ -428,6 +428,34 @@ mod tests {
         }
     }
 
+    /// The fraction of `draws` joint draws of isotropic node positions (seeded by `seed`)
+    /// whose disk graph of `range`, every pair judged, is connected.
+    fn direct_connectivity(nodes: &[NodeForecast], range: f64, draws: usize, seed: u64) -> f64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = nodes.len();
+        let mut connected = 0usize;
+        for _ in 0..draws {
+            let p: Vec<Vector3<f64>> = nodes
+                .iter()
+                .map(|node| {
+                    let sd = node.cov[(0, 0)].sqrt();
+                    node.mean
+                        + Vector3::from_fn(|_, _| {
+                            sd * Distribution::<f64>::sample(&StandardNormal, &mut rng)
+                        })
+                })
+                .collect();
+            let edges: Vec<(usize, usize)> = (0..n)
+                .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+                .filter(|&(a, b)| (p[a] - p[b]).norm() <= range)
+                .collect();
+            if components(n, &edges).len() == 1 {
+                connected += 1;
+            }
+        }
+        connected as f64 / draws as f64
+    }
+
     /// Three nodes 100 m apart in a line with a 150 m range: the joint draws find the
     /// connectivity that a direct simulation of the three positions finds (connected when at
     /// least two of the three links hold), within both standard errors; so does a chain of
@@ -446,28 +474,7 @@ mod tests {
         let g = predicted_graph(&nodes, &model, &q, draws, &mut rng);
         assert_eq!(g.links.len(), 3, "{:?}", g.links);
         assert_eq!(g.components, vec![vec![0, 1, 2]]);
-        let mut rng = ChaCha8Rng::seed_from_u64(99);
-        let mut direct = 0usize;
-        for _ in 0..draws {
-            let p: Vec<Vector3<f64>> = nodes
-                .iter()
-                .map(|n| {
-                    let sd = n.cov[(0, 0)].sqrt();
-                    n.mean
-                        + Vector3::from_fn(|_, _| {
-                            sd * Distribution::<f64>::sample(&StandardNormal, &mut rng)
-                        })
-                })
-                .collect();
-            let up = [(0, 1), (0, 2), (1, 2)]
-                .iter()
-                .filter(|&&(a, b)| (p[a] - p[b]).norm() <= 150.0)
-                .count();
-            if up >= 2 {
-                direct += 1;
-            }
-        }
-        let d = direct as f64 / draws as f64;
+        let d = direct_connectivity(&nodes, 150.0, draws, 99);
         let se = (2.0 * d * (1.0 - d) / draws as f64).sqrt().max(1e-4);
         assert!(
             (g.connected - d).abs() < 4.5 * se,
@@ -482,32 +489,7 @@ mod tests {
         let model = LinkModel::Disk { range: 140.0 };
         let mut rng = ChaCha8Rng::seed_from_u64(6);
         let g = predicted_graph(&chain, &model, &q, draws, &mut rng);
-        let mut rng = ChaCha8Rng::seed_from_u64(98);
-        let mut direct = 0usize;
-        for _ in 0..draws {
-            let p: Vec<Vector3<f64>> = chain
-                .iter()
-                .map(|n| {
-                    let sd = n.cov[(0, 0)].sqrt();
-                    n.mean
-                        + Vector3::from_fn(|_, _| {
-                            sd * Distribution::<f64>::sample(&StandardNormal, &mut rng)
-                        })
-                })
-                .collect();
-            let mut edges = Vec::new();
-            for a in 0..7 {
-                for b in a + 1..7 {
-                    if (p[a] - p[b]).norm() <= 140.0 {
-                        edges.push((a, b));
-                    }
-                }
-            }
-            if components(7, &edges).len() == 1 {
-                direct += 1;
-            }
-        }
-        let d = direct as f64 / draws as f64;
+        let d = direct_connectivity(&chain, 140.0, draws, 98);
         let se = (2.0 * d * (1.0 - d) / draws as f64).sqrt().max(1e-4);
         assert!(
             d > 0.1 && d < 0.9,
