@@ -100,7 +100,7 @@ pub fn run(
     let mut record = DiscoveryRecord::new(
         found.saved.clone(),
         serde_json::json!({
-            "criterion": "bic", "min_samples": settings.min_samples,
+            "criterion": "bic, modes merged", "min_samples": settings.min_samples,
             "max_classes": settings.max_classes, "seed": settings.seed,
             "started_from_library": settings.start.is_some(),
         }),
@@ -168,7 +168,7 @@ pub fn run(
     let mut out = create_file(&settings.out)?;
     write!(
         out,
-        "track_id,rows,samples,interval_s,median_speed,input_variance,class"
+        "track_id,rows,samples,interval_s,median_speed,cruise_speed,input_variance,class"
     )?;
     if let Some(c) = &settings.truth_column {
         write!(out, ",{}", report_field(c))?;
@@ -183,12 +183,13 @@ pub fn run(
         let c = found.class_of(i).expect("a profiled track has a class");
         write!(
             out,
-            "{},{},{},{:?},{:?},{:?},{}",
+            "{},{},{},{:?},{:?},{:?},{:?},{}",
             report_field(&t.id),
             t.rows.len(),
             p.samples,
             p.interval,
             p.median_speed,
+            p.cruise_speed,
             p.input_variance,
             report_field(&names[c])
         )?;
@@ -202,7 +203,7 @@ pub fn run(
         json_tracks.push(serde_json::json!({
             "track_id": t.id, "rows": t.rows.len(), "samples": p.samples,
             "interval_s": p.interval, "median_speed": p.median_speed,
-            "class": c + 1, "label": label(t), "profile": p.profile,
+            "cruise_speed": p.cruise_speed, "class": c + 1, "label": label(t), "profile": p.profile,
             "input_variance": p.input_variance,
         }));
     }
@@ -266,9 +267,17 @@ pub fn run(
                 name: names[c].clone(),
                 points: points
                     .iter()
+                    .zip(used)
                     .zip(&found.assignment)
                     .filter(|(_, &a)| a == c)
-                    .map(|(p, _)| (p[0], p[1]))
+                    .map(|((p, &i), _)| {
+                        let h = profiles[i]
+                            .as_ref()
+                            .expect("used tracks are profiled")
+                            .profile
+                            .heading;
+                        (p[0], (h.rate * (h.mean * h.mean + h.variance) + 1e-8).ln())
+                    })
                     .collect(),
                 style: jmpp_plot::Style::Points,
                 colour: c,
@@ -278,8 +287,8 @@ pub fn run(
             path,
             &jmpp_plot::Chart {
                 title: "motion profiles by discovered class",
-                x_label: "ln(median speed + 0.5 m/s)",
-                y_label: "ln(heading-change intensity λ(μ²+σ²))",
+                x_label: "ln(cruise speed + 0.5 m/s), clustered on",
+                y_label: "ln(heading-change intensity λ(μ²+σ²) + 1e-8), not clustered on",
                 log_y: false,
                 equal_aspect: false,
                 legend_outside: true,
@@ -309,7 +318,7 @@ pub fn run(
             })).collect::<Vec<_>>(),
             "library_classes_unseen": settings.start.as_ref().map(|_| &unseen),
             "features": FEATURE_NAMES,
-            "criterion": "bic",
+            "criterion": "bic, modes merged",
             "scored_tracks": scored,
             "min_points": settings.min_points,
             "purity": pur,
@@ -327,7 +336,7 @@ pub fn run(
         Format::Table => {
             settings.accounting.print();
             println!(
-                "{} profiled ({} too short, under {}); {} discovered (BIC):",
+                "{} profiled ({} too short, under {}); {} discovered (modes of the lowest-BIC mixture):",
                 counted(used.len(), "track", "tracks"),
                 skipped,
                 counted(

@@ -301,7 +301,7 @@ fn discovery_starts_from_a_saved_library_and_births_the_new_kind() {
     let lib: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("lib2.json")).unwrap())
             .unwrap();
-    assert_eq!(lib["version"], 3);
+    assert_eq!(lib["version"], 4);
     let members: Vec<u64> = lib["discovery"]["members"]
         .as_array()
         .unwrap()

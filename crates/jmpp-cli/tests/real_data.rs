@@ -70,3 +70,50 @@ fn every_dev_set_row_is_used_or_counted() {
         );
     }
 }
+
+/// Discovery on the development set separates the named kinds: over their tracks with at
+/// least 100 rows the ARI is at least 0.8 and every kind has at least 0.8 of its tracks in
+/// one class (docs/REAL_DATA.md gives the table), well above the trivial answers' ARI of 0.
+#[test]
+#[cfg_attr(
+    not(shared_real_data),
+    ignore = "../shared/data/real was absent when the tests were built (development data, not in the repo)"
+)]
+fn discovery_on_the_dev_set_separates_the_kinds() {
+    let files = dev_files().expect("the development set (cfg(shared_real_data) said it is there)");
+    let dir = tempfile::tempdir().unwrap();
+    let mut args: Vec<&str> = vec!["profile"];
+    args.extend(files.iter().map(|f| f.to_str().unwrap()));
+    let kinds = [
+        "airliner",
+        "glider",
+        "helicopter",
+        "drone",
+        "fixed_wing_uav",
+    ];
+    let labels = kinds.join(",");
+    args.extend([
+        "--discover",
+        "--truth-column",
+        "label",
+        "--score-labels",
+        &labels,
+        "--measurement-noise",
+        "100",
+        "--format",
+        "json",
+        "-o",
+        "profiles.csv",
+    ]);
+    let v = stdout_json(&jmpp(&args, dir.path()));
+    let subset = &v["labelled_subset"];
+    assert!(subset["tracks"].as_u64().unwrap() >= 70, "{subset}");
+    assert!(subset["ari"].as_f64().unwrap() >= 0.8, "{subset}");
+    for kind in kinds {
+        let c = v["completeness"][kind].as_f64().unwrap();
+        assert!(c >= 0.8, "{kind}: completeness {c}");
+    }
+    for b in v["baselines"].as_array().unwrap() {
+        assert!(b["labelled_subset"]["ari"].as_f64().unwrap() < 0.1, "{b}");
+    }
+}

@@ -2,9 +2,10 @@
 //! name and version so later versions can read older files.
 //!
 //! ```json
-//! {"format": "jmpp-class-library", "version": 3, "gamma": "shape_scale",
+//! {"format": "jmpp-class-library", "version": 4, "gamma": "shape_scale",
 //!  "names": ["class 1", ...], "priors": [{"speed": {...}, "heading": {...}, "vertical": {...}}, ...],
-//!  "discovery": {"features": [...], "centres": [[...], ...], "members": [...], "settings": {...},
+//!  "discovery": {"features": [...], "centres": [[...], ...], "members": [...],
+//!                "component_centres": [[[...], ...], ...], "settings": {...},
 //!                "learned_with": {"measurement_noise": 100.0, ...}}}
 //! ```
 //!
@@ -12,8 +13,9 @@
 //! clustering features, each class's centre in them and its member count, the settings of the
 //! run, and (version 3) `learned_with`, every setting that changes a profile ([`LearnedWith`]),
 //! so that a later run classifies, or starts a discovery, under the settings the classes were
-//! learned with. Version 1 files (no `discovery`) and version 2 files (no `learned_with`) still
-//! load.
+//! learned with, and (version 4) `component_centres`, the means of the mixture components that
+//! make each class. Version 1 files (no `discovery`), version 2 files (no `learned_with`) and
+//! version 3 files (no components) still load.
 
 use crate::error::{InputError, Problem};
 use jmpp_core::classify::scorer::ClassLibrary;
@@ -24,7 +26,7 @@ use std::path::Path;
 /// The format name written into every library file.
 pub const FORMAT: &str = "jmpp-class-library";
 /// The current format version.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// What a discovery run records beside the classes, so that a later run can start from them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,6 +42,10 @@ pub struct DiscoveryRecord {
     /// apart from air movers; absent in older files (all air).
     #[serde(default)]
     pub surface: Vec<bool>,
+    /// The means of each class's mixture components, the points a new track is matched to
+    /// (version 4; a class without them is matched to its centre).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub component_centres: Vec<Vec<Vec<f64>>>,
     /// Settings of the run that wrote the file.
     pub settings: serde_json::Value,
     /// Every setting that changes a track's profile, as the run that learned the classes had
@@ -94,6 +100,7 @@ impl DiscoveryRecord {
             centres: self.centres.clone(),
             members: self.members.clone(),
             surface: self.surface.clone(),
+            component_centres: self.component_centres.clone(),
         }
     }
 
@@ -104,6 +111,7 @@ impl DiscoveryRecord {
             centres: saved.centres,
             members: saved.members,
             surface: saved.surface,
+            component_centres: saved.component_centres,
             settings,
             learned_with: None,
         }
@@ -189,6 +197,11 @@ pub fn read_library_file(
             || d.members.len() != c
             || !(d.surface.is_empty() || d.surface.len() == c)
             || d.centres.iter().any(|x| x.len() != d.features.len())
+            || !(d.component_centres.is_empty() || d.component_centres.len() == c)
+            || d.component_centres
+                .iter()
+                .flatten()
+                .any(|x| x.len() != d.features.len())
         {
             return Err(InputError::new(
                 path,
@@ -196,14 +209,15 @@ pub fn read_library_file(
                 Some("discovery"),
                 Problem::InvalidScenario,
                 "need one centre (one value per feature), one member count and (if any) one \
-                 surface flag per class",
+                 surface flag and one list of component centres per class",
             ));
         }
-        // The features are logarithms (of a speed, of a pulse intensity): a centre beyond
+        // The features are logarithms (of a speed): a centre beyond
         // ±1e3 is corrupt (±1e308 made the Hungarian matching of --discover spin).
         if let Some(v) = d
             .centres
             .iter()
+            .chain(d.component_centres.iter().flatten())
             .flatten()
             .find(|v| !(-1e3..=1e3).contains(*v))
         {
@@ -268,6 +282,7 @@ mod tests {
             centres: vec![vec![1.0, 2.0], vec![1e308, 0.0], vec![0.0, -1.0]],
             members: vec![5, 6, 7],
             surface: vec![],
+            component_centres: vec![],
             settings: serde_json::json!({}),
             learned_with: None,
         };
@@ -309,7 +324,7 @@ mod tests {
         // A version-1 file (no discovery record) still loads.
         std::fs::write(
             &path,
-            library_to_json(&lib, None).replace("\"version\": 3", "\"version\": 1"),
+            library_to_json(&lib, None).replace("\"version\": 4", "\"version\": 1"),
         )
         .unwrap();
         assert_eq!(read_library_file(&path).unwrap(), (lib.clone(), None));
@@ -318,6 +333,11 @@ mod tests {
             centres: vec![vec![1.0, 2.0]; 3],
             members: vec![5, 6, 7],
             surface: vec![false, true, false],
+            component_centres: vec![
+                vec![vec![1.0, 2.0]],
+                vec![vec![0.0, 1.0], vec![2.0, 3.0]],
+                vec![],
+            ],
             settings: serde_json::json!({"seed": 1}),
             learned_with: None,
         };

@@ -4,9 +4,9 @@
 //!
 //! Every track gets a rate-invariant motion profile
 //! ([`crate::profile::batch::track_profile_gated`], one noise calibration per sampling
-//! interval and dimensionality); the profiles' [`track_features`] (median speed and the heading
-//! channel's pulse intensity) are clustered with the scale-free BIC criterion
-//! ([`Criterion::Bic`]), air movers (tracks with an altitude) and surface movers (without one,
+//! interval and dimensionality); the profiles' [`track_features`] (the cruise speed) are
+//! modelled by the Gaussian mixture of lowest BIC, whose components are joined into classes
+//! where they make one density peak ([`crate::discover::mode_merging`]), air movers (tracks with an altitude) and surface movers (without one,
 //! as AIS gives them) apart, so that no class holds both; each class's Ψ_c is fitted to its
 //! members' profiles ([`fit_class_prior`], the paper's Step 4 refit). Started from a saved
 //! library, each group searches `C ± ΔC` clusters around its `C` saved classes and matches
@@ -14,15 +14,17 @@
 //!
 //! Departs from the paper, which clusters per-step EM profiles of simulated objects at one
 //! sampling interval: recorded tracks come at any interval, so the profile is taken at a
-//! reference step, and the clustering runs on two features rather than on Θ̂.
+//! reference step, and the clustering runs on one feature (the cruise speed) rather than on
+//! Θ̂, with classes taken as modes of the mixture rather than as its components.
 
 use crate::classify::scorer::ClassLibrary;
 use crate::discover::hyper_fit::fit_class_prior;
-use crate::discover::recognition::{choose_clusters, match_identities, Criterion};
+use crate::discover::mode_merging::{choose_modes, RIDGELINE_CUTOFF};
+use crate::discover::recognition::match_identities;
 use crate::eval::cluster_agreement::{adjusted_rand_index, purity};
 use crate::filter::tracking::{Gate, GateReport};
 use crate::model::linear::LinearModel;
-use crate::model::mobility::{ChannelProfile, ClassPrior, GammaParameterisation};
+use crate::model::mobility::{ClassPrior, GammaParameterisation};
 use crate::model::observation::{median_interval, Observation, Track};
 use crate::numeric::kmeans::dist2;
 use crate::profile::acceleration::EstimationNoise;
@@ -35,30 +37,25 @@ use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Names of the clustering features, as recorded in saved libraries.
-pub const FEATURE_NAMES: [&str; 2] = [
-    "ln(median_speed + 0.5)",
-    "ln(heading rate * (mean^2 + variance) + 1e-8)",
-];
+pub const FEATURE_NAMES: [&str; 1] = ["ln(cruise_speed + 0.5)"];
 
 /// Classes searched around a starting library's count (the paper's ΔC).
 pub const CLASS_SEARCH_DELTA: usize = 3;
 
-/// Added to every pulse intensity before its logarithm.
-const INTENSITY_FLOOR: f64 = 1e-8;
-
-/// Clustering features of a recorded track: `ln` of its median horizontal speed, and `ln` of
-/// the pulse intensity `λ(μ² + σ²) + 10⁻⁸` of its heading channel (per second at the
-/// reference step; a channel without pulses gives `ln 10⁻⁸`).
+/// Clustering features of a recorded track: `ln` of its cruise speed
+/// ([`TrackProfile::cruise_speed`], the 90th percentile of its 10 s windows' mean speeds) plus
+/// 0.5 m/s.
 ///
-/// The speed and vertical channels are profiled and reported but not clustered on: AIS has
-/// no altitude, ADS-B switches between barometric and GNSS altitude row by row and has
-/// altitude spikes of tens of kilometres, which make the vertical channel's intensity a
-/// property of the receiver rather than of the mover; and on the development set adding the
-/// speed channel gave a lower purity (docs/REAL_DATA.md).
+/// The speed the mover keeps when it moves is the one motion quantity here that tells the
+/// kinds apart whatever phase of flight or voyage a recording holds. The profile's channels
+/// are reported but not clustered on: the heading channel's pulse intensity depends on how
+/// much of a recording is turning (an airliner's departure against its cruise: on the
+/// development set it spread airliners over three decades and split them into classes by
+/// phase), AIS has no altitude, and ADS-B switches between barometric and GNSS altitude row
+/// by row and has altitude spikes of tens of kilometres, which make the vertical channel a
+/// property of the receiver rather than of the mover (docs/REAL_DATA.md).
 pub fn track_features(p: &TrackProfile) -> Vec<f64> {
-    let intensity =
-        |c: &ChannelProfile| (c.rate * (c.mean * c.mean + c.variance) + INTENSITY_FLOOR).ln();
-    vec![(p.median_speed + 0.5).ln(), intensity(&p.profile.heading)]
+    vec![(p.cruise_speed + 0.5).ln()]
 }
 
 /// The sampling interval class of a track: its median row interval to two significant
@@ -150,24 +147,41 @@ pub struct SavedClasses {
     pub members: Vec<usize>,
     /// Whether each class holds surface movers.
     pub surface: Vec<bool>,
+    /// The means of each class's mixture components (a class of several components is one
+    /// density peak the mixture modelled with several); empty for a class saved without them,
+    /// whose centre stands for it.
+    #[serde(default)]
+    pub component_centres: Vec<Vec<Vec<f64>>>,
 }
 
 impl SavedClasses {
+    /// The squared distance from `features` to class `c`: to its nearest component centre,
+    /// or to its centre where it has none.
+    fn squared_distance(&self, features: &[f64], c: usize) -> f64 {
+        match self.component_centres.get(c) {
+            Some(parts) if !parts.is_empty() => parts
+                .iter()
+                .map(|m| dist2(features, m))
+                .fold(f64::INFINITY, f64::min),
+            _ => dist2(features, &self.centres[c]),
+        }
+    }
+
     /// Whether class `c` holds surface movers (false where the record does not say).
     pub fn is_surface_class(&self, c: usize) -> bool {
         self.surface.get(c).copied().unwrap_or(false)
     }
 
-    /// The class of a track with clustering `features` ([`track_features`]): the nearest
-    /// centre among the classes of its group (`surface`: a track without altitude), and the
-    /// squared distance to every class's centre (`None` for the other group's).
+    /// The class of a track with clustering `features` ([`track_features`]): the class of its
+    /// group (`surface`: a track without altitude) with the nearest component centre, and the
+    /// squared distance to every class (`None` for the other group's).
     pub fn nearest(&self, features: &[f64], surface: bool) -> (Option<usize>, Vec<Option<f64>>) {
         let squared_distances: Vec<Option<f64>> = self
             .centres
             .iter()
             .enumerate()
-            .map(|(c, centre)| {
-                (self.is_surface_class(c) == surface).then(|| dist2(features, centre))
+            .map(|(c, _)| {
+                (self.is_surface_class(c) == surface).then(|| self.squared_distance(features, c))
             })
             .collect();
         let class = squared_distances
@@ -338,6 +352,7 @@ pub fn discover(
         .collect();
     let mut assignment = vec![0usize; used.len()];
     let mut centres: Vec<Vec<f64>> = Vec::new();
+    let mut component_centres: Vec<Vec<Vec<f64>>> = Vec::new();
     let mut origin: Vec<Option<usize>> = Vec::new();
     let mut class_surface: Vec<bool> = Vec::new();
     for surface in [false, true] {
@@ -363,7 +378,8 @@ pub fn discover(
                 c + CLASS_SEARCH_DELTA,
             )
         };
-        let clustering = choose_clusters(&group_points, lo..=hi, Criterion::Bic, settings.seed);
+        let modes = choose_modes(&group_points, lo..=hi, RIDGELINE_CUTOFF, settings.seed);
+        let clustering = modes.clustering;
         let offset = centres.len();
         for (&k, &a) in members.iter().zip(&clustering.assignment) {
             assignment[k] = offset + a;
@@ -383,6 +399,7 @@ pub fn discover(
         };
         class_surface.extend(std::iter::repeat_n(surface, clustering.centres.len()));
         centres.extend(clustering.centres);
+        component_centres.extend(modes.component_centres);
         origin.extend(matched);
     }
     let classes = centres.len();
@@ -423,7 +440,10 @@ pub fn discover(
         &origin,
         &fitted,
         &sizes,
-        &centres,
+        ClassPlaces {
+            centres: &centres,
+            components: &component_centres,
+        },
         &class_surface,
     );
     let unseen: Vec<String> = known
@@ -448,6 +468,14 @@ pub fn discover(
     })
 }
 
+/// Where a run's classes lie in feature space.
+struct ClassPlaces<'a> {
+    /// Each class's centre.
+    centres: &'a [Vec<f64>],
+    /// Each class's component centres.
+    components: &'a [Vec<Vec<f64>>],
+}
+
 /// The library a discovery run saves: every starting class (updated where this data matched
 /// it: Ψ refitted on this run's members, which are added to its count, and the centre moved to
 /// the count-weighted mean), then the new classes.
@@ -457,9 +485,10 @@ fn merged_library(
     origin: &[Option<usize>],
     fitted: &[ClassPrior],
     sizes: &[usize],
-    centres: &[Vec<f64>],
+    places: ClassPlaces,
     surface: &[bool],
 ) -> (ClassLibrary, SavedClasses) {
+    let (centres, component_centres) = (places.centres, places.components);
     let mut library = ClassLibrary {
         names: Vec::new(),
         priors: Vec::new(),
@@ -470,8 +499,14 @@ fn merged_library(
         centres: Vec::new(),
         members: Vec::new(),
         surface: Vec::new(),
+        component_centres: Vec::new(),
     };
     if let Some((lib, old)) = start {
+        // A class saved without its components is its centre.
+        let old_parts = |o: usize| match old.component_centres.get(o) {
+            Some(parts) if !parts.is_empty() => parts.clone(),
+            _ => vec![old.centres[o].clone()],
+        };
         for o in 0..lib.len() {
             library.names.push(lib.names[o].clone());
             saved.surface.push(old.is_surface_class(o));
@@ -487,11 +522,15 @@ fn merged_library(
                             .map(|(a, b)| (a * n_old + b * n_new) / (n_old + n_new).max(1.0))
                             .collect(),
                     );
+                    let mut parts = old_parts(o);
+                    parts.extend(component_centres[c].iter().cloned());
+                    saved.component_centres.push(parts);
                 }
                 None => {
                     library.priors.push(lib.priors[o]);
                     saved.members.push(old.members[o]);
                     saved.centres.push(old.centres[o].clone());
+                    saved.component_centres.push(old_parts(o));
                 }
             }
         }
@@ -501,6 +540,7 @@ fn merged_library(
         library.priors.push(fitted[c]);
         saved.members.push(sizes[c]);
         saved.centres.push(centres[c].clone());
+        saved.component_centres.push(component_centres[c].clone());
         saved.surface.push(surface[c]);
     }
     (library, saved)
@@ -800,9 +840,10 @@ mod tests {
             .collect();
         let saved = SavedClasses {
             features: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
-            centres: vec![vec![1.0, -12.0], vec![3.0, -6.0], vec![2.0, -9.0]],
+            centres: vec![vec![1.0], vec![3.0], vec![2.0]],
             members: vec![1, 1, 1],
             surface: vec![false, false, true],
+            component_centres: vec![vec![vec![0.5], vec![1.5]], vec![vec![3.0]], vec![]],
         };
         let batch = classify_by_centres(&tracks, &model, &scenario, &saved, None, 7, 10).unwrap();
         let KalmanFilter::Axis(f) = KalmanFilter::for_model(model) else {

@@ -9,6 +9,7 @@
 //! * [`class_mixture`]: classes as a mixture of the paper's class priors over each object's
 //!   grid likelihood, fitted by EM, births by a likelihood-ratio test;
 //! * [`novelty_test`]: the likelihood-ratio test for a new class with every prior known;
+//! * [`mode_merging`]: classes as modes, the Gaussian components of one density peak joined;
 //! * [`hyper_fit`]: maximum-likelihood refit of a class's Ψ_c;
 //! * [`mean_prior_fit`]: a class's whole channel prior, μ_c and n included, by marginal
 //!   likelihood of its members' mean-aware grid likelihoods, and whether the data identify it.
@@ -26,6 +27,7 @@ pub mod batch;
 pub mod class_mixture;
 pub mod hyper_fit;
 pub mod mean_prior_fit;
+pub mod mode_merging;
 pub mod novelty_test;
 pub mod recognition;
 pub mod recognizer;

@@ -89,10 +89,15 @@ impl Criterion {
 
 /// A Gaussian mixture with full covariances in `d` dimensions.
 #[derive(Clone, Debug)]
-struct Gmm {
-    weights: Vec<f64>,
-    means: Vec<Vec<f64>>,
-    log_likelihood: f64,
+pub struct GaussianMixture {
+    /// Weight of every component.
+    pub weights: Vec<f64>,
+    /// Mean of every component.
+    pub means: Vec<Vec<f64>>,
+    /// Covariance of every component (row-major `d × d`, with the fit's ridge).
+    pub covariances: Vec<Vec<f64>>,
+    /// Log-likelihood of the points it was fitted to.
+    pub log_likelihood: f64,
 }
 
 /// One component's density, ready for evaluation: `ln w − ½ ln det Σ − (d/2) ln 2π` and the
@@ -152,7 +157,12 @@ impl Component {
 /// when the log-likelihood gains less than `1e-5 (1 + |ln L|)` (BIC differences between counts are
 /// orders of magnitude larger), or after 200 iterations.
 /// Allocation-free per iteration.
-fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, Vec<usize>) {
+fn fit_gmm(
+    points: &[Vec<f64>],
+    k: usize,
+    background: bool,
+    seed: u64,
+) -> (GaussianMixture, Vec<usize>) {
     let km = kmeans_fit(points, k, 3, seed);
     let n = points.len();
     let d = points.first().map_or(0, Vec::len);
@@ -171,9 +181,10 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, 
     for (i, &a) in km.assignment.iter().enumerate() {
         resp[i * k + a] = 1.0;
     }
-    let mut g = Gmm {
+    let mut g = GaussianMixture {
         weights: vec![1.0 / k as f64; k],
         means: vec![vec![0.0; d]; k],
+        covariances: vec![vec![0.0; d * d]; k],
         log_likelihood: f64::NEG_INFINITY,
     };
     let mut comps: Vec<Component> = (0..k)
@@ -244,6 +255,7 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, 
                 *v = st[1 + a] / w + mean_all[a];
             }
             g.weights[c] = w / n as f64;
+            g.covariances[c].copy_from_slice(cov);
             let ok = cholesky_in_place(cov, d);
             let ln_det: f64 = if ok {
                 2.0 * (0..d).map(|j| cov[j * d + j].ln()).sum::<f64>()
@@ -313,6 +325,35 @@ fn fit_gmm(points: &[Vec<f64>], k: usize, background: bool, seed: u64) -> (Gmm, 
         })
         .collect();
     (g, assignment)
+}
+
+/// The BIC of a full-covariance mixture fitted to `n` points: `d` means, `d(d+1)/2`
+/// covariances and a weight per component, less one weight, plus the background's weight.
+fn mixture_bic(g: &GaussianMixture, n: usize, background: bool) -> f64 {
+    let d = g.means.first().map_or(0, Vec::len);
+    let per = d + d * (d + 1) / 2 + 1;
+    let params = (per * g.weights.len() - 1 + usize::from(background)) as f64;
+    -2.0 * g.log_likelihood + params * (n as f64).ln()
+}
+
+/// The full-covariance Gaussian mixture of lowest BIC over the component counts `counts`
+/// (at most `n / (d + 1)`, as [`score_counts`] tries them), and every point's likeliest
+/// component.
+pub fn lowest_bic_mixture(
+    points: &[Vec<f64>],
+    counts: std::ops::RangeInclusive<usize>,
+    seed: u64,
+) -> (GaussianMixture, Vec<usize>) {
+    let n = points.len();
+    let d = points.first().map_or(0, Vec::len);
+    let lo = (*counts.start()).max(1);
+    let hi = (*counts.end()).min((n / (d + 1)).max(1));
+    (lo.min(hi)..=hi)
+        .map(|k| fit_gmm(points, k, false, seed))
+        .map(|(g, a)| (mixture_bic(&g, n, false), g, a))
+        .reduce(|best, next| if next.0 < best.0 { next } else { best })
+        .map(|(_, g, a)| (g, a))
+        .expect("at least one component count")
 }
 
 /// One clustering of the profiles.
@@ -385,11 +426,8 @@ pub fn score_counts(
             Criterion::Bic | Criterion::BicWithBackground => {
                 let background = criterion == Criterion::BicWithBackground;
                 let (g, assignment) = fit_gmm(points, k, background, seed);
-                let per = d + d * (d + 1) / 2 + 1;
-                let params = (per * g.weights.len() - 1 + usize::from(background)) as f64;
-                let bic = -2.0 * g.log_likelihood + params * (n as f64).ln();
                 (
-                    bic,
+                    mixture_bic(&g, n, background),
                     Clustering {
                         assignment,
                         centres: g.means,

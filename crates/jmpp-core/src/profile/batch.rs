@@ -9,7 +9,7 @@ use crate::filter::tracking::{
 use crate::model::linear::LinearModel;
 use crate::model::mobility::{ChannelProfile, MotionProfile};
 use crate::model::observation::Observation;
-use crate::numeric::median::median_high;
+use crate::numeric::median::{median_high, quantile_high};
 use crate::profile::acceleration::{extract, AccelerationSeries, EstimationNoise};
 use crate::profile::fit::{log_likelihood, ChannelFit, FitOptions};
 use crate::profile::reference_step::{
@@ -88,6 +88,10 @@ pub struct TrackProfile {
     pub interval: f64,
     /// Median estimated horizontal speed (m/s).
     pub median_speed: f64,
+    /// The speed it keeps when it moves: the 90th percentile of its windows' horizontal mean
+    /// speeds ([`CRUISE_QUANTILE`], m/s). Unlike the median, it does not depend on how much of
+    /// the recording the mover spent still (taxiing, hovering, moored).
+    pub cruise_speed: f64,
     /// The maximum-likelihood folded-input level q̂ of the track ((m/s)² per s,
     /// [`crate::filter::tracking::input_variance_ml`] over `[1e-3, 1e4]`): how hard it manoeuvres
     /// overall, pulses and all.
@@ -95,6 +99,9 @@ pub struct TrackProfile {
 }
 
 pub use crate::profile::acceleration::START_UP_STATES;
+
+/// The quantile of a track's window speeds that [`TrackProfile::cruise_speed`] takes.
+pub const CRUISE_QUANTILE: f64 = 0.9;
 
 /// Least likelihood-ratio statistic `2(ln L̂ − ln L₀)` of a channel's spike-and-slab fit over
 /// noise alone for its pulses to count: χ²₃ at 0.99 (a conservative reading, λ = 0 being on
@@ -151,7 +158,9 @@ pub fn profile_of_series(
     input_variance: f64,
 ) -> TrackProfile {
     let interval = median_high(&mut series.dt.clone()).unwrap_or(0.0);
-    let median_speed = median_high(&mut series.horizontal_speed.clone()).unwrap_or(0.0);
+    let mut speeds = series.horizontal_speed.clone();
+    let median_speed = median_high(&mut speeds).unwrap_or(0.0);
+    let cruise_speed = quantile_high(&mut speeds, CRUISE_QUANTILE).unwrap_or(0.0);
     let samples = series.len();
     let evidence = object_evidence(series, noise, options);
     let channels = [Channel::Speed, Channel::Heading, Channel::Vertical];
@@ -185,6 +194,7 @@ pub fn profile_of_series(
         samples,
         interval,
         median_speed,
+        cruise_speed,
         input_variance,
     }
 }
