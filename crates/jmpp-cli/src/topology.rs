@@ -2,22 +2,30 @@
 //! horizon: links with their probability under a link model, the link expiration time (LET)
 //! beside each, expected degrees, components and the probability that the graph stays
 //! connected; and for each link up at the snapshot its residual lifetime (median and 90%
-//! interval from trajectories sampled by the class-blind model) beside its LET.
+//! interval from sampled trajectories) beside its LET. Predictions are class-blind, or with
+//! `--classes` class-aware for every track that gets a class.
 
 use crate::input::InputArgs;
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
+use jmpp_core::classify::recorded::{classify_tracks, RecordedMethod};
+use jmpp_core::classify::scorer::ClassLibrary;
+use jmpp_core::filter::kalman::{Filter, Gaussian};
 use jmpp_core::filter::tracking::{estimate_track, predictor_for};
+use jmpp_core::predict::class_aware::{InputMoments, ProfileAwareKalman};
+use jmpp_core::sim::simulation::Scenario;
 use jmpp_core::topology::forecast::{position_of, predict_to, velocity_of};
 use jmpp_core::topology::link_expiration::link_expiration_time;
 use jmpp_core::topology::link_lifetime::{
-    link_lifetime, sample_paths, LifetimeSettings, LinkLifetime, SampledPaths,
+    link_lifetime, sample_paths, sample_paths_with, LifetimeSettings, LinkLifetime, SampledPaths,
 };
 use jmpp_core::topology::link_model::{LinkModel, PathLoss};
 use jmpp_core::topology::link_probability::LinkQuadrature;
+use jmpp_core::topology::motion_sampler::SpikeAndSlabSteps;
 use jmpp_core::topology::neighbour_graph::{model_reach, predicted_graph, PredictedGraph};
 use jmpp_io::csv_text::report_field;
+use jmpp_io::tracks::FramePolicy;
 use rand::SeedableRng;
 use rayon::prelude::*;
 use std::io::Write;
@@ -40,6 +48,7 @@ pub struct TopologyArgs {
     #[arg(long, value_delimiter = ',', default_value = "1,5,10,30")]
     pub horizon: Vec<f64>,
     /// Snapshot time (s, the data's clock); default: the latest filtered state of any track.
+    /// Each track is predicted from its last state at or before it; later rows are not used.
     #[arg(long)]
     pub at: Option<f64>,
     /// Leave out tracks whose last state is older than this at the snapshot (s).
@@ -64,6 +73,14 @@ pub struct TopologyArgs {
     /// Longest lifetime resolved (s); longer ones are reported as beyond it.
     #[arg(long, default_value_t = 60.0)]
     pub lifetime_horizon: f64,
+    /// Class-aware predictions: `paper`, or a per-step class library file (as `jmpp profile
+    /// --print-classes` writes). Each track is classified as `jmpp profile --classes` does
+    /// (`jmpp-rate-aware`, each track in a frame of its own). A classified track's links come
+    /// from its class's predictive Gaussian (the input moments of its Ψ_c, in 1 s steps from
+    /// the class-blind state at the snapshot) and its lifetimes from trajectories of its
+    /// class's motion model; a track left without a class is predicted class-blind.
+    #[arg(long, value_name = "LIBRARY")]
+    pub classes: Option<String>,
     /// Output format of the summary.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -149,30 +166,106 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
             ("--lifetimes", args.lifetimes.as_path()),
         ],
     )?;
+    let library = match args.classes.as_deref() {
+        None => None,
+        Some("paper") => Some(ClassLibrary::from_scenario(&Scenario::paper())),
+        Some(path) => {
+            let (library, record) =
+                jmpp_io::library::read_library_file(std::path::Path::new(path))?;
+            anyhow::ensure!(
+                record.is_none(),
+                "{path}: its classes were learned by --discover from rate-invariant profiles \
+                 (velocity changes over windows of at least {} s), not per-step ones, so their \
+                 Ψ_c do not give per-step input moments; --classes takes `paper` or a per-step \
+                 library (one written with `jmpp profile --print-classes`)",
+                jmpp_core::profile::reference_step::PROFILE_SPACING
+            );
+            Some(library)
+        }
+    };
     let busy = jmpp_args::output::working("topology: predicting links");
     let input = args.input.read_clean()?;
-    // Each track's last filtered state.
-    let last: Vec<Option<(f64, jmpp_core::filter::kalman::Gaussian)>> = input
+    // Each track's class, in a frame of its own as `jmpp profile` classifies it.
+    let class_of: Vec<Option<usize>> = match &library {
+        None => vec![None; input.tracks.len()],
+        Some(library) => {
+            let mut own = args.input.clone();
+            own.frame = FramePolicy::PerTrack;
+            let own = own.read_clean()?;
+            anyhow::ensure!(
+                own.tracks.len() == input.tracks.len()
+                    && own
+                        .tracks
+                        .iter()
+                        .zip(&input.tracks)
+                        .all(|(a, b)| a.id == b.id),
+                "the tracks read in their own frames are not those read in the common frame"
+            );
+            let classified = classify_tracks(
+                &own.tracks,
+                &model,
+                library,
+                RecordedMethod::RateAware,
+                args.seed,
+            )?;
+            classified
+                .posteriors
+                .iter()
+                .map(|p| {
+                    (0..p.len())
+                        .filter(|&c| p[c].is_finite())
+                        .max_by(|&a, &b| p[a].total_cmp(&p[b]))
+                })
+                .collect()
+        }
+    };
+    // Per class: the predictive Gaussian's time update and the motion model's trajectories, in
+    // steps of `CLASS_STEP`.
+    let (aware, motion): (Vec<ProfileAwareKalman>, Vec<SpikeAndSlabSteps>) = match &library {
+        None => (Vec::new(), Vec::new()),
+        Some(library) => {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+            rng.set_stream(u64::MAX - 1);
+            library
+                .priors
+                .iter()
+                .map(|p| {
+                    let m = InputMoments::of_class(p, library.gamma, CLASS_STEP, 4000, &mut rng);
+                    (
+                        ProfileAwareKalman::new(&model, m, CLASS_STEP),
+                        SpikeAndSlabSteps::new(*p, library.gamma, &model, CLASS_STEP),
+                    )
+                })
+                .unzip()
+        }
+    };
+    // Each track's filtered states, with their times.
+    let states: Vec<Vec<(f64, Gaussian)>> = input
         .tracks
         .par_iter()
         .map(|t| {
             let e = estimate_track(&model, &t.rows, false)?;
-            Ok(e.states.last().map(|&(i, g)| (t.rows[i].t, g)))
+            Ok(e.states.iter().map(|&(i, g)| (t.rows[i].t, g)).collect())
         })
         .collect::<Result<_, jmpp_core::filter::tracking::EstimationError>>()?;
-    let latest = last
+    let latest = states
         .iter()
-        .flatten()
+        .filter_map(|s| s.last())
         .map(|(t, _)| *t)
         .fold(f64::NEG_INFINITY, f64::max);
     anyhow::ensure!(latest.is_finite(), "no track has a filtered state");
     let at = args.at.unwrap_or(latest);
     anyhow::ensure!(at.is_finite(), "--at must be a finite time");
-    let nodes: Vec<(usize, f64, jmpp_core::filter::kalman::Gaussian)> = last
+    // Each track's last state at or before the snapshot, if it is recent enough: the data
+    // after the snapshot is not used.
+    let nodes: Vec<(usize, f64, Gaussian)> = states
         .iter()
         .enumerate()
-        .filter_map(|(i, s)| s.map(|(t, g)| (i, t, g)))
-        .filter(|&(_, t, _)| t <= at && at - t <= args.max_age)
+        .filter_map(|(i, s)| {
+            let k = s.partition_point(|(t, _)| *t <= at);
+            (k > 0).then(|| (i, s[k - 1].0, s[k - 1].1))
+        })
+        .filter(|&(_, t, _)| at - t <= args.max_age)
         .collect();
     anyhow::ensure!(
         nodes.len() <= MAX_NODES,
@@ -192,7 +285,11 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     for (k, &h) in args.horizon.iter().enumerate() {
         let forecasts: Vec<_> = nodes
             .iter()
-            .map(|(_, t, g)| position_of(&predict_to(&model, g, *t, at + h)))
+            .zip(&now)
+            .map(|(&(i, t, g), g_now)| match class_of[i] {
+                Some(c) => position_of(&class_forecast(&aware[c], &model, g_now, at, h)),
+                None => position_of(&predict_to(&model, &g, t, at + h)),
+            })
             .collect();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
         rng.set_stream(k as u64);
@@ -202,6 +299,8 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
         ));
     }
     let id = |n: usize| input.tracks[nodes[n].0].id.as_str();
+    let class_name =
+        |i: usize| class_of[i].and_then(|c| library.as_ref().map(|l| l.names[c].clone()));
     let let_of = |a: usize, b: usize| {
         let dp = position_of(&now[a]).mean - position_of(&now[b]).mean;
         let dv = velocity_of(&now[a]) - velocity_of(&now[b]);
@@ -233,7 +332,10 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
                 need.then(|| {
                     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
                     rng.set_stream(1 << 32 | i as u64);
-                    sample_paths(&predictor, &now[i], &lifetime, &mut rng)
+                    match class_of[nodes[i].0] {
+                        Some(c) => sample_paths_with(&motion[c], &now[i], &lifetime, &mut rng),
+                        None => sample_paths(&predictor, &now[i], &lifetime, &mut rng),
+                    }
                 })
             })
             .collect();
@@ -281,7 +383,9 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     match args.format {
         Format::Json => print_json(&serde_json::json!({
             "snapshot_time": at,
-            "nodes": nodes.iter().map(|&(i, t, _)| serde_json::json!({"track_id": input.tracks[i].id, "last_state_t": t})).collect::<Vec<_>>(),
+            "nodes": nodes.iter().map(|&(i, t, _)| serde_json::json!({"track_id": input.tracks[i].id, "last_state_t": t, "class": class_name(i)})).collect::<Vec<_>>(),
+            "classes": args.classes,
+            "predictions": if library.is_some() { "class-aware where a track has a class, class-blind otherwise" } else { "class-blind" },
             "link_model": link,
             "independence": "node predictions independent; shadowing independent per pair and horizon",
             "horizons": graphs.iter().map(|(h, g)| serde_json::json!({
@@ -296,7 +400,7 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
             })).collect::<Vec<_>>(),
             "links_file": args.out,
             "lifetimes": {
-                "model": "class-blind trajectories, sampled",
+                "model": if library.is_some() { "trajectories sampled from each track's class's motion model (class-blind where it has none)" } else { "class-blind trajectories, sampled" },
                 "samples": args.lifetime_samples,
                 "horizon_s": args.lifetime_horizon,
                 "links": live_links.iter().map(|(a, b, p, l)| serde_json::json!({"a": id(*a), "b": id(*b), "p_up_now": p, "median_s": finite(l.median), "interval_s": [finite(l.interval.0), finite(l.interval.1)], "let_s": finite(let_of(*a, *b))})).collect::<Vec<_>>(),
@@ -317,6 +421,27 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
                     ),
                 }
             );
+            if let Some(library) = &library {
+                let mut counts = vec![0usize; library.len()];
+                for &(i, _, _) in &nodes {
+                    if let Some(c) = class_of[i] {
+                        counts[c] += 1;
+                    }
+                }
+                let classified: usize = counts.iter().sum();
+                println!(
+                    "class-aware predictions for {classified} of {} nodes ({}): {}",
+                    nodes.len(),
+                    args.classes.as_deref().unwrap_or_default(),
+                    library
+                        .names
+                        .iter()
+                        .zip(&counts)
+                        .map(|(n, k)| format!("{n} {k}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
             println!(
                 "{:>9} {:>7} {:>10} {:>11} {:>15}",
                 "horizon", "links", "E[links]", "components", "P(connected)"
@@ -350,6 +475,29 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The step of the class-aware predictions and trajectories (s): the paper's, which its
+/// classes' Ψ_c describe.
+const CLASS_STEP: f64 = 1.0;
+
+/// The class-aware predictive Gaussian `h` seconds after the snapshot `at`, from the
+/// class-blind state `now` at `at`: whole steps of [`CLASS_STEP`] by the class's time update,
+/// and what is left of `h` by the class-blind model (the class's moments are for one step).
+fn class_forecast(
+    aware: &ProfileAwareKalman,
+    model: &jmpp_core::model::linear::LinearModel,
+    now: &Gaussian,
+    at: f64,
+    h: f64,
+) -> Gaussian {
+    let steps = (h / CLASS_STEP + 1e-9).floor();
+    let mut g = *now;
+    for _ in 0..steps as u64 {
+        aware.predict(&mut g, CLASS_STEP);
+    }
+    let done = steps * CLASS_STEP;
+    predict_to(model, &g, at + done, at + h)
 }
 
 /// A number for JSON: infinite values (a lifetime beyond the horizon, a LET that never ends)

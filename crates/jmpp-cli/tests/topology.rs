@@ -95,6 +95,140 @@ fn two_parting_nodes_and_a_far_one() {
     let file = std::fs::read_to_string(dir.path().join("lifetimes.csv")).unwrap();
     assert_eq!(file.lines().count(), 2, "{file}");
     assert!(file.lines().nth(1).unwrap().starts_with("a,b,"));
+    // The whole recording with the snapshot at t = 10 is the recording cut there: the rows
+    // after the snapshot are not used (they used to leave every track out, each track's
+    // last state being after it).
+    let cut = |name: &str, at: Option<&str>| {
+        let mut a = vec![
+            "topology",
+            name,
+            "--range",
+            "300",
+            "--horizon",
+            "0,10,20,30",
+            "--draws",
+            "2000",
+            "--out",
+            "cut-links.csv",
+            "--lifetimes",
+            "cut-life.csv",
+            "--format",
+            "json",
+        ];
+        if let Some(at) = at {
+            a.extend(["--at", at]);
+        }
+        let v = stdout_json(&jmpp(&a, dir.path()));
+        let files = ["cut-links.csv", "cut-life.csv"]
+            .map(|f| std::fs::read_to_string(dir.path().join(f)).unwrap());
+        (v["horizons"].clone(), files)
+    };
+    let whole = cut("obs.csv", Some("10"));
+    assert_eq!(whole, cut("early.csv", None));
+    assert_eq!(whole.0.as_array().unwrap().len(), 4);
+    assert!(whole.1[0].lines().count() > 1, "{}", whole.1[0]);
+}
+
+/// With `--classes paper` on the paper's three classes, most tracks get their true class and
+/// the class-aware link probabilities score a lower Brier score against the true positions
+/// than the class-blind ones at 5 and 10 s (pairs that either method lists, a pair not listed
+/// counting as probability 0).
+#[test]
+fn class_aware_links_beat_class_blind_ones_on_the_papers_classes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = jmpp(&["simulate", "--seed", "3", "--steps", "200"], dir.path());
+    assert!(out.status.success());
+    let run = |extra: &[&str], links: &str| {
+        let mut a = vec![
+            "topology",
+            "observations.csv",
+            "--range",
+            "300",
+            "--at",
+            "150",
+            "--horizon",
+            "5,10,30",
+            "--lifetime-samples",
+            "0",
+            "--draws",
+            "0",
+            "--format",
+            "json",
+            "--out",
+            links,
+        ];
+        a.extend(extra);
+        stdout_json(&jmpp(&a, dir.path()))
+    };
+    let blind = run(&[], "blind.csv");
+    let aware = run(&["--classes", "paper"], "aware.csv");
+    assert_eq!(blind["predictions"], "class-blind");
+    let truth_text = std::fs::read_to_string(dir.path().join("truth.csv")).unwrap();
+    let mut truth = std::collections::HashMap::new();
+    let mut class = std::collections::HashMap::new();
+    for l in truth_text.lines().skip(1) {
+        let f: Vec<&str> = l.split(',').collect();
+        let p: Vec<f64> = f[3..6].iter().map(|x| x.parse().unwrap()).collect();
+        truth.insert((f[0].to_string(), f[2].parse::<f64>().unwrap() as i64), p);
+        class.insert(f[0].to_string(), format!("class {}", f[1]));
+    }
+    let nodes = aware["nodes"].as_array().unwrap();
+    assert_eq!(nodes.len(), 300);
+    let right = nodes
+        .iter()
+        .filter(|n| n["class"].as_str() == Some(class[n["track_id"].as_str().unwrap()].as_str()))
+        .count();
+    println!("{right} of 300 tracks in their true class");
+    assert!(right >= 255, "{right} of 300 in their true class");
+    let read = |name: &str| {
+        let mut by = std::collections::HashMap::new();
+        for l in std::fs::read_to_string(dir.path().join(name))
+            .unwrap()
+            .lines()
+            .skip(1)
+        {
+            let f: Vec<&str> = l.split(',').collect();
+            by.insert(
+                (f[0].to_string(), f[1].to_string(), f[2].to_string()),
+                f[3].parse::<f64>().unwrap(),
+            );
+        }
+        by
+    };
+    let (b, a) = (read("blind.csv"), read("aware.csv"));
+    for h in ["5", "10", "30"] {
+        let pairs: std::collections::BTreeSet<_> = b
+            .keys()
+            .chain(a.keys())
+            .filter(|k| k.0 == h)
+            .cloned()
+            .collect();
+        let t = 150 + h.parse::<i64>().unwrap();
+        let (mut sb, mut sa) = (0.0, 0.0);
+        for k in &pairs {
+            let (p, q) = (&truth[&(k.1.clone(), t)], &truth[&(k.2.clone(), t)]);
+            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+            let up = if d <= 300.0 { 1.0 } else { 0.0 };
+            sb += (b.get(k).copied().unwrap_or(0.0) - up).powi(2);
+            sa += (a.get(k).copied().unwrap_or(0.0) - up).powi(2);
+        }
+        let n = pairs.len() as f64;
+        println!(
+            "h = {h} s: {n} pairs, Brier class-aware {:.4}, class-blind {:.4}",
+            sa / n,
+            sb / n
+        );
+        assert!(n > 100.0, "{n} pairs at {h} s");
+        if h == "30" {
+            continue;
+        }
+        assert!(
+            sa / n < sb / n,
+            "at {h} s: class-aware Brier {} against class-blind {}",
+            sa / n,
+            sb / n
+        );
+    }
 }
 
 /// A link model is required, and one only; bad horizons and ranges are refused.
