@@ -183,6 +183,21 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
             Some(library)
         }
     };
+    if library.is_some() {
+        // The tracks are read twice: in the common frame, and each in a frame of its own.
+        if let Some(feed) = args
+            .input
+            .files
+            .iter()
+            .find(|p| p.to_str().is_some_and(|p| p.starts_with("tcp://")))
+        {
+            anyhow::bail!(
+                "--classes reads the input twice (each track is classified in a frame of its \
+                 own); {} is a live feed: record it to a file first (`jmpp live` follows feeds)",
+                feed.display()
+            );
+        }
+    }
     let busy = jmpp_args::output::working("topology: predicting links");
     let input = args.input.read_clean()?;
     // Each track's class, in a frame of its own as `jmpp profile` classifies it.

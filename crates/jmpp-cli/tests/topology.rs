@@ -269,6 +269,28 @@ fn settings_are_checked() {
             &["topology", "o.csv", "--path-loss", "20,-95,10,40,0,3,6"],
             "reference distance",
         ),
+        (
+            &[
+                "topology",
+                "tcp://127.0.0.1:1",
+                "--range",
+                "10",
+                "--classes",
+                "paper",
+            ],
+            "is a live feed",
+        ),
+        (
+            &[
+                "topology",
+                "o.csv",
+                "--range",
+                "10",
+                "--classes",
+                "lib.json",
+            ],
+            "lib.json",
+        ),
     ] {
         let out = jmpp(args, dir.path());
         let err = String::from_utf8_lossy(&out.stderr);
