@@ -5,7 +5,7 @@
 //! interval from sampled trajectories) beside its LET. Predictions are class-blind, or with
 //! `--classes` class-aware for every track that gets a class.
 
-use crate::input::InputArgs;
+use crate::input::{CleanInput, InputArgs};
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
@@ -13,6 +13,7 @@ use jmpp_core::classify::recorded::{classify_tracks, RecordedMethod};
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::filter::kalman::{Filter, Gaussian};
 use jmpp_core::filter::tracking::{estimate_track, predictor_for};
+use jmpp_core::model::linear::LinearModel;
 use jmpp_core::predict::class_aware::{InputMoments, ProfileAwareKalman};
 use jmpp_core::sim::simulation::Scenario;
 use jmpp_core::topology::forecast::{position_of, predict_to, velocity_of};
@@ -166,94 +167,17 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
             ("--lifetimes", args.lifetimes.as_path()),
         ],
     )?;
-    let library = match args.classes.as_deref() {
-        None => None,
-        Some("paper") => Some(ClassLibrary::from_scenario(&Scenario::paper())),
-        Some(path) => {
-            let (library, record) =
-                jmpp_io::library::read_library_file(std::path::Path::new(path))?;
-            anyhow::ensure!(
-                record.is_none(),
-                "{path}: its classes were learned by --discover from rate-invariant profiles \
-                 (velocity changes over windows of at least {} s), not per-step ones, so their \
-                 Ψ_c do not give per-step input moments; --classes takes `paper` or a per-step \
-                 library (one written with `jmpp profile --print-classes`)",
-                jmpp_core::profile::reference_step::PROFILE_SPACING
-            );
-            Some(library)
-        }
-    };
-    if library.is_some() {
-        // The tracks are read twice: in the common frame, and each in a frame of its own.
-        if let Some(feed) = args
-            .input
-            .files
-            .iter()
-            .find(|p| p.to_str().is_some_and(|p| p.starts_with("tcp://")))
-        {
-            anyhow::bail!(
-                "--classes reads the input twice (each track is classified in a frame of its \
-                 own); {} is a live feed: record it to a file first (`jmpp live` follows feeds)",
-                feed.display()
-            );
-        }
-    }
+    let library = args
+        .classes
+        .as_deref()
+        .map(|c| class_library(c, &args.input))
+        .transpose()?;
     let busy = jmpp_args::output::working("topology: predicting links");
     let input = args.input.read_clean()?;
-    // Each track's class, in a frame of its own as `jmpp profile` classifies it.
-    let class_of: Vec<Option<usize>> = match &library {
-        None => vec![None; input.tracks.len()],
-        Some(library) => {
-            let mut own = args.input.clone();
-            own.frame = FramePolicy::PerTrack;
-            let own = own.read_clean()?;
-            anyhow::ensure!(
-                own.tracks.len() == input.tracks.len()
-                    && own
-                        .tracks
-                        .iter()
-                        .zip(&input.tracks)
-                        .all(|(a, b)| a.id == b.id),
-                "the tracks read in their own frames are not those read in the common frame"
-            );
-            let classified = classify_tracks(
-                &own.tracks,
-                &model,
-                library,
-                RecordedMethod::RateAware,
-                args.seed,
-            )?;
-            classified
-                .posteriors
-                .iter()
-                .map(|p| {
-                    (0..p.len())
-                        .filter(|&c| p[c].is_finite())
-                        .max_by(|&a, &b| p[a].total_cmp(&p[b]))
-                })
-                .collect()
-        }
-    };
-    // Per class: the predictive Gaussian's time update and the motion model's trajectories, in
-    // steps of `CLASS_STEP`.
-    let (aware, motion): (Vec<ProfileAwareKalman>, Vec<SpikeAndSlabSteps>) = match &library {
-        None => (Vec::new(), Vec::new()),
-        Some(library) => {
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
-            rng.set_stream(u64::MAX - 1);
-            library
-                .priors
-                .iter()
-                .map(|p| {
-                    let m = InputMoments::of_class(p, library.gamma, CLASS_STEP, 4000, &mut rng);
-                    (
-                        ProfileAwareKalman::new(&model, m, CLASS_STEP),
-                        SpikeAndSlabSteps::new(*p, library.gamma, &model, CLASS_STEP),
-                    )
-                })
-                .unzip()
-        }
-    };
+    let classes = library
+        .map(|l| ClassAware::new(l, &args, &model, &input))
+        .transpose()?;
+    let class_of = |i: usize| classes.as_ref().and_then(|c| c.class_of[i]);
     // Each track's filtered states, with their times.
     let states: Vec<Vec<(f64, Gaussian)>> = input
         .tracks
@@ -301,9 +225,11 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
         let forecasts: Vec<_> = nodes
             .iter()
             .zip(&now)
-            .map(|(&(i, t, g), g_now)| match class_of[i] {
-                Some(c) => position_of(&class_forecast(&aware[c], &model, g_now, at, h)),
-                None => position_of(&predict_to(&model, &g, t, at + h)),
+            .map(|(&(i, t, g), g_now)| match (&classes, class_of(i)) {
+                (Some(ca), Some(c)) => {
+                    position_of(&class_forecast(&ca.aware[c], &model, g_now, at, h))
+                }
+                _ => position_of(&predict_to(&model, &g, t, at + h)),
             })
             .collect();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
@@ -315,7 +241,7 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     }
     let id = |n: usize| input.tracks[nodes[n].0].id.as_str();
     let class_name =
-        |i: usize| class_of[i].and_then(|c| library.as_ref().map(|l| l.names[c].clone()));
+        |i: usize| class_of(i).and_then(|c| classes.as_ref().map(|l| l.library.names[c].clone()));
     let let_of = |a: usize, b: usize| {
         let dp = position_of(&now[a]).mean - position_of(&now[b]).mean;
         let dv = velocity_of(&now[a]) - velocity_of(&now[b]);
@@ -347,9 +273,11 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
                 need.then(|| {
                     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
                     rng.set_stream(1 << 32 | i as u64);
-                    match class_of[nodes[i].0] {
-                        Some(c) => sample_paths_with(&motion[c], &now[i], &lifetime, &mut rng),
-                        None => sample_paths(&predictor, &now[i], &lifetime, &mut rng),
+                    match (&classes, class_of(nodes[i].0)) {
+                        (Some(ca), Some(c)) => {
+                            sample_paths_with(&ca.motion[c], &now[i], &lifetime, &mut rng)
+                        }
+                        _ => sample_paths(&predictor, &now[i], &lifetime, &mut rng),
                     }
                 })
             })
@@ -400,7 +328,7 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
             "snapshot_time": at,
             "nodes": nodes.iter().map(|&(i, t, _)| serde_json::json!({"track_id": input.tracks[i].id, "last_state_t": t, "class": class_name(i)})).collect::<Vec<_>>(),
             "classes": args.classes,
-            "predictions": if library.is_some() { "class-aware where a track has a class, class-blind otherwise" } else { "class-blind" },
+            "predictions": if classes.is_some() { "class-aware where a track has a class, class-blind otherwise" } else { "class-blind" },
             "link_model": link,
             "independence": "node predictions independent; shadowing independent per pair and horizon",
             "horizons": graphs.iter().map(|(h, g)| serde_json::json!({
@@ -415,7 +343,7 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
             })).collect::<Vec<_>>(),
             "links_file": args.out,
             "lifetimes": {
-                "model": if library.is_some() { "trajectories sampled from each track's class's motion model (class-blind where it has none)" } else { "class-blind trajectories, sampled" },
+                "model": if classes.is_some() { "trajectories sampled from each track's class's motion model (class-blind where it has none)" } else { "class-blind trajectories, sampled" },
                 "samples": args.lifetime_samples,
                 "horizon_s": args.lifetime_horizon,
                 "links": live_links.iter().map(|(a, b, p, l)| serde_json::json!({"a": id(*a), "b": id(*b), "p_up_now": p, "median_s": finite(l.median), "interval_s": [finite(l.interval.0), finite(l.interval.1)], "let_s": finite(let_of(*a, *b))})).collect::<Vec<_>>(),
@@ -436,10 +364,10 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
                     ),
                 }
             );
-            if let Some(library) = &library {
+            if let Some(ClassAware { library, .. }) = &classes {
                 let mut counts = vec![0usize; library.len()];
                 for &(i, _, _) in &nodes {
-                    if let Some(c) = class_of[i] {
+                    if let Some(c) = class_of(i) {
                         counts[c] += 1;
                     }
                 }
@@ -492,6 +420,104 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The library `--classes` names, checked: `paper` or a per-step library file; and the input
+/// must be files, which `--classes` reads twice.
+fn class_library(classes: &str, input: &InputArgs) -> anyhow::Result<ClassLibrary> {
+    if let Some(feed) = input
+        .files
+        .iter()
+        .find(|p| p.to_str().is_some_and(|p| p.starts_with("tcp://")))
+    {
+        anyhow::bail!(
+            "--classes reads the input twice (each track is classified in a frame of its \
+             own); {} is a live feed: record it to a file first (`jmpp live` follows feeds)",
+            feed.display()
+        );
+    }
+    if classes == "paper" {
+        return Ok(ClassLibrary::from_scenario(&Scenario::paper()));
+    }
+    let (library, record) = jmpp_io::library::read_library_file(std::path::Path::new(classes))?;
+    anyhow::ensure!(
+        record.is_none(),
+        "{classes}: its classes were learned by --discover from rate-invariant profiles \
+         (velocity changes over windows of at least {} s), not per-step ones, so their Ψ_c do \
+         not give per-step input moments; --classes takes `paper` or a per-step library (one \
+         written with `jmpp profile --print-classes`)",
+        jmpp_core::profile::reference_step::PROFILE_SPACING
+    );
+    Ok(library)
+}
+
+/// What `--classes` adds: each track's class, and per class the time update of its
+/// predictive Gaussian and its motion model, in steps of [`CLASS_STEP`].
+struct ClassAware {
+    library: ClassLibrary,
+    /// The class of every input track (`None`: too short to classify).
+    class_of: Vec<Option<usize>>,
+    aware: Vec<ProfileAwareKalman>,
+    motion: Vec<SpikeAndSlabSteps>,
+}
+
+impl ClassAware {
+    /// Classify the tracks of `input` (read again, each in a frame of its own, as `jmpp
+    /// profile` classifies them) and set up each class's predictors.
+    fn new(
+        library: ClassLibrary,
+        args: &TopologyArgs,
+        model: &LinearModel,
+        input: &CleanInput,
+    ) -> anyhow::Result<Self> {
+        let mut own = args.input.clone();
+        own.frame = FramePolicy::PerTrack;
+        let own = own.read_clean()?;
+        anyhow::ensure!(
+            own.tracks.len() == input.tracks.len()
+                && own
+                    .tracks
+                    .iter()
+                    .zip(&input.tracks)
+                    .all(|(a, b)| a.id == b.id),
+            "the tracks read in their own frames are not those read in the common frame"
+        );
+        let classified = classify_tracks(
+            &own.tracks,
+            model,
+            &library,
+            RecordedMethod::RateAware,
+            args.seed,
+        )?;
+        let class_of = classified
+            .posteriors
+            .iter()
+            .map(|p| {
+                (0..p.len())
+                    .filter(|&c| p[c].is_finite())
+                    .max_by(|&a, &b| p[a].total_cmp(&p[b]))
+            })
+            .collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+        rng.set_stream(u64::MAX - 1);
+        let (aware, motion) = library
+            .priors
+            .iter()
+            .map(|p| {
+                let m = InputMoments::of_class(p, library.gamma, CLASS_STEP, 4000, &mut rng);
+                (
+                    ProfileAwareKalman::new(model, m, CLASS_STEP),
+                    SpikeAndSlabSteps::new(*p, library.gamma, model, CLASS_STEP),
+                )
+            })
+            .unzip();
+        Ok(ClassAware {
+            library,
+            class_of,
+            aware,
+            motion,
+        })
+    }
+}
+
 /// The step of the class-aware predictions and trajectories (s): the paper's, which its
 /// classes' Ψ_c describe.
 const CLASS_STEP: f64 = 1.0;
@@ -501,7 +527,7 @@ const CLASS_STEP: f64 = 1.0;
 /// and what is left of `h` by the class-blind model (the class's moments are for one step).
 fn class_forecast(
     aware: &ProfileAwareKalman,
-    model: &jmpp_core::model::linear::LinearModel,
+    model: &LinearModel,
     now: &Gaussian,
     at: f64,
     h: f64,
