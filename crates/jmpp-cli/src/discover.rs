@@ -317,6 +317,14 @@ pub fn run(
                 "from_library": origin[c].is_some(), "surface": class_surface[c],
             })).collect::<Vec<_>>(),
             "library_classes_unseen": settings.start.as_ref().map(|_| &unseen),
+            "modes": found.joins.iter().map(|(surface, first, j)| serde_json::json!({
+                "surface": surface,
+                "components": j.means.iter().zip(&j.weights).zip(&j.class_of).map(|((m, w), c)| serde_json::json!({
+                    "mean": m, "weight": w, "class": names[first + c],
+                })).collect::<Vec<_>>(),
+                "ridgeline_ratios": j.ratios.iter().map(|&(a, b, r)| serde_json::json!({"a": a, "b": b, "ratio": r})).collect::<Vec<_>>(),
+                "cutoff": j.cutoff,
+            })).collect::<Vec<_>>(),
             "features": FEATURE_NAMES,
             "criterion": "bic, modes merged",
             "scored_tracks": scored,
@@ -356,6 +364,40 @@ pub fn run(
                     if sizes[c] == 1 { "track " } else { "tracks" },
                     m.join(", "),
                     if new { "  (new class)" } else { "" }
+                );
+            }
+            for (surface, _, j) in &found.joins {
+                // The classes stay the same for every cutoff between the highest ratio of two
+                // components in different classes and the lowest ratio that joined a pair.
+                let lowest_joined = j
+                    .ratios
+                    .iter()
+                    .filter(|r| r.2 >= j.cutoff)
+                    .map(|r| r.2)
+                    .fold(f64::INFINITY, f64::min);
+                let highest_apart = j
+                    .ratios
+                    .iter()
+                    .filter(|&&(a, b, _)| j.class_of[a] != j.class_of[b])
+                    .map(|r| r.2)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let classes = j.class_of.iter().max().map_or(0, |c| c + 1);
+                println!(
+                    "  {} movers: {} joined into {} (ridgeline ratio >= {}){}{}",
+                    if *surface { "surface" } else { "air" },
+                    counted(j.means.len(), "mixture component", "mixture components"),
+                    counted(classes, "class", "classes"),
+                    j.cutoff,
+                    if lowest_joined.is_finite() {
+                        format!("; lowest ratio joined {lowest_joined:.3}")
+                    } else {
+                        String::new()
+                    },
+                    if highest_apart.is_finite() {
+                        format!("; highest between classes {highest_apart:.3}")
+                    } else {
+                        String::new()
+                    }
                 );
             }
             if settings.start.is_some() && !unseen.is_empty() {

@@ -106,6 +106,34 @@ fn discovers_two_movers_and_saves_a_library_that_loads() {
     }
     let classes = v["classes"].as_array().unwrap();
     assert!(classes.len() >= 2);
+    // How the mixture's components made the classes: every class has a component, and two
+    // components share a class exactly when a chain of pairs at or above the cutoff joins
+    // them (pairs of different classes are all below it).
+    let names: std::collections::BTreeSet<&str> = classes
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    let mut seen = std::collections::BTreeSet::new();
+    for group in v["modes"].as_array().unwrap() {
+        let cutoff = group["cutoff"].as_f64().unwrap();
+        let components = group["components"].as_array().unwrap();
+        let class = |k: &serde_json::Value| {
+            components[k.as_u64().unwrap() as usize]["class"]
+                .as_str()
+                .unwrap()
+        };
+        for c in components {
+            seen.insert(c["class"].as_str().unwrap());
+        }
+        for r in group["ridgeline_ratios"].as_array().unwrap() {
+            let ratio = r["ratio"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&ratio), "{r}");
+            if class(&r["a"]) != class(&r["b"]) {
+                assert!(ratio < cutoff, "{r}");
+            }
+        }
+    }
+    assert_eq!(seen, names);
     // Each class holds one kind and is named after it ("ship", "plane", then "ship 2", …).
     for c in classes {
         let members = c["members"].as_object().unwrap();

@@ -19,7 +19,7 @@
 
 use crate::classify::scorer::ClassLibrary;
 use crate::discover::hyper_fit::fit_class_prior;
-use crate::discover::mode_merging::{choose_modes, RIDGELINE_CUTOFF};
+use crate::discover::mode_merging::{choose_modes, ModeJoins, RIDGELINE_CUTOFF};
 use crate::discover::recognition::match_identities;
 use crate::eval::cluster_agreement::{adjusted_rand_index, purity};
 use crate::filter::tracking::{Gate, GateReport};
@@ -255,6 +255,9 @@ pub struct Discovery {
     pub assignment: Vec<usize>,
     /// Each class's centre in feature space.
     pub centres: Vec<Vec<f64>>,
+    /// Per group (air movers, then surface movers, where present): whether it is the surface
+    /// group, the index of its first class, and how its mixture's components were joined.
+    pub joins: Vec<(bool, usize, ModeJoins)>,
     /// Each class's starting-library class it was matched to, if any.
     pub origin: Vec<Option<usize>>,
     /// Whether each class is of surface movers.
@@ -353,6 +356,7 @@ pub fn discover(
     let mut assignment = vec![0usize; used.len()];
     let mut centres: Vec<Vec<f64>> = Vec::new();
     let mut component_centres: Vec<Vec<Vec<f64>>> = Vec::new();
+    let mut joins = Vec::new();
     let mut origin: Vec<Option<usize>> = Vec::new();
     let mut class_surface: Vec<bool> = Vec::new();
     for surface in [false, true] {
@@ -381,6 +385,7 @@ pub fn discover(
         let modes = choose_modes(&group_points, lo..=hi, RIDGELINE_CUTOFF, settings.seed);
         let clustering = modes.clustering;
         let offset = centres.len();
+        joins.push((surface, offset, modes.joins));
         for (&k, &a) in members.iter().zip(&clustering.assignment) {
             assignment[k] = offset + a;
         }
@@ -458,6 +463,7 @@ pub fn discover(
         points,
         assignment,
         centres,
+        joins,
         origin,
         surface: class_surface,
         names,

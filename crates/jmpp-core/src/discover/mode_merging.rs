@@ -15,7 +15,10 @@
 
 use crate::discover::recognition::{lowest_bic_mixture, Clustering, GaussianMixture};
 
-/// Least ridgeline ratio for two components to be one class.
+/// Least ridgeline ratio for two components to be one class: their density may dip to a
+/// fifth of its lower peak. On the development set the air movers' classes are the same for
+/// any cutoff from 0.03 to 0.86, and the ships under way (components at 1.8, 5.4 and 12 m/s)
+/// are one class only below 0.498 (docs/design.md).
 pub const RIDGELINE_CUTOFF: f64 = 0.2;
 
 /// Points on the ridgeline at which the pair's density is evaluated (`α` in steps of 0.001,
@@ -127,6 +130,23 @@ pub struct ModeClustering {
     pub clustering: Clustering,
     /// The means of each class's components.
     pub component_centres: Vec<Vec<Vec<f64>>>,
+    /// What the classes were made of: every component and the ridgeline ratio of every pair.
+    pub joins: ModeJoins,
+}
+
+/// The components of a [`ModeClustering`] and why they were joined or not.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ModeJoins {
+    /// Mean of every component.
+    pub means: Vec<Vec<f64>>,
+    /// Weight of every component.
+    pub weights: Vec<f64>,
+    /// Class of every component.
+    pub class_of: Vec<usize>,
+    /// [`ridgeline_ratio`] of every pair `(i, j)`, `i < j`.
+    pub ratios: Vec<(usize, usize, f64)>,
+    /// The cutoff the pairs were joined at.
+    pub cutoff: f64,
 }
 
 /// Cluster `points` into modes ([`ModeClustering`]).
@@ -153,12 +173,24 @@ pub fn choose_modes(
     for (centre, w) in centres.iter_mut().zip(&weight) {
         centre.iter_mut().for_each(|x| *x /= w.max(1e-300));
     }
+    let k = mixture.weights.len();
+    let ratios = (0..k)
+        .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
+        .map(|(i, j)| (i, j, ridgeline_ratio(&mixture, i, j)))
+        .collect();
     ModeClustering {
         clustering: Clustering {
             assignment: component.iter().map(|&k| class_of[k]).collect(),
             centres,
         },
         component_centres,
+        joins: ModeJoins {
+            means: mixture.means.clone(),
+            weights: mixture.weights.clone(),
+            class_of,
+            ratios,
+            cutoff,
+        },
     }
 }
 
