@@ -32,6 +32,8 @@ def main():
     parser.add_argument("files", nargs="+")
     parser.add_argument("--min-rows", type=int, default=100)
     parser.add_argument("--measurement-noise", default="100")
+    parser.add_argument("--min-samples", default=None,
+                        help="passed to the discovery (default: jmpp's)")
     args = parser.parse_args()
     jmpp = os.environ.get("JMPP", "target/release/jmpp")
     header, rows = None, []
@@ -71,6 +73,8 @@ def main():
                 w.writerows(by_source[source])
             library = os.path.join(tmp, "lib.json")
             common = ["--measurement-noise", args.measurement_noise]
+            if args.min_samples is not None:
+                common += ["--min-samples", args.min_samples]
             subprocess.run(
                 [jmpp, "profile", train, "--discover", "--truth-column", "label",
                  "--save-classes", library, "-o", os.path.join(tmp, "d.csv"),

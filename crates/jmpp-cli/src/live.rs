@@ -66,7 +66,7 @@ pub struct LiveArgs {
     #[arg(long)]
     pub classes: Option<String>,
     /// A discovered library: least acceleration samples (one per 10 s of track) for a class.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 3)]
     pub min_samples: usize,
     /// A discovered library: acceleration samples between class events.
     #[arg(long, default_value_t = 6)]

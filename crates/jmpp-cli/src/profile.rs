@@ -68,12 +68,13 @@ pub struct ProfileArgs {
         default_value_t = 100
     )]
     pub min_points: usize,
-    /// With --discover, or a discovered library: tracks with fewer acceleration samples are not
-    /// profiled (counted).
+    /// With --discover, or a discovered library: tracks with fewer acceleration samples (one
+    /// per 10 s of track after the first) are not profiled (counted). Three samples give the
+    /// cruise speed that classes are told apart by; the channels' fits ask for more of their own.
     #[arg(
         long,
         help_heading = DISCOVERY,
-        default_value_t = 10
+        default_value_t = 3
     )]
     pub min_samples: usize,
     /// With --discover: the largest number of classes searched.

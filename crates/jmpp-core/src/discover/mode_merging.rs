@@ -16,9 +16,8 @@
 use crate::discover::recognition::{lowest_bic_mixture, Clustering, GaussianMixture};
 
 /// Least ridgeline ratio for two components to be one class: their density may dip to a
-/// fifth of its lower peak. On the development set the air movers' classes are the same for
-/// any cutoff from 0.03 to 0.86, and the ships under way (components at 1.8, 5.4 and 12 m/s)
-/// are one class only below 0.498 (docs/design.md).
+/// fifth of its lower peak. On the development set any cutoff from 0.111 to 0.864 gives the
+/// same classes (docs/design.md).
 pub const RIDGELINE_CUTOFF: f64 = 0.2;
 
 /// Points on the ridgeline at which the pair's density is evaluated (`α` in steps of 0.001,
