@@ -261,8 +261,10 @@ mod tests {
         let coarse = calibrate_noise_spaced(&coarse, &model, false, 40, 7, spacing);
         let options = FitOptions::default();
         let replicates = 24;
-        // [rate, mean] of speed and heading, per replicate, at 1 s and at 5 s.
+        // [rate, mean] of speed and heading, per replicate, at 1 s and at 5 s; and the
+        // clustering feature ln(cruise speed + 0.5).
         let mut fits: [Vec<[f64; 4]>; 2] = [Vec::new(), Vec::new()];
+        let mut cruise: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
         for id in 0..replicates {
             let track = simulate_track_with_profile(&scenario, 0, id, 11, mover);
             for (r, every) in [1usize, 5].into_iter().enumerate() {
@@ -271,7 +273,14 @@ mod tests {
                 let e = estimate_track(&model, &rows, false).unwrap();
                 let noise = if every == 1 { &fine } else { &coarse };
                 let states = profile_states(&e.states, &times, spacing);
-                let ev = object_evidence(extract(&states, &times), noise, &options);
+                let series = extract(&states, &times);
+                let v = crate::numeric::median::quantile_high(
+                    &mut series.horizontal_speed.clone(),
+                    crate::profile::batch::CRUISE_QUANTILE,
+                )
+                .unwrap();
+                cruise[r].push((v + 0.5).ln());
+                let ev = object_evidence(series, noise, &options);
                 let s = to_reference_step(ev.fits[0].as_ref().unwrap().profile, spacing, 1.0);
                 let h = to_reference_step(ev.fits[1].as_ref().unwrap().profile, spacing, 1.0);
                 fits[r].push([s.rate, s.mean, h.rate, h.mean]);
@@ -295,6 +304,23 @@ mod tests {
             if (m1 - m5).abs() > tol {
                 failures.push(format!("{name}: 1 s {m1} vs 5 s {m5} (±{tol})"));
             }
+        }
+        // The cruise speed, paired: the same track at both rates.
+        let d: Vec<f64> = cruise[0]
+            .iter()
+            .zip(&cruise[1])
+            .map(|(a, b)| a - b)
+            .collect();
+        let n = d.len() as f64;
+        let md = d.iter().sum::<f64>() / n;
+        let se = (d.iter().map(|x| (x - md).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        let m1 = cruise[0].iter().sum::<f64>() / n;
+        eprintln!(
+            "ln(cruise speed + 0.5): 1 s {m1:.4}, 5 s {:.4}, paired difference {md:.4} ± {se:.4}",
+            m1 - md
+        );
+        if md.abs() > 3.0 * se.max(1e-3) {
+            failures.push(format!("cruise speed: difference {md} (se {se})"));
         }
         assert!(failures.is_empty(), "{failures:?}");
     }
