@@ -178,32 +178,41 @@ pub fn run(args: TopologyArgs) -> anyhow::Result<()> {
         .map(|l| ClassAware::new(l, &args, &model, &input))
         .transpose()?;
     let class_of = |i: usize| classes.as_ref().and_then(|c| c.class_of[i]);
-    // Each track's filtered states, with their times.
-    let states: Vec<Vec<(f64, Gaussian)>> = input
+    anyhow::ensure!(
+        args.at.is_none_or(f64::is_finite),
+        "--at must be a finite time"
+    );
+    // Each track's last filtered state, and its last at or before --at where one is given
+    // (the data after the snapshot is not used): (time, state) each.
+    type Timed = Option<(f64, Gaussian)>;
+    let states: Vec<(Timed, Timed)> = input
         .tracks
         .par_iter()
         .map(|t| {
             let e = estimate_track(&model, &t.rows, false)?;
-            Ok(e.states.iter().map(|&(i, g)| (t.rows[i].t, g)).collect())
+            let timed = |k: usize| e.states.get(k).map(|&(i, g)| (t.rows[i].t, g));
+            let last = e.states.len().checked_sub(1).and_then(timed);
+            let at_snapshot = match args.at {
+                None => last,
+                Some(at) => e
+                    .states
+                    .partition_point(|&(i, _)| t.rows[i].t <= at)
+                    .checked_sub(1)
+                    .and_then(timed),
+            };
+            Ok((last, at_snapshot))
         })
         .collect::<Result<_, jmpp_core::filter::tracking::EstimationError>>()?;
     let latest = states
         .iter()
-        .filter_map(|s| s.last())
-        .map(|(t, _)| *t)
+        .filter_map(|(last, _)| last.map(|(t, _)| t))
         .fold(f64::NEG_INFINITY, f64::max);
     anyhow::ensure!(latest.is_finite(), "no track has a filtered state");
     let at = args.at.unwrap_or(latest);
-    anyhow::ensure!(at.is_finite(), "--at must be a finite time");
-    // Each track's last state at or before the snapshot, if it is recent enough: the data
-    // after the snapshot is not used.
     let nodes: Vec<(usize, f64, Gaussian)> = states
         .iter()
         .enumerate()
-        .filter_map(|(i, s)| {
-            let k = s.partition_point(|(t, _)| *t <= at);
-            (k > 0).then(|| (i, s[k - 1].0, s[k - 1].1))
-        })
+        .filter_map(|(i, (_, s))| s.map(|(t, g)| (i, t, g)))
         .filter(|&(_, t, _)| at - t <= args.max_age)
         .collect();
     anyhow::ensure!(

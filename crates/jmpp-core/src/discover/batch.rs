@@ -176,11 +176,8 @@ impl SavedClasses {
     /// group (`surface`: a track without altitude) with the nearest component centre, and the
     /// squared distance to every class (`None` for the other group's).
     pub fn nearest(&self, features: &[f64], surface: bool) -> (Option<usize>, Vec<Option<f64>>) {
-        let squared_distances: Vec<Option<f64>> = self
-            .centres
-            .iter()
-            .enumerate()
-            .map(|(c, _)| {
+        let squared_distances: Vec<Option<f64>> = (0..self.centres.len())
+            .map(|c| {
                 (self.is_surface_class(c) == surface).then(|| self.squared_distance(features, c))
             })
             .collect();

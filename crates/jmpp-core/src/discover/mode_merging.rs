@@ -14,6 +14,7 @@
 //! Hennig's hierarchical re-evaluation of merged clusters: one pass, no refit.
 
 use crate::discover::recognition::{lowest_bic_mixture, Clustering, GaussianMixture};
+use nalgebra::{DMatrix, DVector};
 
 /// Least ridgeline ratio for two components to be one class: their density may dip to a
 /// fifth of its lower peak. On the development set any cutoff from 0.111 to 0.864 gives the
@@ -30,35 +31,36 @@ const RIDGELINE_POINTS: usize = 1001;
 /// it.
 pub fn ridgeline_ratio(mixture: &GaussianMixture, i: usize, j: usize) -> f64 {
     let d = mixture.means[i].len();
-    let (inv_i, inv_j) = (
-        inverse(&mixture.covariances[i], d),
-        inverse(&mixture.covariances[j], d),
-    );
-    let (Some(inv_i), Some(inv_j)) = (inv_i, inv_j) else {
+    let matrix = |c: &[f64]| DMatrix::from_row_slice(d, d, c);
+    let (Some(inv_i), Some(inv_j)) = (
+        matrix(&mixture.covariances[i]).try_inverse(),
+        matrix(&mixture.covariances[j]).try_inverse(),
+    ) else {
         return 0.0;
     };
+    let (mu_i, mu_j) = (
+        DVector::from_column_slice(&mixture.means[i]),
+        DVector::from_column_slice(&mixture.means[j]),
+    );
+    let (h_i, h_j) = (&inv_i * &mu_i, &inv_j * &mu_j);
     let w = mixture.weights[i] / (mixture.weights[i] + mixture.weights[j]);
-    let (mut a, mut b, mut x) = (vec![0.0; d * d], vec![0.0; d], vec![0.0; d]);
+    // Each component's weight times its normalising constant, once.
+    let norm = |inv: &DMatrix<f64>, weight: f64| {
+        weight * inv.determinant().max(0.0).sqrt()
+            / (2.0 * std::f64::consts::PI).powf(d as f64 / 2.0)
+    };
+    let (c_i, c_j) = (norm(&inv_i, w), norm(&inv_j, 1.0 - w));
     let density: Vec<f64> = (0..RIDGELINE_POINTS)
         .map(|s| {
             let alpha = s as f64 / (RIDGELINE_POINTS - 1) as f64;
-            for k in 0..d * d {
-                a[k] = alpha * inv_i[k] + (1.0 - alpha) * inv_j[k];
-            }
-            for r in 0..d {
-                b[r] = (0..d)
-                    .map(|c| {
-                        alpha * inv_i[r * d + c] * mixture.means[i][c]
-                            + (1.0 - alpha) * inv_j[r * d + c] * mixture.means[j][c]
-                    })
-                    .sum();
-            }
-            let a_inv = inverse(&a, d).expect("a convex combination of positive definite inverses");
-            for r in 0..d {
-                x[r] = (0..d).map(|c| a_inv[r * d + c] * b[c]).sum();
-            }
-            w * normal_density(&x, &mixture.means[i], &inv_i, d)
-                + (1.0 - w) * normal_density(&x, &mixture.means[j], &inv_j, d)
+            let a = &inv_i * alpha + &inv_j * (1.0 - alpha);
+            let x = a
+                .try_inverse()
+                .expect("a convex combination of positive definite inverses")
+                * (&h_i * alpha + &h_j * (1.0 - alpha));
+            let (e_i, e_j) = (&x - &mu_i, &x - &mu_j);
+            c_i * (-0.5 * e_i.dot(&(&inv_i * &e_i))).exp()
+                + c_j * (-0.5 * e_j.dot(&(&inv_j * &e_j))).exp()
         })
         .collect();
     let n = density.len();
@@ -85,11 +87,24 @@ pub fn ridgeline_ratio(mixture: &GaussianMixture, i: usize, j: usize) -> f64 {
     }
 }
 
+/// The [`ridgeline_ratio`] of every pair `(i, j)`, `i < j`, of `mixture`'s components.
+pub fn pair_ratios(mixture: &GaussianMixture) -> Vec<(usize, usize, f64)> {
+    let k = mixture.weights.len();
+    (0..k)
+        .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
+        .map(|(i, j)| (i, j, ridgeline_ratio(mixture, i, j)))
+        .collect()
+}
+
 /// The class of every component of `mixture`: connected components of the graph in which two
 /// components are joined when their [`ridgeline_ratio`] is at least `cutoff`, numbered in
 /// order of their first component.
 pub fn merge_modes(mixture: &GaussianMixture, cutoff: f64) -> Vec<usize> {
-    let k = mixture.weights.len();
+    join_pairs(mixture.weights.len(), &pair_ratios(mixture), cutoff)
+}
+
+/// [`merge_modes`] from the pairs' ratios ([`pair_ratios`]) of `k` components.
+fn join_pairs(k: usize, ratios: &[(usize, usize, f64)], cutoff: f64) -> Vec<usize> {
     let mut parent: Vec<usize> = (0..k).collect();
     fn root(parent: &mut [usize], mut a: usize) -> usize {
         while parent[a] != a {
@@ -98,13 +113,9 @@ pub fn merge_modes(mixture: &GaussianMixture, cutoff: f64) -> Vec<usize> {
         }
         a
     }
-    for i in 0..k {
-        for j in i + 1..k {
-            if ridgeline_ratio(mixture, i, j) >= cutoff {
-                let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
-                parent[ri.max(rj)] = ri.min(rj);
-            }
-        }
+    for &(i, j, _) in ratios.iter().filter(|r| r.2 >= cutoff) {
+        let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+        parent[ri.max(rj)] = ri.min(rj);
     }
     let mut class_of_root = vec![usize::MAX; k];
     let mut next = 0;
@@ -156,7 +167,8 @@ pub fn choose_modes(
     seed: u64,
 ) -> ModeClustering {
     let (mixture, component) = lowest_bic_mixture(points, counts, seed);
-    let class_of = merge_modes(&mixture, cutoff);
+    let ratios = pair_ratios(&mixture);
+    let class_of = join_pairs(mixture.weights.len(), &ratios, cutoff);
     let classes = class_of.iter().max().map_or(0, |&c| c + 1);
     let d = points.first().map_or(0, Vec::len);
     let mut centres = vec![vec![0.0; d]; classes];
@@ -172,11 +184,6 @@ pub fn choose_modes(
     for (centre, w) in centres.iter_mut().zip(&weight) {
         centre.iter_mut().for_each(|x| *x /= w.max(1e-300));
     }
-    let k = mixture.weights.len();
-    let ratios = (0..k)
-        .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
-        .map(|(i, j)| (i, j, ridgeline_ratio(&mixture, i, j)))
-        .collect();
     ModeClustering {
         clustering: Clustering {
             assignment: component.iter().map(|&k| class_of[k]).collect(),
@@ -191,85 +198,6 @@ pub fn choose_modes(
             cutoff,
         },
     }
-}
-
-/// The inverse of the row-major `d × d` symmetric positive definite `m` (Gauss–Jordan with
-/// partial pivoting; `d` is the number of clustering features, 1 or 2); `None` if singular.
-fn inverse(m: &[f64], d: usize) -> Option<Vec<f64>> {
-    let mut a = m.to_vec();
-    let mut inv = vec![0.0; d * d];
-    for r in 0..d {
-        inv[r * d + r] = 1.0;
-    }
-    for col in 0..d {
-        let pivot =
-            (col..d).max_by(|&p, &q| a[p * d + col].abs().total_cmp(&a[q * d + col].abs()))?;
-        if a[pivot * d + col].abs() < 1e-300 {
-            return None;
-        }
-        for c in 0..d {
-            a.swap(col * d + c, pivot * d + c);
-            inv.swap(col * d + c, pivot * d + c);
-        }
-        let p = a[col * d + col];
-        for c in 0..d {
-            a[col * d + c] /= p;
-            inv[col * d + c] /= p;
-        }
-        for r in 0..d {
-            if r != col {
-                let f = a[r * d + col];
-                for c in 0..d {
-                    a[r * d + c] -= f * a[col * d + c];
-                    inv[r * d + c] -= f * inv[col * d + c];
-                }
-            }
-        }
-    }
-    Some(inv)
-}
-
-/// The normal density at `x` of mean `mean` and precision `precision` (row-major `d × d`).
-fn normal_density(x: &[f64], mean: &[f64], precision: &[f64], d: usize) -> f64 {
-    let mut q = 0.0;
-    for r in 0..d {
-        for c in 0..d {
-            q += (x[r] - mean[r]) * precision[r * d + c] * (x[c] - mean[c]);
-        }
-    }
-    let det = determinant(precision, d);
-    (det.max(0.0)).sqrt() * (-0.5 * q).exp() / (2.0 * std::f64::consts::PI).powf(d as f64 / 2.0)
-}
-
-/// The determinant of a row-major `d × d` matrix by elimination.
-fn determinant(m: &[f64], d: usize) -> f64 {
-    let mut a = m.to_vec();
-    let mut det = 1.0;
-    for col in 0..d {
-        let Some(pivot) =
-            (col..d).max_by(|&p, &q| a[p * d + col].abs().total_cmp(&a[q * d + col].abs()))
-        else {
-            return 0.0;
-        };
-        if pivot != col {
-            for c in 0..d {
-                a.swap(col * d + c, pivot * d + c);
-            }
-            det = -det;
-        }
-        let p = a[col * d + col];
-        if p == 0.0 {
-            return 0.0;
-        }
-        det *= p;
-        for r in col + 1..d {
-            let f = a[r * d + col] / p;
-            for c in col..d {
-                a[r * d + c] -= f * a[col * d + c];
-            }
-        }
-    }
-    det
 }
 
 #[cfg(test)]

@@ -327,6 +327,12 @@ fn fit_gmm(
     (g, assignment)
 }
 
+/// The most full-covariance components `points` carry: `n / (d + 1)`, at least one.
+fn most_components(points: &[Vec<f64>]) -> usize {
+    let d = points.first().map_or(0, Vec::len);
+    (points.len() / (d + 1)).max(1)
+}
+
 /// The BIC of a full-covariance mixture fitted to `n` points: `d` means, `d(d+1)/2`
 /// covariances and a weight per component, less one weight, plus the background's weight.
 fn mixture_bic(g: &GaussianMixture, n: usize, background: bool) -> f64 {
@@ -345,9 +351,8 @@ pub fn lowest_bic_mixture(
     seed: u64,
 ) -> (GaussianMixture, Vec<usize>) {
     let n = points.len();
-    let d = points.first().map_or(0, Vec::len);
     let lo = (*counts.start()).max(1);
-    let hi = (*counts.end()).min((n / (d + 1)).max(1));
+    let hi = (*counts.end()).min(most_components(points));
     (lo.min(hi)..=hi)
         .map(|k| fit_gmm(points, k, false, seed))
         .map(|(g, a)| (mixture_bic(&g, n, false), g, a))
@@ -417,7 +422,9 @@ pub fn score_counts(
     // A full covariance needs d + 1 points: more components than n / (d + 1) would sit on
     // single points, where the likelihood is unbounded and BIC would always take them.
     let hi = match criterion {
-        Criterion::Bic | Criterion::BicWithBackground => (*counts.end()).min((n / (d + 1)).max(1)),
+        Criterion::Bic | Criterion::BicWithBackground => {
+            (*counts.end()).min(most_components(points))
+        }
         Criterion::Paper { .. } => (*counts.end()).min(n.max(1)),
     };
     let mut out = Vec::with_capacity(hi + 1 - lo.min(hi));
