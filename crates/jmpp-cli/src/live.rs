@@ -29,7 +29,7 @@ use jmpp_io::feeds::{spawn_stdin, spawn_tcp, FeedMessage, FeedOptions};
 use jmpp_io::read_report::BadRows;
 use jmpp_io::states::{write_prediction_row, write_state_row, PREDICTIONS_HEADER, STATES_HEADER};
 use jmpp_io::stream::FixPosition;
-use jmpp_io::tracks::{geodetic_measurement, read_tracks, ReadOptions};
+use jmpp_io::tracks::{geodetic_measurement, read_tracks, FramePolicy, ReadOptions};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -156,7 +156,8 @@ pub struct LiveArgs {
     /// TCP feeds: end a feed when its connection is lost instead of reconnecting.
     #[arg(long)]
     pub no_reconnect: bool,
-    /// ENU origin `LAT,LON[,ALT]` (default: files, their centroid; feeds, the first position).
+    /// Origin `LAT,LON[,ALT]` of the ENU frame of the outputs (default: files, their centroid;
+    /// feeds, the first position). Each track is filtered in a frame of its own.
     #[arg(long, value_parser = crate::input::parse_origin)]
     pub origin: Option<Geodetic>,
     /// ADS-B: receiver position `LAT,LON` for local CPR decoding (where valid; `jmpp help
@@ -554,6 +555,8 @@ fn read_files(args: &LiveArgs, paths: &[PathBuf]) -> anyhow::Result<Inputs> {
         &ReadOptions {
             bad_rows: BadRows::skip_if(args.skip_bad),
             origin: args.origin,
+            // Each track filtered in a frame of its own; outputs in the common one.
+            frame: FramePolicy::PerTrack,
             adsb: crate::input::adsb_options(args.reference, args.start_time, args.assume_rate)?,
             ..Default::default()
         },
@@ -567,7 +570,7 @@ fn read_files(args: &LiveArgs, paths: &[PathBuf]) -> anyhow::Result<Inputs> {
             .collect(),
         tracks: set.tracks,
         track_file: set.track_file,
-        origin: set.origin,
+        origin: set.common_origin,
     })
 }
 
@@ -610,6 +613,11 @@ where
         .map(|l| l.names.clone())
         .unwrap_or_default();
     let mut engine = Engine::new(filter, settings).map_err(|e| anyhow::anyhow!(e))?;
+    if let Some(o) = origin {
+        engine
+            .set_output_origin(o)
+            .map_err(|e| anyhow::anyhow!(e))?;
+    }
     let mut view = LiveView::new(ViewSettings::default(), files.clone(), origin, names);
     let bar = jmpp_args::output::progress(
         tracks.iter().map(|t| t.rows.len() as u64).sum(),
@@ -623,8 +631,13 @@ where
         if i.is_multiple_of(1024) {
             bar.set_position(i as u64);
         }
-        let source = &files[track_file[a.track]];
-        engine.push(source, &tracks[a.track].id, &a.observation, &mut events);
+        let (source, track) = (&files[track_file[a.track]], &tracks[a.track]);
+        match track.frame_origin {
+            Some(frame) => {
+                engine.push_in_frame(source, &track.id, &a.observation, frame, &mut events)
+            }
+            None => engine.push(source, &track.id, &a.observation, &mut events),
+        }
         for e in events.drain(..) {
             view.apply(&e);
         }
@@ -806,10 +819,22 @@ impl<F: Filter> Run<'_, F>
 where
     F::State: Serialize + for<'de> Deserialize<'de>,
 {
-    fn push(&mut self, source: &str, track: &str, row: &Observation) -> anyhow::Result<()> {
+    /// Push a row whose position is in the frame about `frame` (`None`: the output frame).
+    fn push(
+        &mut self,
+        source: &str,
+        track: &str,
+        row: &Observation,
+        frame: Option<Geodetic>,
+    ) -> anyhow::Result<()> {
         // The clock is read only for the map's latency histogram.
         let arrived = self.http.as_ref().map(|_| Instant::now());
-        self.engine.push(source, track, row, &mut self.events);
+        match frame {
+            Some(frame) => self
+                .engine
+                .push_in_frame(source, track, row, frame, &mut self.events),
+            None => self.engine.push(source, track, row, &mut self.events),
+        }
         self.drain_at(arrived, false)?;
         if let (Some(path), Some(t)) = (&self.args.checkpoint, self.engine.newest()) {
             let every = self.args.checkpoint_every;
@@ -1042,6 +1067,11 @@ where
             if run.origin.is_none() {
                 run.origin = origin;
             }
+            if let Some(o) = run.origin {
+                run.engine
+                    .set_output_origin(o)
+                    .map_err(|e| anyhow::anyhow!(e))?;
+            }
             if let Some(http) = &run.http {
                 for (t, &f) in tracks.iter().zip(&track_file) {
                     if let Some((_, c)) = t.attributes.iter().find(|(k, _)| k == "callsign") {
@@ -1072,8 +1102,8 @@ where
                     }
                 }
                 run.replayed += 1;
-                let source = &files[track_file[a.track]];
-                run.push(source, &tracks[a.track].id, &a.observation)?;
+                let (source, track) = (&files[track_file[a.track]], &tracks[a.track]);
+                run.push(source, &track.id, &a.observation, track.frame_origin)?;
             }
             bar.finish_and_clear();
             run.serve_until_stopped(&stop)?;
@@ -1138,7 +1168,11 @@ where
     let deadline = args
         .listen
         .map(|s| Instant::now() + Duration::from_secs_f64(s));
-    let mut frame = run.origin.map(EnuFrame::new);
+    if let Some(o) = run.origin {
+        run.engine
+            .set_output_origin(o)
+            .map_err(|e| anyhow::anyhow!(e))?;
+    }
     let (bar, received) = feed_progress(args);
     let (mut frames, mut positions) = (0u64, 0u64);
     let mut lost_at: Vec<Option<Instant>> = vec![None; args.sources.len()];
@@ -1175,23 +1209,24 @@ where
                 received.set_counts(frames, positions);
                 let source = &args.sources[feed];
                 for f in fixes {
-                    let measurement = match f.position {
-                        FixPosition::Missing => None,
-                        FixPosition::Local { x, y, z } => Some(match z {
-                            Some(z) => Measurement::full(x, y, z),
-                            None => Measurement::horizontal(x, y),
-                        }),
+                    // A geodetic fix goes into its track's own frame: about the track's
+                    // first position.
+                    let (measurement, frame) = match f.position {
+                        FixPosition::Missing => (None, run.engine.track_frame(source, &f.track)),
+                        FixPosition::Local { x, y, z } => (
+                            Some(match z {
+                                Some(z) => Measurement::full(x, y, z),
+                                None => Measurement::horizontal(x, y),
+                            }),
+                            None,
+                        ),
                         FixPosition::Geodetic { lat, lon, alt } => {
-                            let frame = frame.get_or_insert_with(|| {
-                                let o = Geodetic { lat, lon, alt: 0.0 };
-                                run.origin = Some(o);
-                                if let Some(http) = &run.http {
-                                    http.set_origin(o);
-                                }
-                                eprintln!("ENU origin {lat:.6}, {lon:.6} (the first position)");
-                                EnuFrame::new(o)
-                            });
-                            Some(geodetic_measurement(frame, lat, lon, alt))
+                            let own = run
+                                .engine
+                                .track_frame(source, &f.track)
+                                .unwrap_or(Geodetic { lat, lon, alt: 0.0 });
+                            let m = geodetic_measurement(&EnuFrame::new(own), lat, lon, alt);
+                            (Some(m), Some(own))
                         }
                     };
                     run.push(
@@ -1201,7 +1236,17 @@ where
                             t: f.t,
                             measurement,
                         },
+                        frame,
                     )?;
+                    if run.origin.is_none() {
+                        if let Some(o) = run.engine.output_origin() {
+                            run.origin = Some(o);
+                            if let Some(http) = &run.http {
+                                http.set_origin(o);
+                            }
+                            eprintln!("ENU origin {:.6}, {:.6} (the first position)", o.lat, o.lon);
+                        }
+                    }
                 }
                 run.sinks.flush()?;
             }

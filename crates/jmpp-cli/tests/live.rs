@@ -62,8 +62,10 @@ fn assert_close(
         let other: HashMap<&str, f64> = b[k].iter().map(|(h, x)| (h.as_str(), *x)).collect();
         for (h, x) in row.iter().filter(|(h, _)| columns.contains(&h.as_str())) {
             let y = other[h.as_str()];
+            // 1e-9 relative, and absolute below 1 (m, m/s, m², a probability): a track
+            // filtered in a frame of its own and moved into the run's differs by rounding.
             assert!(
-                (x - y).abs() <= 1e-9 * x.abs().max(1e-300),
+                (x - y).abs() <= 1e-9 * x.abs().max(1.0),
                 "{k:?} {h}: {x} against {y}"
             );
         }
@@ -71,7 +73,7 @@ fn assert_close(
 }
 
 /// A file replayed through `jmpp live` gives the states and predictions of `jmpp track`, and
-/// the class posteriors of `jmpp profile --online`, to 1e-9 relative.
+/// the class posteriors of `jmpp profile --online`, to 1e-9 (relative, absolute below 1).
 #[test]
 fn a_replay_gives_the_batch_states_and_online_classes() {
     let dir = tempfile::tempdir().unwrap();
@@ -713,4 +715,108 @@ fn a_real_flight_converted_to_a_tlog_gives_the_csv_states() {
         &numeric_rows(&d.join("live/states.csv"), &["track_id", "t"]),
         &cols,
     );
+}
+
+/// The events of one source in a `jmpp live` events file, by kind, in order.
+fn events_of(path: &Path, source: &str, kind: &str) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|e| e["source"] == source && e["kind"] == kind)
+        .collect()
+}
+
+/// Every number in a JSON value, in order.
+fn numbers(v: &serde_json::Value, out: &mut Vec<f64>) {
+    match v {
+        serde_json::Value::Number(n) => out.push(n.as_f64().unwrap()),
+        serde_json::Value::Array(a) => a.iter().for_each(|x| numbers(x, out)),
+        serde_json::Value::Object(o) => o.values().for_each(|x| numbers(x, out)),
+        _ => {}
+    }
+}
+
+/// A replayed track's profiles, classes and state uncertainty do not depend on the other files
+/// in the run: recordings 3,300 km apart (the Netherlands and Egypt), replayed alone and
+/// together, give the first file's tracks the same profile and class events to 1e-9, and state
+/// events with the same speed and velocity variance (rotation invariants: the output frame
+/// moves with the run's centroid, and says so). Each track is filtered in a frame of its own.
+#[test]
+fn a_replayed_track_does_not_depend_on_the_other_files_in_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scenario = String::from_utf8(run_ok(&["simulate", "--print-scenario"], d))
+        .unwrap()
+        .replace("objects = 100", "objects = 3");
+    std::fs::write(d.join("small.toml"), scenario).unwrap();
+    for (name, origin, seed) in [("a.csv", "52.3,4.76", "3"), ("b.csv", "25.0,33.0", "4")] {
+        run_ok(
+            &[
+                "simulate",
+                "--scenario",
+                "small.toml",
+                "--origin",
+                origin,
+                "--steps",
+                "170",
+                "--seed",
+                seed,
+                "-o",
+                name,
+            ],
+            d,
+        );
+    }
+    let live = |inputs: &[&str], out: &str| {
+        let mut args = vec!["live"];
+        args.extend(inputs);
+        args.extend(["--classes", "paper", "--segment", "80", "-o", out]);
+        run_ok(&args, d);
+    };
+    live(&["a.csv"], "alone.jsonl");
+    live(&["a.csv", "b.csv"], "both.jsonl");
+    let close = |x: f64, y: f64, what: &str| {
+        assert!(
+            (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300),
+            "{what}: {x} alone, {y} with b.csv"
+        )
+    };
+    for kind in ["profile", "class"] {
+        let alone = events_of(&d.join("alone.jsonl"), "a.csv", kind);
+        let both = events_of(&d.join("both.jsonl"), "a.csv", kind);
+        assert_eq!(alone.len(), both.len(), "{kind} events");
+        assert!(alone.len() >= 9, "{kind}: {} events", alone.len());
+        for (a, b) in alone.iter().zip(&both) {
+            assert_eq!((&a["track"], &a["class"]), (&b["track"], &b["class"]));
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            numbers(&a["profile"], &mut x);
+            numbers(&a["posterior"], &mut x);
+            numbers(&b["profile"], &mut y);
+            numbers(&b["posterior"], &mut y);
+            assert_eq!(x.len(), y.len());
+            for (x, y) in x.into_iter().zip(y) {
+                close(x, y, &format!("{kind} of track {}", a["track"]));
+            }
+        }
+    }
+    let alone = events_of(&d.join("alone.jsonl"), "a.csv", "state");
+    let both = events_of(&d.join("both.jsonl"), "a.csv", "state");
+    assert_eq!(alone.len(), 9 * 170);
+    assert_eq!(alone.len(), both.len());
+    let invariants = |e: &serde_json::Value| {
+        let m = |i: usize| e["mean"][i].as_f64().unwrap();
+        let c = |i: usize| e["cov"][i][i].as_f64().unwrap();
+        (
+            (m(3).powi(2) + m(4).powi(2) + m(5).powi(2)).sqrt(),
+            c(0) + c(1) + c(2),
+            c(3) + c(4) + c(5),
+        )
+    };
+    for (a, b) in alone.iter().zip(&both) {
+        let ((s, p, v), (s2, p2, v2)) = (invariants(a), invariants(b));
+        close(s, s2, "speed");
+        close(p, p2, "position variance");
+        close(v, v2, "velocity variance");
+    }
 }

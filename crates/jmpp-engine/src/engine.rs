@@ -27,6 +27,7 @@ use jmpp_core::discover::recognition::{ClassEvent as RecognizerEvent, Recognizer
 use jmpp_core::filter::kalman::{Filter, Gaussian};
 use jmpp_core::filter::track_cleaning::{CleanedRow, CleaningReport, RowCleaner};
 use jmpp_core::filter::tracking::{predict_ahead, TrackFilter};
+use jmpp_core::model::geodesy::{EnuFrame, FrameChange, Geodetic};
 use jmpp_core::model::observation::Observation;
 use jmpp_core::profile::acceleration::EstimationNoise;
 use jmpp_core::profile::online::TrackProfile;
@@ -67,6 +68,27 @@ struct LiveTrack<S> {
     /// Bumped when the slot is reused, so a released row of an evicted track is not applied
     /// to its successor.
     generation: u64,
+    /// The ENU frame of its own the track is filtered in ([`Engine::push_in_frame`]); `None`:
+    /// the output frame.
+    /// Boxed: most tracks of a local-frame run have none, and a slot stays small.
+    #[serde(default)]
+    frame: Option<Box<TrackFrame>>,
+}
+
+/// A track's own ENU frame and the change from it to the output frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct TrackFrame {
+    origin: Geodetic,
+    to_output: FrameChange,
+}
+
+impl TrackFrame {
+    fn new(origin: Geodetic, output: Geodetic) -> Self {
+        TrackFrame {
+            origin,
+            to_output: EnuFrame::new(origin).change_to(&EnuFrame::new(output)),
+        }
+    }
 }
 
 /// A row in the reorder window.
@@ -121,6 +143,9 @@ pub struct EngineState<S> {
     /// Links up at the last topology round, sorted, with whether their break was predicted.
     #[serde(default)]
     links: Vec<(TrackName, TrackName, bool)>,
+    /// The origin of the output frame ([`Engine::set_output_origin`]).
+    #[serde(default)]
+    output_origin: Option<Geodetic>,
 }
 
 impl<S> EngineState<S> {
@@ -198,6 +223,7 @@ where
             calibrations: Vec::new(),
             next_topology: None,
             links: Vec::new(),
+            output_origin: None,
         };
         Ok(Self::from_state(filter, state))
     }
@@ -305,9 +331,75 @@ where
         self.state.next_seq += 1;
     }
 
-    /// Push one observation of track `track` from `source`; the events it caused are appended
-    /// to `out`.
+    /// Push one observation of track `track` from `source`, its position in the output frame;
+    /// the events it caused are appended to `out`.
     pub fn push(&mut self, source: &str, track: &str, row: &Observation, out: &mut Vec<Event>) {
+        self.push_row(source, track, row, None, out);
+    }
+
+    /// Push one observation whose position is in the ENU frame about `frame`. A track is
+    /// filtered in the frame of its first such row, so that its states, profile and class
+    /// depend on its own data alone, not on which other tracks share the run (a common frame
+    /// far from a track tilts its horizontal: 27° at 3,000 km). Its state and prediction
+    /// events, and the topology rounds, are in the output frame
+    /// ([`Engine::set_output_origin`]; by default the frame of the first such row). A later
+    /// row in another frame is moved into the track's ([`Measurement::in_frame`]).
+    ///
+    /// [`Measurement::in_frame`]: jmpp_core::model::observation::Measurement::in_frame
+    pub fn push_in_frame(
+        &mut self,
+        source: &str,
+        track: &str,
+        row: &Observation,
+        frame: Geodetic,
+        out: &mut Vec<Event>,
+    ) {
+        self.push_row(source, track, row, Some(frame), out);
+    }
+
+    /// The origin of the frame of its own that track `track` of `source` is filtered in, when
+    /// it is live and has one: a feed converts the track's next fix into it.
+    pub fn track_frame(&self, source: &str, track: &str) -> Option<Geodetic> {
+        let slot = *self.index.get(source)?.get(track)?;
+        self.state.slots[slot]
+            .as_ref()?
+            .frame
+            .as_ref()
+            .map(|f| f.origin)
+    }
+
+    /// Set the origin of the output frame: the frame of state and prediction events and of
+    /// topology rounds for tracks pushed with [`Engine::push_in_frame`]. An error once a
+    /// track has been filtered in a frame of its own (its change to the output is fixed) or
+    /// when another origin is set.
+    pub fn set_output_origin(&mut self, origin: Geodetic) -> Result<(), String> {
+        match self.state.output_origin {
+            Some(o) if o == origin => Ok(()),
+            Some(o) => Err(format!(
+                "the output frame's origin is already {:.6}, {:.6}",
+                o.lat, o.lon
+            )),
+            None => {
+                self.state.output_origin = Some(origin);
+                Ok(())
+            }
+        }
+    }
+
+    /// The origin of the output frame, once set or taken from the first row pushed in a
+    /// frame.
+    pub fn output_origin(&self) -> Option<Geodetic> {
+        self.state.output_origin
+    }
+
+    fn push_row(
+        &mut self,
+        source: &str,
+        track: &str,
+        row: &Observation,
+        frame: Option<Geodetic>,
+        out: &mut Vec<Event>,
+    ) {
         self.state.stats.observations += 1;
         let finite = row.t.is_finite()
             && row
@@ -318,8 +410,30 @@ where
             self.state.stats.non_finite += 1;
             return;
         }
-        let slot = self.slot_of(source, track, row.t, out);
+        if let Some(f) = frame {
+            self.state.output_origin.get_or_insert(f);
+        }
+        let slot = self.slot_of(source, track, row.t, frame, out);
+        let output = self.state.output_origin;
         let t = self.state.slots[slot].as_mut().expect("a live slot");
+        // A track that has had no position yet (rows without one come first in ADS-B) takes
+        // the frame of its first row that has one.
+        if let (None, Some(f), Some(o)) = (&t.frame, frame, output) {
+            if t.pending == 0 && t.filter.estimate().is_none() && row.measurement.is_some() {
+                t.frame = Some(Box::new(TrackFrame::new(f, o)));
+            }
+        }
+        // The row in the track's frame: moved when it comes in another.
+        let own = t.frame.as_ref().map(|f| f.origin);
+        let mut row = *row;
+        if own != frame {
+            let from = frame.or(output);
+            let to = own.or(output);
+            if let (Some(from), Some(to), Some(m)) = (from, to, row.measurement.as_mut()) {
+                *m = m.in_frame(&EnuFrame::new(from).change_to(&EnuFrame::new(to)));
+            }
+        }
+        let row = &row;
         t.last_arrival = t.last_arrival.max(row.t);
         if t.released_t.is_some_and(|r| row.t < r) {
             self.state.stats.late += 1;
@@ -363,7 +477,14 @@ where
     }
 
     /// The slot of (source, track), started when new.
-    fn slot_of(&mut self, source: &str, track: &str, t: f64, out: &mut Vec<Event>) -> usize {
+    fn slot_of(
+        &mut self,
+        source: &str,
+        track: &str,
+        t: f64,
+        frame: Option<Geodetic>,
+        out: &mut Vec<Event>,
+    ) -> usize {
         if let Some(&slot) = self.index.get(source).and_then(|m| m.get(track)) {
             return slot;
         }
@@ -417,6 +538,13 @@ where
             centre_reported: 0,
             discovered: None,
             generation: self.state.generations[slot],
+            frame: frame.map(|origin| {
+                let output = self.state.output_origin;
+                Box::new(TrackFrame::new(
+                    origin,
+                    output.expect("set by the first row in a frame"),
+                ))
+            }),
         });
         self.index.entry(source).or_default().insert(id, slot);
         self.state.stats.tracks_started += 1;
@@ -504,6 +632,11 @@ where
             _ => false,
         };
         let name = t.name.clone();
+        let to_output = t.frame.as_ref().map(|f| f.to_output);
+        let output = |g: &Gaussian| match &to_output {
+            Some(change) => Estimate::from(&g.in_frame(change)),
+            None => Estimate::from(g),
+        };
         let prediction = settings.prediction.map(|p| {
             predict_ahead(&self.filter, state, p.step, p.steps, &mut self.predicted);
             self.predicted
@@ -512,7 +645,7 @@ where
                 .map(|(k, g)| Prediction {
                     horizon: k + 1,
                     t: row.t + (k + 1) as f64 * p.step,
-                    estimate: Estimate::from(g),
+                    estimate: output(g),
                 })
                 .collect::<Vec<_>>()
         });
@@ -533,7 +666,7 @@ where
             EventBody::State(StateEvent {
                 name: name.clone(),
                 observed: row.measurement.is_some(),
-                estimate: Estimate::from(&g),
+                estimate: output(&g),
             }),
             out,
         );
@@ -656,7 +789,9 @@ where
             return;
         };
         // Live tracks with an estimate, by name, each predicted to `t` and `t + horizon`.
-        let mut nodes: Vec<(TrackName, F::State)> = self
+        // Each in the output frame.
+        type Node<S> = (TrackName, (S, Option<FrameChange>));
+        let mut nodes: Vec<Node<F::State>> = self
             .state
             .slots
             .iter()
@@ -667,19 +802,21 @@ where
                 if t > at {
                     self.filter.predict(&mut s, t - at);
                 }
-                Some((track.name.clone(), s))
+                let change = track.frame.as_ref().map(|f| f.to_output);
+                Some((track.name.clone(), (s, change)))
             })
             .collect();
         nodes.sort_by(|a, b| order(&a.0, &b.0));
-        let ahead = |s: &F::State, dt: f64| {
+        let in_output = |(s, change): &(F::State, Option<FrameChange>)| {
+            let g = self.filter.gaussian(s);
+            position_of(&change.map_or(g, |c| g.in_frame(&c)))
+        };
+        let ahead = |(s, change): &(F::State, Option<FrameChange>), dt: f64| {
             let mut s = *s;
             self.filter.predict(&mut s, dt);
-            position_of(&self.filter.gaussian(&s))
+            in_output(&(s, *change))
         };
-        let now: Vec<NodeForecast> = nodes
-            .iter()
-            .map(|(_, s)| position_of(&self.filter.gaussian(s)))
-            .collect();
+        let now: Vec<NodeForecast> = nodes.iter().map(|(_, s)| in_output(s)).collect();
         let later: Vec<NodeForecast> = nodes
             .iter()
             .map(|(_, s)| ahead(s, settings.horizon))

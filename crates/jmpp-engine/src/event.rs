@@ -72,7 +72,8 @@ pub struct StateEvent {
     pub name: TrackName,
     /// Whether the row had a measurement.
     pub observed: bool,
-    /// Mean `[x y z vx vy vz]` (m, m/s, local ENU frame) and covariance (row-major 6×6).
+    /// Mean `[x y z vx vy vz]` (m, m/s, in the output frame: the run's local ENU frame) and
+    /// covariance (row-major 6×6).
     #[serde(flatten)]
     pub estimate: Estimate,
 }

@@ -71,8 +71,12 @@ pub struct TrackSet {
     pub track_file: Vec<usize>,
     /// The files with their read reports.
     pub files: Vec<(PathBuf, ReadReport)>,
-    /// The ENU origin used, when any file was geodetic.
+    /// The ENU origin used, when any file was geodetic and the frame is common.
     pub origin: Option<Geodetic>,
+    /// The origin of the common frame ([`ReadOptions::origin`] or the rows' centroid), when any
+    /// file was geodetic, whatever the frame policy: with [`FramePolicy::PerTrack`], the frame
+    /// outputs in one frame (maps, topology) use.
+    pub common_origin: Option<Geodetic>,
 }
 
 /// Open a file, decompressing gzip transparently.
@@ -354,8 +358,11 @@ pub fn read_tracks(paths: &[PathBuf], options: &ReadOptions) -> Result<TrackSet,
         }
     });
     let frame = EnuFrame::new(origin);
-    if !geodetic.is_empty() && options.frame == FramePolicy::Common {
-        set.origin = Some(origin);
+    if !geodetic.is_empty() {
+        set.common_origin = Some(origin);
+        if options.frame == FramePolicy::Common {
+            set.origin = Some(origin);
+        }
     }
     for (fi, file) in per_file.into_iter().enumerate() {
         set.track_file

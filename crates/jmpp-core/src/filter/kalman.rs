@@ -19,6 +19,7 @@
 //! [`KalmanFilter::for_model`] picks the axis form whenever the model allows it and the dense
 //! form otherwise, so the structure we exploit never changes a result.
 
+use crate::model::geodesy::FrameChange;
 use crate::model::linear::{
     axis_blocks_to_dense, measurement_matrix, transition, LinearModel, ProcessNoise,
     StateCovariance, StatePrior, StateVector,
@@ -33,6 +34,28 @@ pub struct Gaussian {
     pub mean: StateVector,
     /// Covariance.
     pub cov: StateCovariance,
+}
+
+impl Gaussian {
+    /// The same estimate in another ENU frame: positions by `p' = R p + o`, velocities by
+    /// `v' = R v`, the covariance by `J P Jᵀ` with `J = diag(R, R)` (exact: the change is
+    /// affine).
+    pub fn in_frame(&self, change: &FrameChange) -> Gaussian {
+        let r = Matrix3::from_fn(|i, j| change.rotation[i][j]);
+        let mut j = StateCovariance::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
+        j.fixed_view_mut::<3, 3>(3, 3).copy_from(&r);
+        let mut mean = j * self.mean;
+        for i in 0..3 {
+            mean[i] += change.offset[i];
+        }
+        let cov = j * self.cov * j.transpose();
+        Gaussian {
+            mean,
+            // Symmetric as the input is (rounding leaves the two triangles apart).
+            cov: (cov + cov.transpose()) * 0.5,
+        }
+    }
 }
 
 /// One stage-swappable filter: initiate, time update, measurement update.

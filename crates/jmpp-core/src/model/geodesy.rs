@@ -7,6 +7,8 @@
 //! rotation about the origin (e.g. Hofmann-Wellenhof, Lichtenegger & Wasle, *GNSS*, 2008,
 //! sec. 10.2). Constants are the WGS-84 defining parameters (NIMA TR8350.2).
 
+use serde::{Deserialize, Serialize};
+
 /// WGS-84 semi-major axis a (m).
 pub const WGS84_A: f64 = 6_378_137.0;
 /// WGS-84 flattening f.
@@ -17,7 +19,7 @@ pub const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
 pub const WGS84_B: f64 = WGS84_A * (1.0 - WGS84_F);
 
 /// A WGS-84 position: latitude and longitude in degrees, height above the ellipsoid in m.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Geodetic {
     /// Latitude (deg, north positive).
     pub lat: f64,
@@ -133,6 +135,22 @@ impl EnuFrame {
             .map(|r| r[0] * d[0] + r[1] * d[1] + r[2] * d[2])
     }
 
+    /// The change from this frame's coordinates to `to`'s: ENU is an affine image of ECEF,
+    /// so the change is exact, a rotation and an offset (no geodetic round trip).
+    pub fn change_to(&self, to: &EnuFrame) -> FrameChange {
+        // p_to = R_to (R_fromᵀ p + o_from − o_to).
+        let rotation = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                (0..3)
+                    .map(|k| to.rotation[i][k] * self.rotation[j][k])
+                    .sum()
+            })
+        });
+        let d: [f64; 3] = std::array::from_fn(|k| self.origin_ecef[k] - to.origin_ecef[k]);
+        let offset = to.rotation.map(|r| r[0] * d[0] + r[1] * d[1] + r[2] * d[2]);
+        FrameChange { rotation, offset }
+    }
+
     /// The geodetic position of an ENU point.
     pub fn to_geodetic(&self, enu: &[f64; 3]) -> Geodetic {
         let r = &self.rotation;
@@ -140,6 +158,30 @@ impl EnuFrame {
             self.origin_ecef[i] + r[0][i] * enu[0] + r[1][i] * enu[1] + r[2][i] * enu[2]
         });
         ecef_to_geodetic(&x)
+    }
+}
+
+/// The exact change between two ENU frames ([`EnuFrame::change_to`]): `p' = R p + o` for
+/// positions, `v' = R v` for velocities.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrameChange {
+    /// Rotation R (row-major).
+    pub rotation: [[f64; 3]; 3],
+    /// Offset o (m): the source frame's origin in the target frame.
+    pub offset: [f64; 3],
+}
+
+impl FrameChange {
+    /// A position in the target frame.
+    pub fn position(&self, p: &[f64; 3]) -> [f64; 3] {
+        let v = self.direction(p);
+        std::array::from_fn(|i| v[i] + self.offset[i])
+    }
+
+    /// A direction (velocity, displacement) in the target frame.
+    pub fn direction(&self, v: &[f64; 3]) -> [f64; 3] {
+        self.rotation
+            .map(|r| r[0] * v[0] + r[1] * v[1] + r[2] * v[2])
     }
 }
 
@@ -178,6 +220,46 @@ mod tests {
     /// Geodetic → ENU → geodetic returns within 1 mm (and 1e-9° ≈ 0.1 mm) for points from the
     /// ground to airliner heights, tens to hundreds of km from the origin, at several
     /// latitudes including near a pole.
+    /// A point and a velocity carried from one frame to another, 3,000 km apart, by the
+    /// change agree with the geodetic round trip and with the difference of two positions.
+    #[test]
+    fn frame_change_matches_the_geodetic_round_trip() {
+        let from = EnuFrame::new(Geodetic {
+            lat: 52.0,
+            lon: 4.0,
+            alt: 0.0,
+        });
+        let to = EnuFrame::new(Geodetic {
+            lat: 40.0,
+            lon: 35.0,
+            alt: 0.0,
+        });
+        let change = from.change_to(&to);
+        let p = [1_200.0, -3_400.0, 9_000.0];
+        let v = [150.0, -40.0, 5.0];
+        let moved = change.position(&p);
+        let via = to.to_enu(&from.to_geodetic(&p));
+        for i in 0..3 {
+            assert!((moved[i] - via[i]).abs() < 1e-6, "{moved:?} {via:?}");
+        }
+        // A velocity is the difference of two positions a second apart.
+        let later = change.position(&std::array::from_fn(|i| p[i] + v[i]));
+        let w = change.direction(&v);
+        for i in 0..3 {
+            assert!((later[i] - moved[i] - w[i]).abs() < 1e-6);
+        }
+        // The rotation is orthonormal, and a frame's change to itself is the identity.
+        let r = change.rotation;
+        for i in 0..3 {
+            for j in 0..3 {
+                let dot: f64 = (0..3).map(|k| r[i][k] * r[j][k]).sum();
+                assert!((dot - f64::from(u8::from(i == j))).abs() < 1e-12);
+            }
+        }
+        let same = from.change_to(&from);
+        assert!(same.offset.iter().all(|o| o.abs() < 1e-9));
+    }
+
     #[test]
     fn round_trip_within_a_millimetre() {
         for &(lat0, lon0) in &[(48.0, 2.5), (-33.9, 151.2), (40.67, -74.14), (89.5, 10.0)] {

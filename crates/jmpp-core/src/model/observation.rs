@@ -2,6 +2,7 @@
 //! filters: a time, and a position measurement that may be missing (intermittent observations,
 //! the paper's rate `r`) or horizontal only (AIS reports no altitude).
 
+use crate::model::geodesy::FrameChange;
 use nalgebra::Vector3;
 
 /// Which position axes a measurement observes.
@@ -36,6 +37,20 @@ impl Measurement {
         Measurement {
             position: Vector3::new(x, y, 0.0),
             axes: ObservedAxes::Horizontal,
+        }
+    }
+
+    /// The same measurement in another ENU frame ([`FrameChange`]). A horizontal-only
+    /// measurement is moved as the point at height 0 of its frame, and stays horizontal-only.
+    pub fn in_frame(&self, change: &FrameChange) -> Measurement {
+        let z = match self.axes {
+            ObservedAxes::All => self.position.z,
+            ObservedAxes::Horizontal => 0.0,
+        };
+        let p = change.position(&[self.position.x, self.position.y, z]);
+        Measurement {
+            position: Vector3::new(p[0], p[1], p[2]),
+            axes: self.axes,
         }
     }
 
