@@ -80,6 +80,7 @@ pub struct ClassifySettings<'a> {
 /// Run discovery on cleaned tracks and report.
 pub fn run(
     tracks: &[Track],
+    files: &[String],
     model: &LinearModel,
     base: &Scenario,
     settings: &DiscoverArgs,
@@ -168,7 +169,7 @@ pub fn run(
     let mut out = create_file(&settings.out)?;
     write!(
         out,
-        "track_id,rows,samples,interval_s,median_speed,cruise_speed,input_variance,class"
+        "file,track_id,rows,samples,interval_s,median_speed,cruise_speed,input_variance,class"
     )?;
     if let Some(c) = &settings.truth_column {
         write!(out, ",{}", report_field(c))?;
@@ -183,7 +184,8 @@ pub fn run(
         let c = found.class_of(i).expect("a profiled track has a class");
         write!(
             out,
-            "{},{},{},{:?},{:?},{:?},{:?},{}",
+            "{},{},{},{},{:?},{:?},{:?},{:?},{}",
+            report_field(&files[i]),
             report_field(&t.id),
             t.rows.len(),
             p.samples,
@@ -201,7 +203,7 @@ pub fn run(
         }
         writeln!(out)?;
         json_tracks.push(serde_json::json!({
-            "track_id": t.id, "rows": t.rows.len(), "samples": p.samples,
+            "file": files[i], "track_id": t.id, "rows": t.rows.len(), "samples": p.samples,
             "interval_s": p.interval, "median_speed": p.median_speed,
             "cruise_speed": p.cruise_speed, "class": c + 1, "label": label(t), "profile": p.profile,
             "input_variance": p.input_variance,

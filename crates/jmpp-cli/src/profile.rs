@@ -9,13 +9,13 @@ use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::recorded::{
-    calibration_scenario_for, classify_tracks, Classified, RecordedClassifier, RecordedMethod,
-    TrackSampling,
+    calibration_scenario_for, classify_tracks, Calibration, Classified, RecordedClassifier,
+    RecordedMethod, SamplingKey, TrackClass,
 };
 use jmpp_core::classify::scorer::{argmax, ClassLibrary};
 use jmpp_core::model::observation::Track;
 use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
-use jmpp_core::sim::simulation::{Dimensions, Scenario};
+use jmpp_core::sim::simulation::Scenario;
 use jmpp_io::csv_text::report_field;
 use jmpp_io::tracks::FramePolicy;
 
@@ -242,13 +242,13 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
     anyhow::ensure!(!input.tracks.is_empty(), "no tracks in the input");
     // The paper's scenario with the data's noises: the template of every noise calibration.
     let base = scenario_for_model(&model)?;
+    let files: Vec<String> = input
+        .track_file
+        .iter()
+        .map(|&f| input.files[f].0.display().to_string())
+        .collect();
     // A library that --discover wrote classifies the way discovery grouped its tracks.
     if let (false, None, Some(record)) = (args.discover, args.online, &record) {
-        let files: Vec<String> = input
-            .track_file
-            .iter()
-            .map(|&f| input.files[f].0.display().to_string())
-            .collect();
         return crate::discover::run_classify(
             &input.tracks,
             &files,
@@ -287,6 +287,7 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
         });
         return crate::discover::run(
             &input.tracks,
+            &files,
             &model,
             &base,
             &crate::discover::DiscoverArgs {
@@ -309,11 +310,6 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
             },
         );
     }
-    let files: Vec<String> = input
-        .track_file
-        .iter()
-        .map(|&f| input.files[f].0.display().to_string())
-        .collect();
     if let Some(seconds) = args.online {
         let scenario = calibration_scenario_for(&input.tracks, &model, &library)?;
         let how = Replay {
@@ -335,55 +331,42 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
     }
     let method = RecordedMethod::from_name(&args.method).expect("clap checks the method's name");
     let Classified {
-        scenario,
-        noise,
-        objects,
-        posteriors,
+        calibrations,
+        tracks: classes,
     } = classify_tracks(&input.tracks, &model, &library, method, args.seed)?;
     let mut writer = ProfileWriter::new(&args.out, &library, busy)?;
-    for (((file, t), o), p) in files
-        .iter()
-        .zip(&input.tracks)
-        .zip(&objects)
-        .zip(&posteriors)
-    {
-        writer.push(file, t, o, p)?;
+    for ((file, t), c) in files.iter().zip(&input.tracks).zip(&classes) {
+        writer.push(file, t, c)?;
     }
     writer.finish(
         &args,
         &library,
-        &scenario,
-        &noise,
+        &calibrations,
         &input.accounting(&args.input),
     )
 }
 
-/// `jmpp profile` with a per-step library, one track at a time: a first read counts each
-/// track's sampling (for the calibration), a second classifies the tracks in batches and
-/// writes them. `None` when the files must be read whole ([`InputArgs::for_each_clean_track`]).
+/// `jmpp profile` with a per-step library, one track at a time: a first read checks that the
+/// files are grouped by track, a second classifies the tracks in batches (each at its own
+/// sampling key) and writes them. `None` when the files must be read whole
+/// ([`InputArgs::for_each_clean_track`]).
 fn profile_by_track(
     args: &ProfileArgs,
     model: &jmpp_core::model::linear::LinearModel,
     library: &ClassLibrary,
     busy: &jmpp_args::output::ProgressBar,
 ) -> anyhow::Result<Option<()>> {
-    let mut sampling = TrackSampling::default();
-    let Some(first) = args.input.for_each_clean_track(true, |_, t| {
-        sampling.add(&t);
+    let mut tracks = 0usize;
+    let Some(first) = args.input.for_each_clean_track(true, |_, _| {
+        tracks += 1;
         Ok(())
     })?
     else {
         return Ok(None);
     };
-    anyhow::ensure!(!sampling.is_empty(), "no tracks in the input");
+    anyhow::ensure!(tracks > 0, "no tracks in the input");
     let method = RecordedMethod::from_name(&args.method).expect("clap checks the method's name");
-    let classifier = RecordedClassifier::new(
-        sampling.scenario(model, library)?,
-        model,
-        library,
-        method,
-        args.seed,
-    )?;
+    let mut classifier = RecordedClassifier::new(model, library, method, args.seed);
     let names: Vec<String> = first
         .files
         .iter()
@@ -392,12 +375,13 @@ fn profile_by_track(
     let mut writer = ProfileWriter::new(&args.out, library, busy.clone())?;
     let mut batch: Vec<(usize, Track)> = Vec::new();
     let mut batch_rows = 0usize;
-    let flush = |batch: &mut Vec<(usize, Track)>, writer: &mut ProfileWriter| {
-        let rows: Vec<&[jmpp_core::model::observation::Observation]> =
-            batch.iter().map(|(_, t)| t.rows.as_slice()).collect();
-        let (objects, posteriors) = classifier.classify(model, &rows)?;
-        for (((f, t), o), p) in batch.iter().zip(&objects).zip(&posteriors) {
-            writer.push(&names[*f], t, o, p)?;
+    let flush = |classifier: &mut RecordedClassifier,
+                 batch: &mut Vec<(usize, Track)>,
+                 writer: &mut ProfileWriter| {
+        let tracks: Vec<&Track> = batch.iter().map(|(_, t)| t).collect();
+        let classes = classifier.classify(&tracks)?;
+        for ((f, t), c) in batch.iter().zip(&classes) {
+            writer.push(&names[*f], t, c)?;
         }
         batch.clear();
         anyhow::Ok(())
@@ -406,7 +390,7 @@ fn profile_by_track(
         batch_rows += t.rows.len();
         batch.push((f, t));
         if batch_rows >= BATCH_ROWS {
-            flush(&mut batch, &mut writer)?;
+            flush(&mut classifier, &mut batch, &mut writer)?;
             batch_rows = 0;
         }
         Ok(())
@@ -414,12 +398,11 @@ fn profile_by_track(
     let Some(second) = second else {
         anyhow::bail!("the input changed between its two reads");
     };
-    flush(&mut batch, &mut writer)?;
+    flush(&mut classifier, &mut batch, &mut writer)?;
     writer.finish(
         args,
         library,
-        &classifier.scenario,
-        &classifier.noise,
+        &classifier.calibrations(),
         &second.accounting(&args.input),
     )?;
     Ok(Some(()))
@@ -437,6 +420,8 @@ struct ProfileWriter {
     unclassified: usize,
     tracks: usize,
     json_tracks: Vec<serde_json::Value>,
+    /// Tracks per sampling key.
+    keys: std::collections::BTreeMap<SamplingKey, usize>,
     busy: jmpp_args::output::ProgressBar,
 }
 
@@ -462,31 +447,30 @@ impl ProfileWriter {
             unclassified: 0,
             tracks: 0,
             json_tracks: Vec::new(),
+            keys: Default::default(),
             busy,
         })
     }
 
-    fn push(
-        &mut self,
-        file: &str,
-        t: &Track,
-        o: &jmpp_core::classify::scorer::ObjectEvidence,
-        p: &[f64],
-    ) -> anyhow::Result<()> {
+    fn push(&mut self, file: &str, t: &Track, c: &TrackClass) -> anyhow::Result<()> {
         self.tracks += 1;
-        // Too short: no channel has the samples a profile needs. The classifier still returns
-        // a posterior (from a handful of samples, confidently: 0.996 from three rows), which
-        // is no evidence of a class; the track gets neither.
-        let too_short = o.fits.iter().all(Option::is_none);
-        let class = if too_short {
-            self.unclassified += 1;
-            None
-        } else {
-            let c = argmax(p);
-            self.counts[c] += 1;
-            Some(self.names[c].as_str())
+        *self.keys.entry(c.key).or_default() += 1;
+        let o = &c.evidence;
+        // Too short: no channel has the samples a profile needs, and no posterior (one from a
+        // handful of samples, confidently 0.996 from three rows, is no evidence of a class).
+        let too_short = c.posterior.is_none();
+        let class = match &c.posterior {
+            None => {
+                self.unclassified += 1;
+                None
+            }
+            Some(p) => {
+                let k = argmax(p);
+                self.counts[k] += 1;
+                Some(self.names[k].as_str())
+            }
         };
-        let p: &[f64] = if too_short { &[] } else { p };
+        let p: &[f64] = c.posterior.as_deref().unwrap_or(&[]);
         let out = &mut self.out;
         write!(
             out,
@@ -519,6 +503,7 @@ impl ProfileWriter {
         self.json_tracks.push(serde_json::json!({
             "file": file, "track_id": t.id, "samples": o.series.len(),
             "class": class, "posterior": (!too_short).then_some(p),
+            "interval_s": c.key.interval(), "observation_rate": c.key.observation_rate(),
             "profile": {"speed": o.fits[0], "heading": o.fits[1], "vertical": o.fits[2]},
         }));
         Ok(())
@@ -528,35 +513,57 @@ impl ProfileWriter {
         self,
         args: &ProfileArgs,
         library: &ClassLibrary,
-        scenario: &jmpp_core::sim::simulation::Scenario,
-        noise: &jmpp_core::profile::acceleration::EstimationNoise,
+        calibrations: &[Calibration],
         accounting: &crate::input::Accounting,
     ) -> anyhow::Result<()> {
         self.out.finish()?;
         self.busy.finish_and_clear();
-        let planar = scenario.dimensions == Dimensions::Planar;
+        let dims = |k: &SamplingKey| if k.planar { "2D" } else { "3D" };
         match args.format {
             Format::Json => print_json(&serde_json::json!({
                 "input": accounting.json,
                 "tracks_too_short": self.unclassified,
                 "method": args.method,
-                "interval_s": scenario.dt,
-                "observation_rate": scenario.observation_rate,
                 "classes": library.names,
-                "estimation_noise": noise,
+                "calibrations": calibrations.iter().map(|c| serde_json::json!({
+                    "interval_s": c.key.interval(),
+                    "observation_rate": c.key.observation_rate(),
+                    "planar": c.key.planar,
+                    "tracks": self.keys.get(&c.key).copied().unwrap_or(0),
+                    "estimation_noise": c.noise,
+                })).collect::<Vec<_>>(),
                 "tracks": self.json_tracks,
             })),
             Format::Table => {
                 accounting.print();
                 println!(
-                    "{} profiled with {} under {} (dt {} s, observation rate {:.2}, {}):",
+                    "{} profiled with {} under {}, each calibrated at its own sampling \
+                     (interval on the 1-2-5 series, observation rate to 0.1):",
                     counted(self.tracks, "track", "tracks"),
                     args.method,
                     counted(library.len(), "class", "classes"),
-                    scenario.dt,
-                    scenario.observation_rate,
-                    if planar { "2D" } else { "3D" }
                 );
+                let mut by_count: Vec<(&SamplingKey, &usize)> = self.keys.iter().collect();
+                by_count.sort_by(|a, b| b.1.cmp(a.1).then(a.0.cmp(b.0)));
+                const SHOWN: usize = 8;
+                for (k, n) in by_count.iter().take(SHOWN) {
+                    println!(
+                        "  dt {} s, observation rate {:.1}, {}: {}",
+                        k.interval(),
+                        k.observation_rate(),
+                        dims(k),
+                        counted(**n, "track", "tracks")
+                    );
+                }
+                if by_count.len() > SHOWN {
+                    let rest: usize = by_count[SHOWN..].iter().map(|(_, n)| **n).sum();
+                    println!(
+                        "  and {}: {}",
+                        counted(by_count.len() - SHOWN, "more sampling", "more samplings"),
+                        counted(rest, "track", "tracks")
+                    );
+                }
+                println!("classes:");
                 for (n, c) in library.names.iter().zip(&self.counts) {
                     println!("  {n:<16} {c}");
                 }

@@ -496,10 +496,12 @@ impl ClassAware {
             RecordedMethod::RateAware,
             args.seed,
         )?;
+        // A track too short for a profile has no class (and is predicted class-blind).
         let class_of = classified
-            .posteriors
+            .tracks
             .iter()
-            .map(|p| {
+            .map(|c| {
+                let p = c.posterior.as_ref()?;
                 (0..p.len())
                     .filter(|&c| p[c].is_finite())
                     .max_by(|&a, &b| p[a].total_cmp(&p[b]))

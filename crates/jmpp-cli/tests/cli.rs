@@ -787,9 +787,11 @@ fn profile_rows(
 }
 
 /// A track's profile and class do not depend on which other files are read with it: two
-/// simulated recordings 3,300 km apart (the Netherlands and Egypt), profiled alone and
-/// together, give the same values to 1e-9 for every track. (With one ENU frame about the
-/// centroid of all rows, 63 of 300 tracks changed class this way.)
+/// simulated recordings 3,300 km apart (the Netherlands and Egypt), the second with 30 % of
+/// its rows missing, profiled alone and together, give the same values to 1e-9 for every
+/// track. (With one ENU frame about the centroid of all rows, 63 of 300 tracks changed class
+/// this way; with one calibration at the run's observation rate, the first track's heading
+/// rate was 0.997 alone and 0.479 with the second file.)
 #[test]
 fn profiles_do_not_depend_on_the_other_files_in_the_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -798,7 +800,10 @@ fn profiles_do_not_depend_on_the_other_files_in_the_run() {
         .replace("objects = 100", "objects = 8");
     assert_eq!(scenario.matches("objects = 8").count(), 3, "{scenario}");
     std::fs::write(dir.path().join("small.toml"), scenario).unwrap();
-    for (name, origin, seed) in [("a.csv", "52.3,4.76", "3"), ("b.csv", "25.0,33.0", "4")] {
+    for (name, origin, seed, rate) in [
+        ("a.csv", "52.3,4.76", "3", "1"),
+        ("b.csv", "25.0,33.0", "4", "0.7"),
+    ] {
         let out = jmpp(
             &[
                 "simulate",
@@ -810,6 +815,8 @@ fn profiles_do_not_depend_on_the_other_files_in_the_run() {
                 "150",
                 "--seed",
                 seed,
+                "--rate",
+                rate,
                 "-o",
                 name,
             ],

@@ -145,10 +145,19 @@ fn profile_keeps_its_accuracy_when_rows_are_missing() {
             dir.path(),
         ));
         assert_eq!(v["method"], "jmpp-rate-aware");
-        let observed = v["observation_rate"].as_f64().unwrap();
+        // Each track is calibrated at its own observation rate to a tenth: with 300 rows each
+        // observed with probability r, the share is within 0.1 of r (over 4 standard errors
+        // at r = 0.5), so every track's key is a neighbour of r.
         let asked: f64 = rate.parse().unwrap();
-        // 90,000 rows, each observed with probability r: 3 standard errors of the share.
-        assert!((observed - asked).abs() < 3.0 * (asked * (1.0 - asked) / 9e4).sqrt());
+        let calibrations = v["calibrations"].as_array().unwrap();
+        let mut tracks = 0;
+        for c in calibrations {
+            let observed = c["observation_rate"].as_f64().unwrap();
+            assert!((observed - asked).abs() <= 0.1 + 1e-9, "{c}");
+            assert_eq!(c["interval_s"], 1.0);
+            tracks += c["tracks"].as_u64().unwrap();
+        }
+        assert_eq!(tracks, 300);
         let correct = correctly_classified(&v, dir.path());
         assert!(
             correct as f64 / 300.0 >= 0.89,

@@ -1,12 +1,14 @@
 //! Steps 1–3 on recorded tracks with a class library: the library call behind
 //! `jmpp profile FILES --classes LIB`. The estimation noise is calibrated on pulse-free movers
-//! like the data (its median interval, its observation rate, its dimensionality, the model's
-//! noises, [`crate::sim::calibration`]); each track is filtered, its accelerations extracted and
-//! its profile fitted (Steps 1–2), and the chosen [`RecordedMethod`] gives its class posterior
-//! (Step 3): a [`Method`] on the profile, or the rate-aware estimate on the rows.
+//! sampled like the track ([`SamplingKey`]: its median interval, its observation rate, its
+//! dimensionality; the model's noises, [`crate::sim::calibration`]); each track is filtered,
+//! its accelerations extracted and its profile fitted (Steps 1–2), and the chosen
+//! [`RecordedMethod`] gives its class posterior (Step 3): a [`Method`] on the profile, or the
+//! rate-aware estimate on the rows, trained at the track's sampling key.
 //!
-//! The calibration is shared by the tracks of a run, so a track's class can depend on the
-//! other tracks through their typical interval and observation rate.
+//! One calibration and one trained scorer per sampling key, shared by the tracks of that key:
+//! a track's profile and class depend on its own rows alone, never on the other tracks or
+//! files of the run.
 
 use crate::classify::rate_aware::RateAwareClassifier;
 use crate::classify::registry::{
@@ -25,6 +27,7 @@ use crate::sim::calibration::{calibrate, scenario_for_model, UnsimulatedNoise};
 use crate::sim::simulation::{ClassSpec, Dimensions, Scenario};
 use rand::SeedableRng;
 use rayon::prelude::*;
+use std::collections::BTreeMap;
 
 /// Why tracks could not be classified.
 #[derive(Debug, thiserror::Error)]
@@ -54,6 +57,10 @@ pub enum RecordedError {
 /// median interval) and their observation rate (the share of rows with a measurement, over
 /// all tracks), planar when every track is horizontal-only, with the library's classes (300
 /// objects each, for a training set).
+///
+/// One calibration for a whole set, as the online engine runs with one (`jmpp live`, `jmpp
+/// profile --online`): a track's result then depends on the set's sampling.
+/// [`RecordedClassifier`] calibrates each track at its own [`SamplingKey`] instead.
 ///
 /// The rate matters: a scorer trained on fully observed movers reads the profiles of tracks
 /// with rows missing as another class's (at r = 0.8, 90 of 100 of the paper's class 3 became
@@ -108,14 +115,10 @@ pub fn calibration_scenario_at(
 /// Every track's evidence and class posterior.
 #[derive(Clone, Debug)]
 pub struct Classified {
-    /// The calibration scenario ([`calibration_scenario_for`]).
-    pub scenario: Scenario,
-    /// The calibrated estimation noise.
-    pub noise: EstimationNoise,
-    /// Each track's Step 2 evidence.
-    pub objects: Vec<ObjectEvidence>,
-    /// Each track's posterior over the library's classes.
-    pub posteriors: Vec<Vec<f64>>,
+    /// The calibrations, one per sampling key of the tracks, by key.
+    pub calibrations: Vec<Calibration>,
+    /// Each track's key, evidence and posterior, in input order.
+    pub tracks: Vec<TrackClass>,
 }
 
 /// The sampling of a set of tracks, gathered one track at a time: each track's median
@@ -234,38 +237,103 @@ pub const RATE_AWARE_OBJECTS_PER_CLASS: usize = 100;
 /// Seed offset of the rate-aware estimate's profile draws.
 const RATE_AWARE_DRAWS_SEED_OFFSET: u64 = 2_000_003;
 
+/// The sampling a track is calibrated and scored at: its median row interval on the 1–2–5
+/// series (a 1.4 s track at 1 s, a 1.5 s one at 2 s), its observation rate (the share of its
+/// rows with a measurement) to a tenth (at least 0.1), and whether it has no altitude. A
+/// function of the track alone, so its calibration is the same whatever else is in the run;
+/// coarse, so a recording of many intervals needs few calibrations and training sets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+pub struct SamplingKey {
+    /// The interval (ms).
+    pub interval_ms: u64,
+    /// The observation rate (tenths, 1–10).
+    pub rate_tenths: u8,
+    /// Horizontal-only (no altitude).
+    pub planar: bool,
+}
+
+impl SamplingKey {
+    /// The key of `track`.
+    pub fn of(track: &Track) -> Self {
+        let rows = track.rows.len().max(1);
+        let measured = track
+            .rows
+            .iter()
+            .filter(|r| r.measurement.is_some())
+            .count();
+        SamplingKey {
+            interval_ms: one_two_five_ms(median_interval(&track.rows)),
+            rate_tenths: ((10 * measured + rows / 2) / rows).clamp(1, 10) as u8,
+            planar: track.is_horizontal_only(),
+        }
+    }
+
+    /// The interval (s).
+    pub fn interval(self) -> f64 {
+        self.interval_ms as f64 / 1e3
+    }
+
+    /// The observation rate.
+    pub fn observation_rate(self) -> f64 {
+        f64::from(self.rate_tenths) / 10.0
+    }
+
+    /// The calibration scenario at this sampling ([`calibration_scenario_at`]).
+    pub fn scenario(
+        self,
+        model: &LinearModel,
+        library: &ClassLibrary,
+    ) -> Result<Scenario, RecordedError> {
+        calibration_scenario_at(
+            model,
+            library,
+            self.interval(),
+            self.observation_rate(),
+            self.planar,
+        )
+    }
+}
+
+/// An interval (s) on the 1–2–5 series, in ms, nearest in ratio (the boundaries are √2, √10
+/// and √50 times a power of ten). Outside the calibration's 1 ms – 1 h it is kept as it is
+/// (to the ms), so that the calibration reports it.
+fn one_two_five_ms(dt: f64) -> u64 {
+    if !(1e-3..=3600.0).contains(&dt) {
+        return (dt.max(0.0) * 1e3).round() as u64;
+    }
+    let decade = dt.log10().floor();
+    let m = dt / 10f64.powf(decade);
+    let step = if m < 2f64.sqrt() {
+        1.0
+    } else if m < 10f64.sqrt() {
+        2.0
+    } else if m < 50f64.sqrt() {
+        5.0
+    } else {
+        10.0
+    };
+    ((step * 10f64.powf(decade) * 1e3).round() as u64).clamp(1, 3_600_000)
+}
+
 enum Scoring {
     Profile(Box<dyn ClassScorer>),
     RateAware(Box<RateAwareClassifier>),
 }
 
-/// Step 3 for recorded tracks, set up once (noise calibrated, scorer built and trained) and
-/// then applied to any number of tracks, in batches: what [`classify_tracks`] does, without
-/// holding every track's evidence.
-pub struct RecordedClassifier {
-    /// The calibration scenario.
-    pub scenario: Scenario,
-    /// The calibrated estimation noise.
-    pub noise: EstimationNoise,
-    scoring: Scoring,
-}
-
-impl RecordedClassifier {
-    /// Calibrate at `scenario` (from [`calibration_scenario_for`] or [`TrackSampling`]) and
-    /// build `method`'s scorer for `library`; `seed` seeds the calibration, the Monte Carlo
-    /// draws and the training set.
-    pub fn new(
-        scenario: Scenario,
+impl Scoring {
+    /// `method`'s scorer for `library` at `scenario`, whose calibrated noise is `noise`.
+    fn new(
+        scenario: &Scenario,
+        noise: &EstimationNoise,
         model: &LinearModel,
         library: &ClassLibrary,
         method: RecordedMethod,
         seed: u64,
     ) -> Result<Self, RecordedError> {
-        let noise = calibrate(&scenario, model, false, seed);
-        let scoring = match method {
+        Ok(match method {
             RecordedMethod::Profile(method) => {
                 let train = if method.needs_training() {
-                    Some(training_set(&scenario, model, &noise, seed)?)
+                    Some(training_set(scenario, model, noise, seed)?)
                 } else {
                     None
                 };
@@ -281,39 +349,178 @@ impl RecordedClassifier {
                 )
             }
             RecordedMethod::RateAware => {
-                Scoring::RateAware(Box::new(rate_aware(&scenario, model, library, seed)?))
+                Scoring::RateAware(Box::new(rate_aware(scenario, model, library, seed)?))
             }
-        };
-        Ok(RecordedClassifier {
-            scenario,
-            noise,
-            scoring,
         })
     }
+}
 
-    /// Each track's Step 2 evidence and class posterior (tracks in parallel).
-    pub fn classify(
-        &self,
+/// One sampling key's calibration, and its scorer once a track of the key needs one.
+struct Calibrated {
+    scenario: Scenario,
+    noise: EstimationNoise,
+    scoring: Option<Scoring>,
+}
+
+/// One sampling key's calibration as a run reports it.
+#[derive(Clone, Debug)]
+pub struct Calibration {
+    /// The key.
+    pub key: SamplingKey,
+    /// Its calibration scenario.
+    pub scenario: Scenario,
+    /// Its calibrated estimation noise.
+    pub noise: EstimationNoise,
+}
+
+/// What [`RecordedClassifier::classify`] gives each track.
+#[derive(Clone, Debug)]
+pub struct TrackClass {
+    /// The sampling key it was calibrated at.
+    pub key: SamplingKey,
+    /// Its Step 2 evidence.
+    pub evidence: ObjectEvidence,
+    /// Its posterior over the library's classes; `None` when the track is too short for a
+    /// profile on any channel (a posterior from a handful of samples is no evidence of a
+    /// class).
+    pub posterior: Option<Vec<f64>>,
+}
+
+/// Step 3 for recorded tracks: each track calibrated and scored at its own [`SamplingKey`],
+/// each key's calibration made when a track first needs it and its scorer trained when a
+/// track of the key first has a profile; applied to any number of tracks, in batches, without
+/// holding every track's evidence.
+pub struct RecordedClassifier {
+    model: LinearModel,
+    library: ClassLibrary,
+    method: RecordedMethod,
+    seed: u64,
+    keys: BTreeMap<SamplingKey, Calibrated>,
+}
+
+impl RecordedClassifier {
+    /// A classifier by `method` under `library`; `seed` seeds every calibration, Monte Carlo
+    /// draw and training set (the same for every key).
+    pub fn new(
         model: &LinearModel,
-        tracks: &[&[crate::model::observation::Observation]],
-    ) -> Result<(Vec<ObjectEvidence>, Vec<Vec<f64>>), RecordedError> {
-        let objects = evidence_for_tracks(
-            tracks.par_iter().copied(),
-            model,
-            &self.noise,
-            &FitOptions::default(),
-        )?;
-        let posteriors = match &self.scoring {
-            Scoring::Profile(scorer) => objects
-                .iter()
-                .map(|o| posterior(&scorer.log_likelihoods(o)))
-                .collect(),
-            Scoring::RateAware(classifier) => tracks
-                .par_iter()
-                .map(|rows| Ok(posterior(&classifier.log_likelihoods(rows)?)))
-                .collect::<Result<_, EstimationError>>()?,
-        };
-        Ok((objects, posteriors))
+        library: &ClassLibrary,
+        method: RecordedMethod,
+        seed: u64,
+    ) -> Self {
+        RecordedClassifier {
+            model: *model,
+            library: library.clone(),
+            method,
+            seed,
+            keys: BTreeMap::new(),
+        }
+    }
+
+    /// Every calibration made so far, by key.
+    pub fn calibrations(&self) -> Vec<Calibration> {
+        self.keys
+            .iter()
+            .map(|(key, c)| Calibration {
+                key: *key,
+                scenario: c.scenario.clone(),
+                noise: c.noise,
+            })
+            .collect()
+    }
+
+    /// Each track's key, Step 2 evidence and class posterior (keys, then tracks, in
+    /// parallel).
+    pub fn classify(&mut self, tracks: &[&Track]) -> Result<Vec<TrackClass>, RecordedError> {
+        let keys: Vec<SamplingKey> = tracks.iter().map(|t| SamplingKey::of(t)).collect();
+        let (model, library, method, seed) = (self.model, &self.library, self.method, self.seed);
+        let mut new: Vec<SamplingKey> = keys
+            .iter()
+            .filter(|k| !self.keys.contains_key(k))
+            .copied()
+            .collect();
+        new.sort();
+        new.dedup();
+        let made = new
+            .par_iter()
+            .map(|key| {
+                let scenario = key.scenario(&model, library)?;
+                let noise = calibrate(&scenario, &model, false, seed);
+                Ok((
+                    *key,
+                    Calibrated {
+                        scenario,
+                        noise,
+                        scoring: None,
+                    },
+                ))
+            })
+            .collect::<Result<Vec<_>, RecordedError>>()?;
+        self.keys.extend(made);
+        let calibrated = &self.keys;
+        let evidence = tracks
+            .par_iter()
+            .zip(&keys)
+            .map(|(t, key)| {
+                let noise = &calibrated[key].noise;
+                let mut e = evidence_for_tracks(
+                    [t.rows.as_slice()],
+                    &model,
+                    noise,
+                    &FitOptions::default(),
+                )?;
+                Ok(e.pop().expect("one track"))
+            })
+            .collect::<Result<Vec<ObjectEvidence>, RecordedError>>()?;
+        // A scorer for every key with a track long enough for a profile.
+        let has_profile = |e: &ObjectEvidence| e.fits.iter().any(Option::is_some);
+        let mut needed: Vec<SamplingKey> = keys
+            .iter()
+            .zip(&evidence)
+            .filter(|(k, e)| has_profile(e) && self.keys[k].scoring.is_none())
+            .map(|(k, _)| *k)
+            .collect();
+        needed.sort();
+        needed.dedup();
+        let scorers = needed
+            .par_iter()
+            .map(|key| {
+                let c = &self.keys[key];
+                Ok((
+                    *key,
+                    Scoring::new(&c.scenario, &c.noise, &model, library, method, seed)?,
+                ))
+            })
+            .collect::<Result<Vec<_>, RecordedError>>()?;
+        for (key, scoring) in scorers {
+            self.keys.get_mut(&key).expect("calibrated").scoring = Some(scoring);
+        }
+        let calibrated = &self.keys;
+        tracks
+            .par_iter()
+            .zip(keys.par_iter())
+            .zip(evidence.into_par_iter())
+            .map(|((t, key), evidence)| {
+                let posterior = if has_profile(&evidence) {
+                    Some(
+                        match calibrated[key].scoring.as_ref().expect("trained above") {
+                            Scoring::Profile(scorer) => {
+                                posterior(&scorer.log_likelihoods(&evidence))
+                            }
+                            Scoring::RateAware(classifier) => {
+                                posterior(&classifier.log_likelihoods(&t.rows)?)
+                            }
+                        },
+                    )
+                } else {
+                    None
+                };
+                Ok(TrackClass {
+                    key: *key,
+                    evidence,
+                    posterior,
+                })
+            })
+            .collect()
     }
 }
 
@@ -349,8 +556,8 @@ fn rate_aware(
     Ok(classifier)
 }
 
-/// Classify `tracks` under `library` with `method`; `seed` seeds the calibration, the Monte
-/// Carlo draws and the training set.
+/// Classify `tracks` under `library` with `method`, each at its own [`SamplingKey`]; `seed`
+/// seeds the calibrations, the Monte Carlo draws and the training sets.
 pub fn classify_tracks(
     tracks: &[Track],
     model: &LinearModel,
@@ -358,15 +565,14 @@ pub fn classify_tracks(
     method: RecordedMethod,
     seed: u64,
 ) -> Result<Classified, RecordedError> {
-    let scenario = calibration_scenario_for(tracks, model, library)?;
-    let classifier = RecordedClassifier::new(scenario, model, library, method, seed)?;
-    let rows: Vec<&[crate::model::observation::Observation]> =
-        tracks.iter().map(|t| t.rows.as_slice()).collect();
-    let (objects, posteriors) = classifier.classify(model, &rows)?;
+    if tracks.is_empty() {
+        return Err(RecordedError::NoTracks);
+    }
+    let mut classifier = RecordedClassifier::new(model, library, method, seed);
+    let refs: Vec<&Track> = tracks.iter().collect();
+    let classes = classifier.classify(&refs)?;
     Ok(Classified {
-        scenario: classifier.scenario,
-        noise: classifier.noise,
-        objects,
-        posteriors,
+        calibrations: classifier.calibrations(),
+        tracks: classes,
     })
 }

@@ -133,7 +133,7 @@ pub fn object_evidence(
 }
 
 /// A stage-swappable classifier.
-pub trait ClassScorer: Sync {
+pub trait ClassScorer: Send + Sync {
     /// `ln p(evidence | c)` for every class of the library (up to a common constant).
     fn log_likelihoods(&self, object: &ObjectEvidence) -> Vec<f64>;
 }
