@@ -10,7 +10,9 @@ use anyhow::Context;
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_core::classify::online::online_settings;
-use jmpp_core::classify::recorded::{calibration_scenario_at, calibration_scenario_for};
+use jmpp_core::classify::recorded::{
+    calibration_scenario_at, calibration_scenario_for, SamplingKey,
+};
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::discover::recognition::{Criterion, RecognitionSettings};
 use jmpp_core::filter::kalman::{Filter, KalmanFilter};
@@ -85,7 +87,7 @@ pub struct LiveArgs {
     #[arg(long, default_value_t = 60.0)]
     pub discover_every: f64,
     /// Live feeds: the data's typical sample interval (s), for the estimation-noise
-    /// calibration of --classes and --discover (files: measured from the files).
+    /// calibration of --classes and --discover (files: each track's own, measured).
     #[arg(long, default_value_t = 1.0)]
     pub interval: f64,
     /// Reorder window (s): observations are held this long (in event time) and released in
@@ -618,6 +620,9 @@ where
             .set_output_origin(o)
             .map_err(|e| anyhow::anyhow!(e))?;
     }
+    for (t, &f) in tracks.iter().zip(&track_file) {
+        engine.set_track_sampling(&files[f], &t.id, SamplingKey::of(t));
+    }
     let mut view = LiveView::new(ViewSettings::default(), files.clone(), origin, names);
     let bar = jmpp_args::output::progress(
         tracks.iter().map(|t| t.rows.len() as u64).sum(),
@@ -729,6 +734,17 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
     } else {
         None
     };
+    // A replayed file's track is profiled at its own sampling (a feed's at the stream's).
+    let profiling_by_sampling = match (&profiling, inputs) {
+        (Some(_), Inputs::Files { tracks, .. }) => crate::online_profile::profiling_by_sampling(
+            tracks,
+            &model,
+            &template,
+            args.segment,
+            args.seed,
+        )?,
+        _ => Vec::new(),
+    };
     Ok(EngineSettings {
         model,
         cleaning,
@@ -741,6 +757,7 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
         max_tracks: args.max_tracks,
         stats_every: args.stats_every,
         profiling,
+        profiling_by_sampling,
         library,
         centres,
         topology: args.topology_range.map(|range| TopologySettings {
@@ -1071,6 +1088,10 @@ where
                 run.engine
                     .set_output_origin(o)
                     .map_err(|e| anyhow::anyhow!(e))?;
+            }
+            for (t, &f) in tracks.iter().zip(&track_file) {
+                run.engine
+                    .set_track_sampling(&files[f], &t.id, SamplingKey::of(t));
             }
             if let Some(http) = &run.http {
                 for (t, &f) in tracks.iter().zip(&track_file) {

@@ -5,12 +5,15 @@
 use crate::wording::counted;
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::online::online_settings;
+use jmpp_core::classify::recorded::SamplingKey;
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::filter::track_cleaning::{CleaningSettings, RepeatedPositions};
 use jmpp_core::filter::tracking::predictor_for;
 use jmpp_core::model::linear::LinearModel;
 use jmpp_core::model::observation::Track;
 use jmpp_core::profile::acceleration::EstimationNoise;
+use jmpp_core::profile::online::OnlineSettings;
+use jmpp_core::sim::calibration::calibrate;
 use jmpp_engine::{Engine, EngineSettings, EventBody};
 use jmpp_io::sink::{EventSink, SegmentCsv, SegmentEvent};
 use jmpp_io::source::TrackReplay;
@@ -29,6 +32,30 @@ pub struct Replay<'a> {
     pub segment_duration: f64,
     /// The data's typical step (s): the projected-normal law's interval.
     pub dt: f64,
+    /// Seed of the calibrations.
+    pub seed: u64,
+}
+
+/// Profiling settings at the sampling of each of `tracks`, one per [`SamplingKey`] present
+/// (the calibration `jmpp profile` makes for it): a replayed track is profiled at its own
+/// sampling, whatever else is replayed with it.
+pub(crate) fn profiling_by_sampling(
+    tracks: &[Track],
+    model: &LinearModel,
+    library: &ClassLibrary,
+    segment_duration: f64,
+    seed: u64,
+) -> anyhow::Result<Vec<(SamplingKey, OnlineSettings)>> {
+    let mut keys: Vec<SamplingKey> = tracks.iter().map(SamplingKey::of).collect();
+    keys.sort();
+    keys.dedup();
+    keys.into_iter()
+        .map(|key| {
+            let scenario = key.scenario(model, library)?;
+            let noise = calibrate(&scenario, model, false, seed);
+            Ok((key, online_settings(noise, segment_duration, scenario.dt)))
+        })
+        .collect()
 }
 
 /// Run the replay and report: the events as CSV (`out`), and a summary (per track its last
@@ -53,11 +80,33 @@ pub fn run(
         idle_timeout: f64::MAX,
         max_tracks: tracks.len().max(1),
         profiling: Some(online_settings(how.noise, segment_duration, how.dt)),
+        profiling_by_sampling: profiling_by_sampling(
+            tracks,
+            how.model,
+            library,
+            segment_duration,
+            how.seed,
+        )?,
         library: Some(library.clone()),
         ..EngineSettings::new(*how.model)
     };
+    let calibrations: Vec<serde_json::Value> = settings
+        .profiling_by_sampling
+        .iter()
+        .map(|(k, p)| {
+            serde_json::json!({
+                "interval_s": k.interval(),
+                "observation_rate": k.observation_rate(),
+                "planar": k.planar,
+                "estimation_noise": p.noise,
+            })
+        })
+        .collect();
     let mut engine =
         Engine::new(predictor_for(how.model), settings).map_err(|e| anyhow::anyhow!(e))?;
+    for (t, file) in tracks.iter().zip(files) {
+        engine.set_track_sampling(file, &t.id, SamplingKey::of(t));
+    }
     let mut emitted = Vec::new();
     let mut events: Vec<SegmentEvent> = Vec::new();
     let mut collect = |emitted: &mut Vec<jmpp_engine::Event>| {
@@ -118,7 +167,7 @@ pub fn run(
             "input": accounting.json,
             "segment_duration": segment_duration,
             "classes": library.names,
-            "estimation_noise": how.noise,
+            "calibrations": calibrations,
             "final_counts": library.names.iter().zip(&counts)
                 .map(|(n, c)| (n.clone(), serde_json::json!(c)))
                 .collect::<serde_json::Map<_, _>>(),

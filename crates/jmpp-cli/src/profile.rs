@@ -318,6 +318,7 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
             library: &library,
             segment_duration: seconds,
             dt: scenario.dt,
+            seed: args.seed,
         };
         return crate::online_profile::run(
             &input.tracks,

@@ -738,10 +738,11 @@ fn numbers(v: &serde_json::Value, out: &mut Vec<f64>) {
 }
 
 /// A replayed track's profiles, classes and state uncertainty do not depend on the other files
-/// in the run: recordings 3,300 km apart (the Netherlands and Egypt), replayed alone and
-/// together, give the first file's tracks the same profile and class events to 1e-9, and state
-/// events with the same speed and velocity variance (rotation invariants: the output frame
-/// moves with the run's centroid, and says so). Each track is filtered in a frame of its own.
+/// in the run: recordings 3,300 km apart (the Netherlands and Egypt), the second with 30 % of
+/// its rows missing, replayed alone and together, give the first file's tracks the same
+/// profile and class events to 1e-9, and state events with the same speed and velocity
+/// variance (rotation invariants: the output frame moves with the run's centroid, and says
+/// so). Each track is filtered in a frame of its own and profiled at its own sampling.
 #[test]
 fn a_replayed_track_does_not_depend_on_the_other_files_in_the_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -750,7 +751,10 @@ fn a_replayed_track_does_not_depend_on_the_other_files_in_the_run() {
         .unwrap()
         .replace("objects = 100", "objects = 3");
     std::fs::write(d.join("small.toml"), scenario).unwrap();
-    for (name, origin, seed) in [("a.csv", "52.3,4.76", "3"), ("b.csv", "25.0,33.0", "4")] {
+    for (name, origin, seed, rate) in [
+        ("a.csv", "52.3,4.76", "3", "1"),
+        ("b.csv", "25.0,33.0", "4", "0.7"),
+    ] {
         run_ok(
             &[
                 "simulate",
@@ -762,6 +766,8 @@ fn a_replayed_track_does_not_depend_on_the_other_files_in_the_run() {
                 "170",
                 "--seed",
                 seed,
+                "--rate",
+                rate,
                 "-o",
                 name,
             ],

@@ -22,6 +22,7 @@ use crate::event::{
 };
 use crate::settings::EngineSettings;
 use jmpp_core::classify::online::LibraryPosterior;
+use jmpp_core::classify::recorded::SamplingKey;
 use jmpp_core::discover::batch::{rate_invariant_noise, CentreTrack};
 use jmpp_core::discover::recognition::{ClassEvent as RecognizerEvent, Recognizer};
 use jmpp_core::filter::kalman::{Filter, Gaussian};
@@ -73,6 +74,10 @@ struct LiveTrack<S> {
     /// Boxed: most tracks of a local-frame run have none, and a slot stays small.
     #[serde(default)]
     frame: Option<Box<TrackFrame>>,
+    /// Its profiling settings: an index into [`EngineSettings::profiling_by_sampling`];
+    /// `None`: [`EngineSettings::profiling`].
+    #[serde(default)]
+    profiling: Option<usize>,
 }
 
 /// A track's own ENU frame and the change from it to the output frame.
@@ -172,6 +177,9 @@ pub struct Engine<F: Filter> {
     /// Quadrature rules of the topology rounds, made once (a 256-node Gauss–Legendre rule
     /// is an eigendecomposition).
     quadrature: Option<LinkQuadrature>,
+    /// The sampling of tracks not yet started, by source and id
+    /// ([`Engine::set_track_sampling`]).
+    sampling: HashMap<String, HashMap<String, SamplingKey>>,
 }
 
 /// Tracks in name order: source, then id.
@@ -252,6 +260,7 @@ where
             library,
             predicted: Vec::new(),
             quadrature: None,
+            sampling: HashMap::new(),
         }
     }
 
@@ -355,6 +364,16 @@ where
         out: &mut Vec<Event>,
     ) {
         self.push_row(source, track, row, Some(frame), out);
+    }
+
+    /// Give the sampling of track `track` of `source` (a replayed file's track, whose rows are
+    /// all known): when it starts, it is profiled under
+    /// [`EngineSettings::profiling_by_sampling`]'s settings for `key`, where there are any.
+    pub fn set_track_sampling(&mut self, source: &str, track: &str, key: SamplingKey) {
+        self.sampling
+            .entry(source.to_string())
+            .or_default()
+            .insert(track.to_string(), key);
     }
 
     /// The origin of the frame of its own that track `track` of `source` is filtered in, when
@@ -519,6 +538,14 @@ where
         };
         self.state.generations[slot] += 1;
         let profiling = self.state.settings.profiling.is_some();
+        let profiling_index = self
+            .sampling
+            .get(&*source)
+            .and_then(|m| m.get(track))
+            .and_then(|k| {
+                let by = &self.state.settings.profiling_by_sampling;
+                by.iter().position(|(key, _)| key == k)
+            });
         self.state.slots[slot] = Some(LiveTrack {
             id: id.clone(),
             name: TrackName {
@@ -538,6 +565,7 @@ where
             centre_reported: 0,
             discovered: None,
             generation: self.state.generations[slot],
+            profiling: profiling_index,
             frame: frame.map(|origin| {
                 let output = self.state.output_origin;
                 Box::new(TrackFrame::new(
@@ -649,7 +677,11 @@ where
                 })
                 .collect::<Vec<_>>()
         });
-        let closed = match (&mut t.profile, &settings.profiling) {
+        let how = match t.profiling {
+            Some(i) => Some(&settings.profiling_by_sampling[i].1),
+            None => settings.profiling.as_ref(),
+        };
+        let closed = match (&mut t.profile, how) {
             (Some(profile), Some(how)) => profile.push(how, row.t, g).map(|u| (u, profile)),
             _ => None,
         };

@@ -1,5 +1,6 @@
 //! What the engine is asked to do, validated once ([`EngineSettings::validate`]).
 
+use jmpp_core::classify::recorded::SamplingKey;
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::discover::batch::SavedClasses;
 use jmpp_core::discover::recognition::RecognitionSettings;
@@ -31,6 +32,12 @@ pub struct EngineSettings {
     pub stats_every: Option<f64>,
     /// Segment-wise profiling (eq. 9); `None`: states and predictions only.
     pub profiling: Option<OnlineSettings>,
+    /// Profiling calibrated at a sampling: a track whose sampling the host gave
+    /// ([`crate::Engine::set_track_sampling`], a replayed file's track) is profiled under the
+    /// settings of its key, so that its profile does not depend on the other tracks; the
+    /// others under `profiling`. Absent in checkpoints that predate it.
+    #[serde(default)]
+    pub profiling_by_sampling: Vec<(SamplingKey, OnlineSettings)>,
     /// A class library to classify each track's running profile under (needs `profiling`).
     pub library: Option<ClassLibrary>,
     /// Online discovery of classes (needs `profiling`).
@@ -119,6 +126,7 @@ impl EngineSettings {
             max_tracks: 100_000,
             stats_every: None,
             profiling: None,
+            profiling_by_sampling: Vec::new(),
             library: None,
             discovery: None,
             centres: None,
@@ -171,8 +179,15 @@ impl EngineSettings {
                 jmpp_core::topology::link_model::LinkModel::PathLoss(p) => p.validate()?,
             }
         }
-        if let Some(p) = &self.profiling {
+        for p in self
+            .profiling
+            .iter()
+            .chain(self.profiling_by_sampling.iter().map(|(_, p)| p))
+        {
             positive("the segment duration", p.segment_duration)?;
+        }
+        if self.profiling.is_none() && !self.profiling_by_sampling.is_empty() {
+            return Err("profiling by sampling needs the default profiling settings".into());
         }
         if self.profiling.is_none() && (self.library.is_some() || self.discovery.is_some()) {
             return Err("classifying and discovering need profiling settings".into());

@@ -242,7 +242,9 @@ const RATE_AWARE_DRAWS_SEED_OFFSET: u64 = 2_000_003;
 /// rows with a measurement) to a tenth (at least 0.1), and whether it has no altitude. A
 /// function of the track alone, so its calibration is the same whatever else is in the run;
 /// coarse, so a recording of many intervals needs few calibrations and training sets.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub struct SamplingKey {
     /// The interval (ms).
     pub interval_ms: u64,
