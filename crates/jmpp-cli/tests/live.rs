@@ -174,12 +174,25 @@ fn live_args(extra: &[&str]) -> Vec<String> {
 }
 
 /// Interrupted (SIGKILL half-way, or SIGTERM), then resumed from the last checkpoint: the
-/// events after the checkpoint equal, byte for byte, those of an uninterrupted run.
+/// events after the checkpoint equal, byte for byte, those of an uninterrupted run. The
+/// recording is geodetic, so the checkpoint carries each track's own frame, the output frame
+/// and each track's sampling calibration.
 #[test]
 fn a_replay_killed_half_way_resumes_to_the_uninterrupted_events() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    simulate(d, "3", "300");
+    run_ok(
+        &[
+            "simulate",
+            "--seed",
+            "3",
+            "--steps",
+            "300",
+            "--origin",
+            "52.3,4.76",
+        ],
+        d,
+    );
     let whole = run_ok(
         &live_args(&[])
             .iter()
