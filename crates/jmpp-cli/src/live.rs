@@ -10,9 +10,7 @@ use anyhow::Context;
 use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_core::classify::online::online_settings;
-use jmpp_core::classify::recorded::{
-    calibration_scenario_at, calibration_scenario_for, SamplingKey,
-};
+use jmpp_core::classify::recorded::{calibration_scenario_at, SamplingKey};
 use jmpp_core::classify::scorer::ClassLibrary;
 use jmpp_core::discover::recognition::{Criterion, RecognitionSettings};
 use jmpp_core::filter::kalman::{Filter, KalmanFilter};
@@ -722,21 +720,10 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
     let template = library
         .clone()
         .unwrap_or_else(|| ClassLibrary::from_scenario(&Scenario::paper()));
-    let profiling = if library.is_some() || args.discover {
-        let scenario = match inputs {
-            Inputs::Files { tracks, .. } if !tracks.is_empty() => {
-                calibration_scenario_for(tracks, &model, &template)?
-            }
-            _ => calibration_scenario_at(&model, &template, args.interval, 1.0, false)?,
-        };
-        let noise = calibrate(&scenario, &model, false, args.seed);
-        Some(online_settings(noise, args.segment, scenario.dt))
-    } else {
-        None
-    };
-    // A replayed file's track is profiled at its own sampling (a feed's at the stream's).
-    let profiling_by_sampling = match (&profiling, inputs) {
-        (Some(_), Inputs::Files { tracks, .. }) => crate::online_profile::profiling_by_sampling(
+    // A replayed file's track is profiled at its own sampling, a feed's at `--interval`.
+    let profiles = library.is_some() || args.discover;
+    let profiling_by_sampling = match inputs {
+        Inputs::Files { tracks, .. } if profiles => crate::online_profile::profiling_by_sampling(
             tracks,
             &model,
             &template,
@@ -744,6 +731,13 @@ fn settings_from(args: &LiveArgs, inputs: &Inputs) -> anyhow::Result<EngineSetti
             args.seed,
         )?,
         _ => Vec::new(),
+    };
+    let profiling = if profiles && profiling_by_sampling.is_empty() {
+        let scenario = calibration_scenario_at(&model, &template, args.interval, 1.0, false)?;
+        let noise = calibrate(&scenario, &model, false, args.seed);
+        Some(online_settings(noise, args.segment, scenario.dt))
+    } else {
+        None
     };
     Ok(EngineSettings {
         model,

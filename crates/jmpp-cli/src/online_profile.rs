@@ -11,7 +11,6 @@ use jmpp_core::filter::track_cleaning::{CleaningSettings, RepeatedPositions};
 use jmpp_core::filter::tracking::predictor_for;
 use jmpp_core::model::linear::LinearModel;
 use jmpp_core::model::observation::Track;
-use jmpp_core::profile::acceleration::EstimationNoise;
 use jmpp_core::profile::online::OnlineSettings;
 use jmpp_core::sim::calibration::calibrate;
 use jmpp_engine::{Engine, EngineSettings, EventBody};
@@ -24,14 +23,10 @@ use std::path::Path;
 pub struct Replay<'a> {
     /// Step 1's model.
     pub model: &'a LinearModel,
-    /// The estimation noise of the accelerations.
-    pub noise: EstimationNoise,
     /// The classes.
     pub library: &'a ClassLibrary,
     /// Segment duration T (s).
     pub segment_duration: f64,
-    /// The data's typical step (s): the projected-normal law's interval.
-    pub dt: f64,
     /// Seed of the calibrations.
     pub seed: u64,
 }
@@ -79,7 +74,8 @@ pub fn run(
         },
         idle_timeout: f64::MAX,
         max_tracks: tracks.len().max(1),
-        profiling: Some(online_settings(how.noise, segment_duration, how.dt)),
+        // Every track is profiled at its own sampling.
+        profiling: None,
         profiling_by_sampling: profiling_by_sampling(
             tracks,
             how.model,

@@ -9,12 +9,12 @@ use clap::Args;
 use jmpp_args::model::ModelArgs;
 use jmpp_args::output::{create_file, print_json, Format};
 use jmpp_core::classify::recorded::{
-    calibration_scenario_for, classify_tracks, Calibration, Classified, RecordedClassifier,
-    RecordedMethod, SamplingKey, TrackClass,
+    classify_tracks, Calibration, Classified, RecordedClassifier, RecordedMethod, SamplingKey,
+    TrackClass,
 };
 use jmpp_core::classify::scorer::{argmax, ClassLibrary};
 use jmpp_core::model::observation::Track;
-use jmpp_core::sim::calibration::{calibrate, scenario_for_model};
+use jmpp_core::sim::calibration::scenario_for_model;
 use jmpp_core::sim::simulation::Scenario;
 use jmpp_io::csv_text::report_field;
 use jmpp_io::tracks::FramePolicy;
@@ -311,13 +311,10 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
         );
     }
     if let Some(seconds) = args.online {
-        let scenario = calibration_scenario_for(&input.tracks, &model, &library)?;
         let how = Replay {
             model: &model,
-            noise: calibrate(&scenario, &model, false, args.seed),
             library: &library,
             segment_duration: seconds,
-            dt: scenario.dt,
             seed: args.seed,
         };
         return crate::online_profile::run(
@@ -347,32 +344,24 @@ pub fn run(mut args: ProfileArgs) -> anyhow::Result<()> {
     )
 }
 
-/// `jmpp profile` with a per-step library, one track at a time: a first read checks that the
-/// files are grouped by track, a second classifies the tracks in batches (each at its own
-/// sampling key) and writes them. `None` when the files must be read whole
-/// ([`InputArgs::for_each_clean_track`]).
+/// `jmpp profile` with a per-step library, one track at a time: one read classifies the
+/// tracks in batches (each at its own sampling key) and writes them. `None` when the files
+/// must be read whole ([`InputArgs::for_each_clean_track`]).
 fn profile_by_track(
     args: &ProfileArgs,
     model: &jmpp_core::model::linear::LinearModel,
     library: &ClassLibrary,
     busy: &jmpp_args::output::ProgressBar,
 ) -> anyhow::Result<Option<()>> {
-    let mut tracks = 0usize;
-    let Some(first) = args.input.for_each_clean_track(true, |_, _| {
-        tracks += 1;
-        Ok(())
-    })?
-    else {
-        return Ok(None);
-    };
-    anyhow::ensure!(tracks > 0, "no tracks in the input");
     let method = RecordedMethod::from_name(&args.method).expect("clap checks the method's name");
     let mut classifier = RecordedClassifier::new(model, library, method, args.seed);
-    let names: Vec<String> = first
+    let names: Vec<String> = args
+        .input
         .files
         .iter()
-        .map(|(p, _)| p.display().to_string())
+        .map(|p| p.display().to_string())
         .collect();
+    // Written to a temporary file: dropped unfinished (a file not grouped) it leaves nothing.
     let mut writer = ProfileWriter::new(&args.out, library, busy.clone())?;
     let mut batch: Vec<(usize, Track)> = Vec::new();
     let mut batch_rows = 0usize;
@@ -387,7 +376,7 @@ fn profile_by_track(
         batch.clear();
         anyhow::Ok(())
     };
-    let second = args.input.for_each_clean_track(false, |f, t| {
+    let read = args.input.for_each_clean_track(true, |f, t| {
         batch_rows += t.rows.len();
         batch.push((f, t));
         if batch_rows >= BATCH_ROWS {
@@ -396,15 +385,16 @@ fn profile_by_track(
         }
         Ok(())
     })?;
-    let Some(second) = second else {
-        anyhow::bail!("the input changed between its two reads");
+    let Some(read) = read else {
+        return Ok(None);
     };
     flush(&mut classifier, &mut batch, &mut writer)?;
+    anyhow::ensure!(writer.tracks > 0, "no tracks in the input");
     writer.finish(
         args,
         library,
         &classifier.calibrations(),
-        &second.accounting(&args.input),
+        &read.accounting(&args.input),
     )?;
     Ok(Some(()))
 }

@@ -790,44 +790,12 @@ fn profile_rows(
 /// simulated recordings 3,300 km apart (the Netherlands and Egypt), the second with 30 % of
 /// its rows missing, profiled alone and together, give the same values to 1e-9 for every
 /// track. (With one ENU frame about the centroid of all rows, 63 of 300 tracks changed class
-/// this way; with one calibration at the run's observation rate, the first track's heading
-/// rate was 0.997 alone and 0.479 with the second file.)
+/// this way; one calibration for the run at its overall observation rate changed every
+/// profile of the first file: CHANGELOG.md.)
 #[test]
 fn profiles_do_not_depend_on_the_other_files_in_the_run() {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = String::from_utf8(jmpp(&["simulate", "--print-scenario"], dir.path()).stdout)
-        .unwrap()
-        .replace("objects = 100", "objects = 8");
-    assert_eq!(scenario.matches("objects = 8").count(), 3, "{scenario}");
-    std::fs::write(dir.path().join("small.toml"), scenario).unwrap();
-    for (name, origin, seed, rate) in [
-        ("a.csv", "52.3,4.76", "3", "1"),
-        ("b.csv", "25.0,33.0", "4", "0.7"),
-    ] {
-        let out = jmpp(
-            &[
-                "simulate",
-                "--scenario",
-                "small.toml",
-                "--origin",
-                origin,
-                "--steps",
-                "150",
-                "--seed",
-                seed,
-                "--rate",
-                rate,
-                "-o",
-                name,
-            ],
-            dir.path(),
-        );
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
+    common::two_far_recordings(dir.path(), 8, "150");
     for (inputs, out) in [
         (vec!["a.csv"], "alone.csv"),
         (vec!["a.csv", "b.csv"], "both.csv"),

@@ -760,33 +760,7 @@ fn numbers(v: &serde_json::Value, out: &mut Vec<f64>) {
 fn a_replayed_track_does_not_depend_on_the_other_files_in_the_run() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let scenario = String::from_utf8(run_ok(&["simulate", "--print-scenario"], d))
-        .unwrap()
-        .replace("objects = 100", "objects = 3");
-    std::fs::write(d.join("small.toml"), scenario).unwrap();
-    for (name, origin, seed, rate) in [
-        ("a.csv", "52.3,4.76", "3", "1"),
-        ("b.csv", "25.0,33.0", "4", "0.7"),
-    ] {
-        run_ok(
-            &[
-                "simulate",
-                "--scenario",
-                "small.toml",
-                "--origin",
-                origin,
-                "--steps",
-                "170",
-                "--seed",
-                seed,
-                "--rate",
-                rate,
-                "-o",
-                name,
-            ],
-            d,
-        );
-    }
+    common::two_far_recordings(d, 3, "170");
     let live = |inputs: &[&str], out: &str| {
         let mut args = vec!["live"];
         args.extend(inputs);

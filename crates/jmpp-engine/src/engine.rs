@@ -432,11 +432,11 @@ where
         if let Some(f) = frame {
             self.state.output_origin.get_or_insert(f);
         }
-        let slot = self.slot_of(source, track, row.t, frame, out);
+        let slot = self.slot_of(source, track, row.t, out);
         let output = self.state.output_origin;
         let t = self.state.slots[slot].as_mut().expect("a live slot");
-        // A track that has had no position yet (rows without one come first in ADS-B) takes
-        // the frame of its first row that has one.
+        // A track takes the frame of its first row with a position (rows without one come
+        // first in ADS-B).
         if let (None, Some(f), Some(o)) = (&t.frame, frame, output) {
             if t.pending == 0 && t.filter.estimate().is_none() && row.measurement.is_some() {
                 t.frame = Some(Box::new(TrackFrame::new(f, o)));
@@ -496,14 +496,7 @@ where
     }
 
     /// The slot of (source, track), started when new.
-    fn slot_of(
-        &mut self,
-        source: &str,
-        track: &str,
-        t: f64,
-        frame: Option<Geodetic>,
-        out: &mut Vec<Event>,
-    ) -> usize {
+    fn slot_of(&mut self, source: &str, track: &str, t: f64, out: &mut Vec<Event>) -> usize {
         if let Some(&slot) = self.index.get(source).and_then(|m| m.get(track)) {
             return slot;
         }
@@ -537,7 +530,6 @@ where
             }
         };
         self.state.generations[slot] += 1;
-        let profiling = self.state.settings.profiling.is_some();
         let profiling_index = self
             .sampling
             .get(&*source)
@@ -560,19 +552,14 @@ where
             pending: 0,
             rows: 0,
             states: 0,
-            profile: profiling.then(TrackProfile::new),
+            profile: (profiling_index.is_some() || self.state.settings.profiling.is_some())
+                .then(TrackProfile::new),
             centres: self.state.settings.centres.is_some().then(CentreTrack::new),
             centre_reported: 0,
             discovered: None,
             generation: self.state.generations[slot],
             profiling: profiling_index,
-            frame: frame.map(|origin| {
-                let output = self.state.output_origin;
-                Box::new(TrackFrame::new(
-                    origin,
-                    output.expect("set by the first row in a frame"),
-                ))
-            }),
+            frame: None,
         });
         self.index.entry(source).or_default().insert(id, slot);
         self.state.stats.tracks_started += 1;

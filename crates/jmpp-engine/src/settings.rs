@@ -30,12 +30,14 @@ pub struct EngineSettings {
     pub max_tracks: usize,
     /// A `stats` event every this many seconds of event time (and always at the end).
     pub stats_every: Option<f64>,
-    /// Segment-wise profiling (eq. 9); `None`: states and predictions only.
+    /// Segment-wise profiling (eq. 9) of the tracks without settings by sampling; `None` and
+    /// none by sampling: states and predictions only.
     pub profiling: Option<OnlineSettings>,
     /// Profiling calibrated at a sampling: a track whose sampling the host gave
     /// ([`crate::Engine::set_track_sampling`], a replayed file's track) is profiled under the
     /// settings of its key, so that its profile does not depend on the other tracks; the
-    /// others under `profiling`. Absent in checkpoints that predate it.
+    /// others under `profiling` (not profiled without it). Absent in checkpoints that predate
+    /// it.
     #[serde(default)]
     pub profiling_by_sampling: Vec<(SamplingKey, OnlineSettings)>,
     /// A class library to classify each track's running profile under (needs `profiling`).
@@ -179,24 +181,22 @@ impl EngineSettings {
                 jmpp_core::topology::link_model::LinkModel::PathLoss(p) => p.validate()?,
             }
         }
-        for p in self
+        let mut profiling = self
             .profiling
             .iter()
-            .chain(self.profiling_by_sampling.iter().map(|(_, p)| p))
-        {
+            .chain(self.profiling_by_sampling.iter().map(|(_, p)| p));
+        for p in profiling.clone() {
             positive("the segment duration", p.segment_duration)?;
         }
-        if self.profiling.is_none() && !self.profiling_by_sampling.is_empty() {
-            return Err("profiling by sampling needs the default profiling settings".into());
-        }
-        if self.profiling.is_none() && (self.library.is_some() || self.discovery.is_some()) {
+        let profiles = self.profiling.is_some() || !self.profiling_by_sampling.is_empty();
+        if !profiles && (self.library.is_some() || self.discovery.is_some()) {
             return Err("classifying and discovering need profiling settings".into());
         }
         if let Some(l) = &self.library {
             if l.names.len() != l.priors.len() || l.names.is_empty() {
                 return Err("the class library needs one name per class and a class".into());
             }
-            if self.profiling.is_some_and(|p| p.grid_laws[1].is_none()) {
+            if profiling.any(|p| p.grid_laws[1].is_none()) {
                 return Err("classifying needs the heading channel's grid likelihood".into());
             }
         }

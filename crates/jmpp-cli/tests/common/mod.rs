@@ -13,6 +13,49 @@ pub fn jmpp(args: &[&str], dir: &Path) -> Output {
         .expect("run jmpp")
 }
 
+/// Two simulated geodetic recordings 3,300 km apart in `dir`, of the paper's classes with
+/// `objects` objects each over `steps` steps: `a.csv` about the Netherlands (seed 3, every row
+/// observed) and `b.csv` about Egypt (seed 4, 30 % of its rows missing).
+pub fn two_far_recordings(dir: &Path, objects: usize, steps: &str) {
+    let scenario = String::from_utf8(jmpp(&["simulate", "--print-scenario"], dir).stdout)
+        .unwrap()
+        .replace("objects = 100", &format!("objects = {objects}"));
+    assert_eq!(
+        scenario.matches(&format!("objects = {objects}")).count(),
+        3,
+        "{scenario}"
+    );
+    std::fs::write(dir.join("far.toml"), scenario).unwrap();
+    for (name, origin, seed, rate) in [
+        ("a.csv", "52.3,4.76", "3", "1"),
+        ("b.csv", "25.0,33.0", "4", "0.7"),
+    ] {
+        let out = jmpp(
+            &[
+                "simulate",
+                "--scenario",
+                "far.toml",
+                "--origin",
+                origin,
+                "--steps",
+                steps,
+                "--seed",
+                seed,
+                "--rate",
+                rate,
+                "-o",
+                name,
+            ],
+            dir,
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
 /// A committed fixture under `tests/data/`.
 pub fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -18,10 +18,9 @@ use crate::classify::scorer::{posterior, ClassLibrary, ClassScorer, ObjectEviden
 use crate::filter::tracking::EstimationError;
 use crate::model::linear::LinearModel;
 use crate::model::observation::{median_interval, Track};
-use crate::numeric::median::median_high;
 use crate::predict::class_aware::{FilterBank, InputMoments};
 use crate::profile::acceleration::EstimationNoise;
-use crate::profile::batch::evidence_for_tracks;
+use crate::profile::batch::evidence_for_track;
 use crate::profile::fit::FitOptions;
 use crate::sim::calibration::{calibrate, scenario_for_model, UnsimulatedNoise};
 use crate::sim::simulation::{ClassSpec, Dimensions, Scenario};
@@ -52,33 +51,15 @@ pub enum RecordedError {
     Estimation(#[from] EstimationError),
 }
 
-/// The calibration scenario for `tracks` under `library`: the paper's movers with the model's
-/// noises, at the tracks' typical interval (the higher median over tracks of each track's
-/// median interval) and their observation rate (the share of rows with a measurement, over
-/// all tracks), planar when every track is horizontal-only, with the library's classes (300
-/// objects each, for a training set).
-///
-/// One calibration for a whole set, as the online engine runs with one (`jmpp live`, `jmpp
-/// profile --online`): a track's result then depends on the set's sampling.
-/// [`RecordedClassifier`] calibrates each track at its own [`SamplingKey`] instead.
+/// The calibration scenario at a sampling: the paper's movers with the model's noises, sampled
+/// every `dt` seconds with a measurement at a share `observation_rate` of the steps, planar or
+/// not as given (a track's [`SamplingKey`], or what a live stream's settings say), with the
+/// library's classes (300 objects each, for a training set).
 ///
 /// The rate matters: a scorer trained on fully observed movers reads the profiles of tracks
 /// with rows missing as another class's (at r = 0.8, 90 of 100 of the paper's class 3 became
 /// class 2), while one trained at the data's rate keeps its accuracy (Fig. 8's rate-aware
 /// estimate rests on the same idea).
-pub fn calibration_scenario_for(
-    tracks: &[Track],
-    model: &LinearModel,
-    library: &ClassLibrary,
-) -> Result<Scenario, RecordedError> {
-    let mut sampling = TrackSampling::default();
-    tracks.iter().for_each(|t| sampling.add(t));
-    sampling.scenario(model, library)
-}
-
-/// The calibration scenario of [`calibration_scenario_for`] for data not yet seen: sampled
-/// every `dt` seconds with a measurement at a share `observation_rate` of the steps, planar or
-/// not as given (what a live stream's settings say).
 pub fn calibration_scenario_at(
     model: &LinearModel,
     library: &ClassLibrary,
@@ -119,71 +100,6 @@ pub struct Classified {
     pub calibrations: Vec<Calibration>,
     /// Each track's key, evidence and posterior, in input order.
     pub tracks: Vec<TrackClass>,
-}
-
-/// The sampling of a set of tracks, gathered one track at a time: each track's median
-/// interval and whether every track is horizontal-only, for [`calibration_scenario_for`]
-/// without holding the tracks.
-#[derive(Clone, Debug)]
-pub struct TrackSampling {
-    intervals: Vec<f64>,
-    rows: usize,
-    measured: usize,
-    planar: bool,
-}
-
-impl Default for TrackSampling {
-    fn default() -> Self {
-        TrackSampling {
-            intervals: Vec::new(),
-            rows: 0,
-            measured: 0,
-            planar: true,
-        }
-    }
-}
-
-impl TrackSampling {
-    /// Count one track.
-    pub fn add(&mut self, track: &Track) {
-        self.intervals.push(median_interval(&track.rows));
-        self.rows += track.rows.len();
-        self.measured += track
-            .rows
-            .iter()
-            .filter(|r| r.measurement.is_some())
-            .count();
-        self.planar &= track.is_horizontal_only();
-    }
-
-    /// The share of the rows counted that carry a measurement (1 when no row was counted).
-    pub fn observation_rate(&self) -> f64 {
-        if self.rows == 0 {
-            1.0
-        } else {
-            self.measured as f64 / self.rows as f64
-        }
-    }
-
-    /// Tracks counted.
-    pub fn len(&self) -> usize {
-        self.intervals.len()
-    }
-
-    /// Whether no track was counted.
-    pub fn is_empty(&self) -> bool {
-        self.intervals.is_empty()
-    }
-
-    /// [`calibration_scenario_for`] the tracks counted.
-    pub fn scenario(
-        &self,
-        model: &LinearModel,
-        library: &ClassLibrary,
-    ) -> Result<Scenario, RecordedError> {
-        let dt = median_high(&mut self.intervals.clone()).ok_or(RecordedError::NoTracks)?;
-        calibration_scenario_at(model, library, dt, self.observation_rate(), self.planar)
-    }
 }
 
 /// How `jmpp profile --classes` scores a track: one of Step 3's [`Method`]s on the track's
@@ -464,15 +380,9 @@ impl RecordedClassifier {
             .zip(&keys)
             .map(|(t, key)| {
                 let noise = &calibrated[key].noise;
-                let mut e = evidence_for_tracks(
-                    [t.rows.as_slice()],
-                    &model,
-                    noise,
-                    &FitOptions::default(),
-                )?;
-                Ok(e.pop().expect("one track"))
+                evidence_for_track(&t.rows, &model, noise, &FitOptions::default())
             })
-            .collect::<Result<Vec<ObjectEvidence>, RecordedError>>()?;
+            .collect::<Result<Vec<ObjectEvidence>, EstimationError>>()?;
         // A scorer for every key with a track long enough for a profile.
         let has_profile = |e: &ObjectEvidence| e.fits.iter().any(Option::is_some);
         let mut needed: Vec<SamplingKey> = keys

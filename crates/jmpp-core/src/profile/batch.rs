@@ -17,21 +17,16 @@ use crate::profile::reference_step::{
 };
 use rayon::prelude::*;
 
-/// Steps 1 and 2 and the EM fits for every track (in parallel).
-pub fn evidence_for_tracks<'a>(
-    tracks: impl IntoParallelIterator<Item = &'a [Observation]>,
+/// Steps 1 and 2 and the EM fits for one track.
+pub fn evidence_for_track(
+    rows: &[Observation],
     model: &LinearModel,
     noise: &EstimationNoise,
     options: &FitOptions,
-) -> Result<Vec<ObjectEvidence>, EstimationError> {
-    tracks
-        .into_par_iter()
-        .map(|rows| {
-            let e = estimate_track(model, rows, false)?;
-            let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
-            Ok(object_evidence(extract(&e.states, &times), noise, options))
-        })
-        .collect()
+) -> Result<ObjectEvidence, EstimationError> {
+    let e = estimate_track(model, rows, false)?;
+    let times: Vec<f64> = rows.iter().map(|r| r.t).collect();
+    Ok(object_evidence(extract(&e.states, &times), noise, options))
 }
 
 /// Classify every object: the posterior of each (in parallel).
